@@ -1,0 +1,224 @@
+//! Piecewise-linear backlash and the contact intervals of a periodic response.
+//!
+//! The dead-zone restoring force with half-backlash `b > 0`:
+//!
+//! ```text
+//! f(x) = x - b   if x >  b      drive-side contact
+//!        0       if |x| <= b    teeth separated
+//!        x + b   if x < -b      back-side contact
+//! ```
+//!
+//! `f` is continuous with derivative `H(|x| - b)` (one in contact, zero inside
+//! the backlash). For a Fourier-series response `x(tau)` the period `[0, 2 pi)`
+//! splits at the crossings of `x = +b` and `x = -b` into intervals of constant
+//! [`ContactState`]; [`contact_intervals`] computes that partition from the
+//! certified root finder of [`fourier::roots`], re-exported here as [`roots`].
+//!
+//! # Example
+//!
+//! ```
+//! use backlash::{contact_intervals, ContactState};
+//! use fourier::FourierSeries;
+//! // x = 0.5 + 2 cos(tau): drive contact near tau = 0, back contact near pi
+//! let x = FourierSeries::from_parts(0.5, &[2.0], &[0.0]).unwrap();
+//! let iv = contact_intervals(x.view(), 1.0).unwrap();
+//! let total: f64 = iv.iter().map(|i| i.len()).sum();
+//! assert!((total - std::f64::consts::TAU).abs() < 1e-14);
+//! assert!(iv.iter().any(|i| i.state == ContactState::Back));
+//! ```
+
+pub use fourier::roots;
+
+use fourier::roots::{Root, RootFinder, RootKind, RootOptions};
+use fourier::{SeriesView, TWO_PI};
+use thiserror::Error;
+
+/// Errors of this crate.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum BacklashError {
+    #[error("half-backlash b must be finite and > 0, got {0}")]
+    InvalidBacklash(f64),
+}
+
+/// Which flank is in contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ContactState {
+    /// `x > b`: the drive flanks are in contact.
+    Drive,
+    /// `|x| <= b`: the teeth are inside the backlash, no force.
+    Separated,
+    /// `x < -b`: the back flanks collide.
+    Back,
+}
+
+impl ContactState {
+    /// `sign(x)` on a contact interval (`0` when separated): the `s_m` of the IHBM formulas.
+    pub fn sign(self) -> f64 {
+        match self {
+            ContactState::Drive => 1.0,
+            ContactState::Separated => 0.0,
+            ContactState::Back => -1.0,
+        }
+    }
+
+    /// `true` when a force acts.
+    pub fn in_contact(self) -> bool {
+        self != ContactState::Separated
+    }
+}
+
+/// The dead-zone force law with half-backlash `b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Backlash {
+    b: f64,
+}
+
+impl Backlash {
+    /// `b` must be finite and positive.
+    pub fn new(b: f64) -> Result<Self, BacklashError> {
+        if b.is_finite() && b > 0.0 {
+            Ok(Backlash { b })
+        } else {
+            Err(BacklashError::InvalidBacklash(b))
+        }
+    }
+
+    /// The half-backlash `b`.
+    pub fn half_gap(&self) -> f64 {
+        self.b
+    }
+
+    /// The contact state at displacement `x` (`|x| = b` counts as separated).
+    #[inline]
+    pub fn state(&self, x: f64) -> ContactState {
+        if x > self.b {
+            ContactState::Drive
+        } else if x < -self.b {
+            ContactState::Back
+        } else {
+            ContactState::Separated
+        }
+    }
+
+    /// `f(x)`.
+    #[inline]
+    pub fn force(&self, x: f64) -> f64 {
+        if x > self.b {
+            x - self.b
+        } else if x < -self.b {
+            x + self.b
+        } else {
+            0.0
+        }
+    }
+
+    /// `f'(x) = H(|x| - b)` (taken as zero on `|x| = b`).
+    #[inline]
+    pub fn stiffness(&self, x: f64) -> f64 {
+        if x.abs() > self.b {
+            1.0
+        } else {
+            0.0
+        }
+    }
+}
+
+/// One interval `[start, end)` of constant contact state, `0 <= start < end <= 2 pi`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactInterval {
+    pub start: f64,
+    pub end: f64,
+    pub state: ContactState,
+}
+
+impl ContactInterval {
+    pub fn len(&self) -> f64 {
+        self.end - self.start
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.end <= self.start
+    }
+}
+
+/// Reusable finder of contact intervals (owns the root-finder scratch).
+#[derive(Debug, Default, Clone)]
+pub struct ContactFinder {
+    finder: RootFinder,
+    upper: Vec<Root>,
+    lower: Vec<Root>,
+    cuts: Vec<f64>,
+}
+
+impl ContactFinder {
+    pub fn new(opts: RootOptions) -> Self {
+        ContactFinder { finder: RootFinder::new(opts), ..Default::default() }
+    }
+
+    /// The partition of `[0, 2 pi)` into intervals of constant contact state, into
+    /// `out` (cleared first), sorted by `start`. An interval that wraps across
+    /// `2 pi` is returned as its two pieces, the last and the first entry, with
+    /// the same state. Tangential touches of `±b` do not change the state and do
+    /// not split intervals.
+    pub fn find_into(
+        &mut self,
+        x: SeriesView<'_>,
+        b: f64,
+        out: &mut Vec<ContactInterval>,
+    ) -> Result<(), BacklashError> {
+        let law = Backlash::new(b)?;
+        out.clear();
+        self.finder.find_into(x, b, &mut self.upper);
+        self.finder.find_into(x, -b, &mut self.lower);
+        self.cuts.clear();
+        self.cuts.push(0.0);
+        let crossing = |r: &&Root| r.kind != RootKind::Tangent;
+        self.cuts.extend(self.upper.iter().filter(crossing).map(|r| r.tau));
+        self.cuts.extend(self.lower.iter().filter(crossing).map(|r| r.tau));
+        self.cuts.push(TWO_PI);
+        self.cuts.sort_by(f64::total_cmp);
+        self.cuts.dedup();
+        for w in self.cuts.windows(2) {
+            let (start, end) = (w[0], w[1]);
+            if end <= start {
+                continue;
+            }
+            let state = law.state(x.eval(0.5 * (start + end)));
+            match out.last_mut() {
+                Some(last) if last.state == state => last.end = end,
+                _ => out.push(ContactInterval { start, end, state }),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`ContactFinder::find_into`] with a fresh finder and default root options.
+pub fn contact_intervals(x: SeriesView<'_>, b: f64) -> Result<Vec<ContactInterval>, BacklashError> {
+    let mut out = Vec::new();
+    ContactFinder::default().find_into(x, b, &mut out)?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn force_law() {
+        let l = Backlash::new(1.0).unwrap();
+        assert_eq!(l.force(1.5), 0.5);
+        assert_eq!(l.force(-1.25), -0.25);
+        assert_eq!(l.force(0.3), 0.0);
+        assert_eq!(l.force(1.0), 0.0);
+        assert_eq!(l.stiffness(2.0), 1.0);
+        assert_eq!(l.stiffness(-2.0), 1.0);
+        assert_eq!(l.stiffness(0.0), 0.0);
+        assert_eq!(l.state(1.0 + 1e-15), ContactState::Drive);
+        assert_eq!(l.state(-3.0), ContactState::Back);
+        assert_eq!(ContactState::Back.sign(), -1.0);
+        for b in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(Backlash::new(b).is_err());
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Contact intervals against dense sampling.
+
+use backlash::{contact_intervals, Backlash, ContactState};
+use fourier::{FourierSeries, TWO_PI};
+use proptest::prelude::*;
+
+fn check_partition(iv: &[backlash::ContactInterval]) {
+    assert!(!iv.is_empty());
+    assert_eq!(iv[0].start, 0.0);
+    assert_eq!(iv.last().unwrap().end, TWO_PI);
+    for w in iv.windows(2) {
+        assert_eq!(w[0].end, w[1].start);
+        assert_ne!(w[0].state, w[1].state, "adjacent intervals must differ");
+    }
+    let total: f64 = iv.iter().map(|i| i.len()).sum();
+    assert!((total - TWO_PI).abs() < 1e-13);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The state at dense sample points matches the interval they fall in
+    /// (away from the cut points by more than the root accuracy).
+    #[test]
+    fn states_match_dense_sampling(coeffs in prop::collection::vec(-1.5f64..1.5, 3..41), a0 in -1.0f64..2.0, b in 0.1f64..1.5) {
+        let mut coeffs = coeffs;
+        if coeffs.len() % 2 == 0 { coeffs.pop(); }
+        coeffs[0] = a0;
+        let n = (coeffs.len() - 1) / 2;
+        for k in 1..=n { let d = 1.0 / k as f64; coeffs[k] *= d; coeffs[n + k] *= d; }
+        let x = FourierSeries::from_coeffs(coeffs).unwrap();
+        let iv = contact_intervals(x.view(), b).unwrap();
+        check_partition(&iv);
+        let law = Backlash::new(b).unwrap();
+        for k in 0..4000 {
+            let t = TWO_PI * (k as f64 + 0.5) / 4000.0;
+            let here = iv.iter().find(|i| i.start <= t && t < i.end).unwrap();
+            if t - here.start < 1e-9 || here.end - t < 1e-9 { continue; }
+            prop_assert_eq!(law.state(x.view().eval(t)), here.state, "t = {}", t);
+        }
+        // every interior cut is a root of x = +-b
+        for i in &iv[1..] {
+            let v = x.view().eval(i.start);
+            prop_assert!((v.abs() - b).abs() < 1e-12, "cut at {} has x = {}", i.start, v);
+        }
+    }
+}
+
+#[test]
+fn entirely_inside_the_backlash() {
+    let x = FourierSeries::from_parts(0.1, &[0.3, 0.2], &[0.1, -0.2]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    assert_eq!(iv.len(), 1);
+    assert_eq!(iv[0].state, ContactState::Separated);
+    check_partition(&iv);
+}
+
+#[test]
+fn always_in_drive_contact() {
+    let x = FourierSeries::from_parts(1.9, &[0.3], &[0.1]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    assert_eq!(iv.len(), 1);
+    assert_eq!(iv[0].state, ContactState::Drive);
+}
+
+#[test]
+fn tangential_touch_of_plus_b_does_not_split() {
+    // x = 2 - cos(tau + 0.4) has min exactly 1 = b at tau = -0.4 (mod 2 pi)
+    let (c, s) = (0.4f64.cos(), 0.4f64.sin());
+    let x = FourierSeries::from_parts(2.0, &[-c], &[s]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    assert_eq!(iv.len(), 1, "{iv:?}");
+    assert_eq!(iv[0].state, ContactState::Drive);
+    // a hair lower: a separated interval appears, centred on the touch point
+    let x = FourierSeries::from_parts(2.0 - 1e-6, &[-c], &[s]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    assert_eq!(iv.len(), 3, "{iv:?}");
+    assert_eq!(iv[1].state, ContactState::Separated);
+    let mid = 0.5 * (iv[1].start + iv[1].end);
+    assert!((mid - (TWO_PI - 0.4)).abs() < 1e-9);
+    // width 2 acos(1 - 1e-6) ~ 2 sqrt(2e-6)
+    assert!((iv[1].len() - 2.0 * (1.0f64 - 1e-6).acos()).abs() < 1e-9);
+}
+
+#[test]
+fn tangential_touch_of_minus_b() {
+    // x = -cos(tau) * 1.0 - 0.0 touches -1 at tau = 0 and +1 at pi: with b = 1 all separated
+    let x = FourierSeries::from_parts(0.0, &[-1.0], &[0.0]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    assert_eq!(iv.len(), 1, "{iv:?}");
+    assert_eq!(iv[0].state, ContactState::Separated);
+}
+
+#[test]
+fn wrap_across_two_pi() {
+    // drive contact around tau = 0 wraps: first and last pieces are Drive
+    let x = FourierSeries::from_parts(0.5, &[2.0], &[0.0]).unwrap();
+    let iv = contact_intervals(x.view(), 1.0).unwrap();
+    check_partition(&iv);
+    assert_eq!(iv.first().unwrap().state, ContactState::Drive);
+    assert_eq!(iv.last().unwrap().state, ContactState::Drive);
+    let states: Vec<_> = iv.iter().map(|i| i.state).collect();
+    use ContactState::*;
+    assert_eq!(states, vec![Drive, Separated, Back, Separated, Drive]);
+    // drive: cos > 0.25 -> total 2 acos(0.25); back: cos < -0.75 -> 2 (pi - acos(-0.75))... = 2 acos(0.75)
+    let drive: f64 = iv.iter().filter(|i| i.state == Drive).map(|i| i.len()).sum();
+    let back: f64 = iv.iter().filter(|i| i.state == Back).map(|i| i.len()).sum();
+    assert!((drive - 2.0 * 0.25f64.acos()).abs() < 1e-14);
+    assert!((back - 2.0 * 0.75f64.acos()).abs() < 1e-14);
+}

@@ -1,0 +1,381 @@
+//! All roots in `[0, 2 pi)` of `x(tau) = c` for a trigonometric polynomial of any degree.
+//!
+//! # Method: certified subdivision with derivative bounds
+//!
+//! Write `p(tau) = x(tau) - c`, of degree `N`. With `r_n = sqrt(a_n^2 + b_n^2)` the
+//! numbers `L_k = sum_n n^k r_n` bound `|p^(k)|` everywhere. On an interval
+//! `[l, r]` of width `h` the values and derivatives at the two ends decide:
+//!
+//! 1. **no root**: `p(l)`, `p(r)` of one sign and `|p(l)| + |p(r)| > L_1 h`
+//!    (a Lipschitz function cannot reach zero in between);
+//! 2. **monotone**: `p'(l)`, `p'(r)` of one sign and `|p'(l)| + |p'(r)| > L_2 h`,
+//!    so there is exactly one root if `p` changes sign and none otherwise;
+//! 3. **unimodal**: the same test on `p''` with `L_3` shows `p'` has at most
+//!    one root `t*` in the interval; it is polished, and `p(l), p(t*), p(r)`
+//!    decide between zero, one or two crossings, or a tangential (double) root
+//!    when `|p(t*)|` is below the tangency tolerance;
+//! 4. otherwise the interval is bisected.
+//!
+//! Every exclusion is a proof (up to the rounding slack added to the bounds),
+//! so a pair of close roots cannot be missed: the subdivision keeps going until
+//! the pair is separated or certified to be a tangency. Near a double root the
+//! depth grows only logarithmically. The initial grid has `2N + 2` cells, which
+//! is also the maximal number of roots, so well-separated problems need almost no
+//! bisection. Bracketed roots are polished by Newton's method safeguarded by
+//! bisection to a bracket of a few ulps, i.e. ~1e-15 for simple roots.
+//!
+//! Roots whose pair of crossings encloses a region where `|p| <= tangent_tol`
+//! everywhere are merged into one [`RootKind::Tangent`] root: rounding cannot
+//! tell them apart from a touch, and the contact state does not change there.
+
+use crate::series::SeriesView;
+use crate::TWO_PI;
+
+/// How the graph of `x` meets the level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RootKind {
+    /// `x` crosses the level from below.
+    Rising,
+    /// `x` crosses the level from above.
+    Falling,
+    /// `x` touches the level without crossing (a double root, or a pair too
+    /// close to separate in floating point).
+    Tangent,
+}
+
+/// One root `tau` in `[0, 2 pi)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Root {
+    pub tau: f64,
+    pub kind: RootKind,
+}
+
+/// Tuning of [`RootFinder`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RootOptions {
+    /// `|x - c| <= tangent_tol * scale` at a critical point counts as a touch,
+    /// where `scale = |a0 - c| + sum_n r_n`.
+    pub tangent_tol: f64,
+    /// Intervals narrower than this are not bisected further (a safety net; the
+    /// certified tests normally decide long before).
+    pub min_width: f64,
+}
+
+impl Default for RootOptions {
+    fn default() -> Self {
+        RootOptions { tangent_tol: 1e-13, min_width: 1e-13 }
+    }
+}
+
+/// Reusable root finder: owns its scratch so repeated calls do not allocate
+/// once the buffers have grown to the problem size.
+#[derive(Debug, Default, Clone)]
+pub struct RootFinder {
+    opts: RootOptions,
+    stack: Vec<Cell>,
+    raw: Vec<Root>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    l: f64,
+    r: f64,
+    pl: [f64; 3],
+    pr: [f64; 3],
+}
+
+struct Problem<'a> {
+    x: SeriesView<'a>,
+    level: f64,
+    /// `L_1, L_2, L_3`.
+    bound: [f64; 4],
+    /// Rounding slack for values of `p`, `p'`, `p''`.
+    slack: [f64; 3],
+    tangent_abs: f64,
+}
+
+impl Problem<'_> {
+    #[inline]
+    fn eval(&self, t: f64) -> [f64; 3] {
+        let mut v = self.x.eval_derivs(t);
+        v[0] -= self.level;
+        v
+    }
+
+    /// Certified: `p^(k)` keeps one strict sign on a cell of width `h`.
+    #[inline]
+    fn keeps_sign(&self, k: usize, a: f64, b: f64, h: f64) -> bool {
+        a * b > 0.0 && a.abs() + b.abs() > self.bound[k + 1] * h + 2.0 * self.slack[k]
+    }
+}
+
+impl RootFinder {
+    pub fn new(opts: RootOptions) -> Self {
+        RootFinder { opts, stack: Vec::new(), raw: Vec::new() }
+    }
+
+    pub fn options(&self) -> RootOptions {
+        self.opts
+    }
+
+    /// All roots of `x(tau) = level` in `[0, 2 pi)`, sorted, into `out` (cleared first).
+    pub fn find_into(&mut self, x: SeriesView<'_>, level: f64, out: &mut Vec<Root>) {
+        out.clear();
+        self.raw.clear();
+        self.stack.clear();
+        let n = x.harmonics();
+        let amp_sum = x.derivative_bound(0);
+        let scale = (x.a0() - level).abs() + amp_sum;
+        if n == 0 || amp_sum == 0.0 {
+            // A constant: roots only if identically equal, which has no isolated roots.
+            return;
+        }
+        let ulp = f64::EPSILON * (n as f64 + 2.0) * 4.0;
+        let prob = Problem {
+            x,
+            level,
+            bound: [amp_sum, x.derivative_bound(1), x.derivative_bound(2), x.derivative_bound(3)],
+            slack: [ulp * scale, ulp * x.derivative_bound(1), ulp * x.derivative_bound(2)],
+            tangent_abs: self.opts.tangent_tol * scale,
+        };
+        let cells = 2 * n + 2;
+        let h = TWO_PI / cells as f64;
+        let mut prev = prob.eval(0.0);
+        for k in 0..cells {
+            let l = h * k as f64;
+            let r = if k + 1 == cells { TWO_PI } else { h * (k + 1) as f64 };
+            let next = prob.eval(r);
+            self.stack.push(Cell { l, r, pl: prev, pr: next });
+            prev = next;
+        }
+        // Process left to right so raw roots come out nearly sorted.
+        self.stack.reverse();
+        while let Some(c) = self.stack.pop() {
+            self.process(&prob, c);
+        }
+        self.finish(&prob, out);
+    }
+
+    fn process(&mut self, prob: &Problem<'_>, c: Cell) {
+        let h = c.r - c.l;
+        let (pl, pr) = (c.pl, c.pr);
+        if pl[0] == 0.0 {
+            let kind = if pl[1] > 0.0 {
+                RootKind::Rising
+            } else if pl[1] < 0.0 {
+                RootKind::Falling
+            } else {
+                RootKind::Tangent
+            };
+            self.raw.push(Root { tau: c.l, kind });
+        }
+        // 1. no root
+        if prob.keeps_sign(0, pl[0], pr[0], h) {
+            return;
+        }
+        // 2. monotone
+        if prob.keeps_sign(1, pl[1], pr[1], h) {
+            if pl[0] * pr[0] < 0.0 {
+                self.push_crossing(prob, c.l, c.r, pl[0]);
+            }
+            return;
+        }
+        // 3. unimodal: p' monotone, so at most one critical point
+        if prob.keeps_sign(2, pl[2], pr[2], h) {
+            if pl[1] * pr[1] < 0.0 {
+                let ts = polish(
+                    |t| {
+                        let v = prob.eval(t);
+                        (v[1], v[2])
+                    },
+                    c.l,
+                    c.r,
+                    pl[1],
+                );
+                let ps = prob.eval(ts)[0];
+                if ps.abs() <= prob.tangent_abs {
+                    self.raw.push(Root { tau: ts, kind: RootKind::Tangent });
+                    return;
+                }
+                if pl[0] * ps < 0.0 {
+                    self.push_crossing(prob, c.l, ts, pl[0]);
+                }
+                if ps * pr[0] < 0.0 {
+                    self.push_crossing(prob, ts, c.r, ps);
+                }
+            } else if pl[0] * pr[0] < 0.0 {
+                // p' has one sign (it may vanish at an end): p is monotone
+                self.push_crossing(prob, c.l, c.r, pl[0]);
+            }
+            return;
+        }
+        // 4. bisect, or give up gracefully on a cell too narrow to split
+        if h <= self.opts.min_width {
+            let m = 0.5 * (c.l + c.r);
+            if pl[0] * pr[0] < 0.0 {
+                self.push_crossing(prob, c.l, c.r, pl[0]);
+            } else if prob.eval(m)[0].abs() <= prob.tangent_abs {
+                self.raw.push(Root { tau: m, kind: RootKind::Tangent });
+            }
+            return;
+        }
+        let m = 0.5 * (c.l + c.r);
+        let pm = prob.eval(m);
+        self.stack.push(Cell { l: m, r: c.r, pl: pm, pr });
+        self.stack.push(Cell { l: c.l, r: m, pl, pr: pm });
+    }
+
+    fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64) {
+        let t = polish(
+            |t| {
+                let v = prob.eval(t);
+                (v[0], v[1])
+            },
+            l,
+            r,
+            pl,
+        );
+        let kind = if pl < 0.0 { RootKind::Rising } else { RootKind::Falling };
+        self.raw.push(Root { tau: t, kind });
+    }
+
+    /// Wrap to `[0, 2 pi)`, sort, drop duplicates, merge unresolvable pairs into tangencies.
+    fn finish(&mut self, prob: &Problem<'_>, out: &mut Vec<Root>) {
+        for r in self.raw.iter_mut() {
+            if r.tau >= TWO_PI {
+                r.tau -= TWO_PI;
+            }
+            if r.tau < 0.0 {
+                r.tau += TWO_PI;
+            }
+        }
+        self.raw.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+        for &r in &self.raw {
+            if let Some(last) = out.last() {
+                if (r.tau - last.tau).abs() < 4.0 * f64::EPSILON * TWO_PI && r.kind == last.kind {
+                    continue;
+                }
+            }
+            out.push(r);
+        }
+        // A tangency found between two opposite crossings is the same unresolved
+        // touch seen from different cells: keep the crossings and let the pair
+        // merge below decide.
+        let len = out.len();
+        if len >= 3 {
+            let keep: Vec<bool> = (0..len)
+                .map(|i| {
+                    let (a, t, b) = (out[(i + len - 1) % len], out[i], out[(i + 1) % len]);
+                    let opposite = matches!(
+                        (a.kind, b.kind),
+                        (RootKind::Rising, RootKind::Falling) | (RootKind::Falling, RootKind::Rising)
+                    );
+                    let near = |u: f64, v: f64| (u - v).rem_euclid(TWO_PI).min((v - u).rem_euclid(TWO_PI)) < 1e-5;
+                    !(t.kind == RootKind::Tangent && opposite && near(a.tau, t.tau) && near(t.tau, b.tau))
+                })
+                .collect();
+            let mut k = 0;
+            out.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        // Merge adjacent opposite crossings that enclose only rounding noise.
+        let mut i = 0;
+        while out.len() >= 2 && i < out.len() {
+            let j = (i + 1) % out.len();
+            let (a, b) = (out[i], out[j]);
+            let opposite = matches!(
+                (a.kind, b.kind),
+                (RootKind::Rising, RootKind::Falling) | (RootKind::Falling, RootKind::Rising)
+            );
+            let mut gap = b.tau - a.tau;
+            if j == 0 {
+                gap += TWO_PI;
+            }
+            if opposite && gap < 1e-5 && prob.eval(a.tau + 0.5 * gap)[0].abs() <= prob.tangent_abs {
+                let mut t = a.tau + 0.5 * gap;
+                if t >= TWO_PI {
+                    t -= TWO_PI;
+                }
+                let merged = Root { tau: t, kind: RootKind::Tangent };
+                if j == 0 {
+                    out.remove(i);
+                    out[0] = merged;
+                    out.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+                } else {
+                    out[i] = merged;
+                    out.remove(j);
+                }
+                continue;
+            }
+            i += 1;
+        }
+    }
+}
+
+/// Root of `g` in `[l, r]` where `g(l)` has sign `gl` and `g(r)` the opposite
+/// one: Newton's method on `(g, g')` kept inside the shrinking bracket.
+fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64) -> f64 {
+    let left_negative = gl < 0.0;
+    let mut t = 0.5 * (l + r);
+    for _ in 0..200 {
+        let (v, d) = g(t);
+        if v == 0.0 {
+            return t;
+        }
+        if (v < 0.0) == left_negative {
+            l = t;
+        } else {
+            r = t;
+        }
+        let newton = t - v / d;
+        let next = if d != 0.0 && newton > l && newton < r { newton } else { 0.5 * (l + r) };
+        if (next - t).abs() <= 2.0 * f64::EPSILON * t.abs().max(1.0) || r - l <= 4.0 * f64::EPSILON * r.abs().max(1.0) {
+            return next;
+        }
+        t = next;
+    }
+    t
+}
+
+/// All roots of `x(tau) = level` in `[0, 2 pi)` with default options.
+pub fn find_roots(x: SeriesView<'_>, level: f64) -> Vec<Root> {
+    let mut out = Vec::new();
+    RootFinder::new(RootOptions::default()).find_into(x, level, &mut out);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::FourierSeries;
+
+    #[test]
+    fn cosine_has_two_roots() {
+        let x = FourierSeries::from_parts(0.0, &[1.0], &[0.0]).unwrap();
+        let r = find_roots(x.view(), 0.0);
+        assert_eq!(r.len(), 2);
+        assert!((r[0].tau - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!(r[0].kind, RootKind::Falling);
+        assert!((r[1].tau - 1.5 * std::f64::consts::PI).abs() < 4e-15);
+        assert_eq!(r[1].kind, RootKind::Rising);
+    }
+
+    #[test]
+    fn tangent_at_zero_is_one_root() {
+        // 1 - cos(tau) touches 0 at tau = 0 (wrap point).
+        let x = FourierSeries::from_parts(1.0, &[-1.0], &[0.0]).unwrap();
+        let r = find_roots(x.view(), 0.0);
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert_eq!(r[0].kind, RootKind::Tangent);
+        assert!(r[0].tau < 1e-6 || r[0].tau > TWO_PI - 1e-6);
+    }
+
+    #[test]
+    fn constant_has_no_roots() {
+        let x = FourierSeries::from_parts(0.0, &[0.0], &[0.0]).unwrap();
+        assert!(find_roots(x.view(), 0.0).is_empty());
+        assert!(find_roots(FourierSeries::zeros(0).view(), 1.0).is_empty());
+    }
+}

@@ -1,0 +1,1 @@
+//! RK45 time integration (see issue 5).

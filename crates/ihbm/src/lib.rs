@@ -1,0 +1,1 @@
+//! IHBM solver (see issue 3).

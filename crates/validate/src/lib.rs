@@ -1,0 +1,1 @@
+//! Studies and reports (see issue 6).

@@ -1,0 +1,446 @@
+//! The spur-gear pair in harmonic balance.
+//!
+//! Dimensionless equation (DESIGN.md section 1), period `T = 2 pi nu / Omega`,
+//! slow time `tau = w t` with `w = Omega / nu`:
+//!
+//! ```text
+//! w^2 x'' + 2 eps mu w x' + (1 + 2 eps cos(nu tau)) f(x) = f0 - sum_j (j Omega)^2 f_j cos(j nu tau)
+//! ```
+//!
+//! with the dead-zone `f` of half-backlash `b`. The residual is the Galerkin
+//! projection `r_i = int_0^{2 pi} phi_i E(tau) dtau` of the equation error `E`.
+//! Linear part (`n >= 1`):
+//!
+//! ```text
+//! r_{cos n} += pi (-w^2 n^2 a_n + 2 eps mu w n b_n)     r_{sin n} += pi (-w^2 n^2 b_n - 2 eps mu w n a_n)
+//! r_0 -= 2 pi f0                                          r_{cos j nu} += pi (j Omega)^2 f_j
+//! ```
+//!
+//! Nonlinear part, exact: over the contact intervals `I_m` of `x(tau)` with sign `s_m`,
+//!
+//! ```text
+//! r_i += sum_m int_{I_m} w(tau) phi_i (x - s_m b)   = (G a)_i - b p_i
+//! J   += G,   G_ij = sum_m int_{I_m} w phi_i phi_j,   p_i = sum_m s_m int_{I_m} w phi_i
+//! ```
+//!
+//! (`w(tau) = 1 + 2 eps cos(nu tau)`; no boundary terms since `f` is continuous).
+//! The moments of all intervals are summed first, so one evaluation costs
+//! `O(N)` per root plus one `O(N^2)` table fill. The [`Assembly::Aft`]
+//! alternative samples `K` points instead.
+
+use crate::system::{HbSystem, SystemError};
+use backlash::{Backlash, ContactFinder, ContactInterval};
+use fourier::{SeriesView, TrigMoments, TWO_PI};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Dimensionless model parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GearParams {
+    /// Mesh-stiffness variation `eps` (stiffness `1 + 2 eps cos(Omega t)`).
+    pub eps: f64,
+    /// Damping `mu` (damping coefficient `2 eps mu`).
+    pub mu: f64,
+    /// Mean load `f0`.
+    pub f0: f64,
+    /// STE amplitudes `f_1..f_L`.
+    pub ste: Vec<f64>,
+    /// Half-backlash `b > 0`.
+    pub backlash: f64,
+}
+
+impl GearParams {
+    /// The source paper's baseline: `eps = 0.05, mu = 0.2, f0 = 0.9, f = [0.05, 0.02, 0.01], b = 1`.
+    pub fn baseline() -> Self {
+        GearParams { eps: 0.05, mu: 0.2, f0: 0.9, ste: vec![0.05, 0.02, 0.01], backlash: 1.0 }
+    }
+
+    /// Check every field: finite, `mu >= 0`, `b > 0`, `eps` with `1 - 2|eps| > 0`.
+    pub fn validate(&self) -> Result<(), SystemError> {
+        let bad = |name: &str, v: f64, want: &str| SystemError::InvalidParameter(format!("{name} = {v}: {want}"));
+        for (name, v) in [("eps", self.eps), ("mu", self.mu), ("f0", self.f0), ("backlash", self.backlash)] {
+            if !v.is_finite() {
+                return Err(SystemError::NonFinite(format!("{name} = {v}")));
+            }
+        }
+        if let Some((j, v)) = self.ste.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(SystemError::NonFinite(format!("ste[{j}] = {v}")));
+        }
+        if self.mu < 0.0 {
+            return Err(bad("mu", self.mu, "damping must be >= 0"));
+        }
+        if self.backlash <= 0.0 {
+            return Err(bad("backlash", self.backlash, "half-backlash must be > 0"));
+        }
+        if !(2.0 * self.eps.abs() < 1.0) {
+            return Err(bad("eps", self.eps, "|eps| must be < 1/2 so the mesh stiffness 1 + 2 eps cos stays positive"));
+        }
+        Ok(())
+    }
+
+    /// Damping coefficient `2 eps mu` of the dimensionless equation.
+    pub fn damping(&self) -> f64 {
+        2.0 * self.eps * self.mu
+    }
+
+    /// Value of a scalar parameter.
+    pub fn get(&self, p: Parameter) -> f64 {
+        match p {
+            Parameter::Omega => f64::NAN,
+            Parameter::Mu => self.mu,
+            Parameter::F0 => self.f0,
+            Parameter::Eps => self.eps,
+            Parameter::Backlash => self.backlash,
+            Parameter::Ste(j) => self.ste.get(j - 1).copied().unwrap_or(0.0),
+        }
+    }
+
+    /// Set a scalar parameter (`Omega` is not a model parameter and is ignored).
+    pub fn set(&mut self, p: Parameter, v: f64) {
+        match p {
+            Parameter::Omega => {}
+            Parameter::Mu => self.mu = v,
+            Parameter::F0 => self.f0 = v,
+            Parameter::Eps => self.eps = v,
+            Parameter::Backlash => self.backlash = v,
+            Parameter::Ste(j) => {
+                if self.ste.len() < j {
+                    self.ste.resize(j, 0.0);
+                }
+                self.ste[j - 1] = v;
+            }
+        }
+    }
+}
+
+/// A scalar the gear system can be continued in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    /// Mesh frequency `Omega`.
+    Omega,
+    Mu,
+    F0,
+    Eps,
+    Backlash,
+    /// STE amplitude `f_j` (`j >= 1`).
+    Ste(usize),
+}
+
+impl Parameter {
+    pub fn name(&self) -> String {
+        match self {
+            Parameter::Omega => "omega".into(),
+            Parameter::Mu => "mu".into(),
+            Parameter::F0 => "f0".into(),
+            Parameter::Eps => "eps".into(),
+            Parameter::Backlash => "backlash".into(),
+            Parameter::Ste(j) => format!("ste{j}"),
+        }
+    }
+}
+
+/// How the nonlinear Galerkin terms are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Assembly {
+    /// Exact integrals over the contact intervals.
+    ClosedForm,
+    /// Alternating frequency/time: `samples` uniform points, trapezoidal projection.
+    Aft { samples: usize },
+}
+
+/// The spur-gear harmonic-balance system for `N` harmonics and subharmonic order `nu`.
+///
+/// The continuation parameter `lambda` of [`HbSystem::evaluate`] is `Omega` when
+/// [`GearHb::parameter`] is [`Parameter::Omega`]; otherwise it is that model
+/// parameter and the frequency is [`GearHb::omega`].
+#[derive(Debug, Clone)]
+pub struct GearHb {
+    pub params: GearParams,
+    harmonics: usize,
+    nu: usize,
+    pub assembly: Assembly,
+    parameter: Parameter,
+    /// Frequency used when the continuation parameter is not `Omega`.
+    pub omega: f64,
+    // scratch
+    finder: ContactFinder,
+    intervals: Vec<ContactInterval>,
+    m_all: TrigMoments,
+    m_sign: TrigMoments,
+    gram: Vec<f64>,
+    proj: Vec<f64>,
+    cw: Vec<f64>,
+    sw: Vec<f64>,
+    aft_basis: Vec<f64>,
+}
+
+impl GearHb {
+    /// `harmonics >= 1`, `nu >= 1`, valid parameters.
+    pub fn new(params: GearParams, harmonics: usize, nu: usize) -> Result<Self, SystemError> {
+        params.validate()?;
+        if harmonics == 0 {
+            return Err(SystemError::InvalidParameter("harmonics N must be >= 1".into()));
+        }
+        if nu == 0 {
+            return Err(SystemError::InvalidParameter("subharmonic order nu must be >= 1".into()));
+        }
+        let dim = 2 * harmonics + 1;
+        let kmax = 2 * harmonics + nu;
+        Ok(GearHb {
+            params,
+            harmonics,
+            nu,
+            assembly: Assembly::ClosedForm,
+            parameter: Parameter::Omega,
+            omega: f64::NAN,
+            finder: ContactFinder::default(),
+            intervals: Vec::new(),
+            m_all: TrigMoments::new(kmax),
+            m_sign: TrigMoments::new(kmax),
+            gram: vec![0.0; dim * dim],
+            proj: vec![0.0; dim],
+            cw: vec![0.0; dim],
+            sw: vec![0.0; dim],
+            aft_basis: Vec::new(),
+        })
+    }
+
+    pub fn harmonics(&self) -> usize {
+        self.harmonics
+    }
+
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+
+    pub fn parameter(&self) -> Parameter {
+        self.parameter
+    }
+
+    /// Continue in `p` at fixed frequency `omega` (ignored for `p = Omega`).
+    pub fn set_parameter(&mut self, p: Parameter, omega: f64) {
+        self.parameter = p;
+        self.omega = omega;
+    }
+
+    /// Select closed-form or AFT assembly.
+    pub fn with_assembly(mut self, assembly: Assembly) -> Self {
+        self.assembly = assembly;
+        self
+    }
+
+    /// The contact intervals found at the last evaluation.
+    pub fn last_intervals(&self) -> &[ContactInterval] {
+        &self.intervals
+    }
+
+    /// `(Omega, params)` for a given `lambda`.
+    fn resolve(&self, lambda: f64) -> (f64, GearParams) {
+        let mut p = self.params.clone();
+        if self.parameter == Parameter::Omega {
+            (lambda, p)
+        } else {
+            p.set(self.parameter, lambda);
+            (self.omega, p)
+        }
+    }
+
+    /// Fills `self.gram` (G, without the linear part) and `self.proj` (p) for `a`.
+    fn nonlinear_closed_form(&mut self, a: &[f64], eps: f64, b: f64) -> Result<(), SystemError> {
+        let n = self.harmonics;
+        let dim = 2 * n + 1;
+        let x = SeriesView::new(a).map_err(|e| SystemError::NonFinite(e.to_string()))?;
+        self.finder.find_into(x, b, &mut self.intervals).map_err(|e| SystemError::InvalidParameter(e.to_string()))?;
+        self.m_all.clear();
+        self.m_sign.clear();
+        for iv in &self.intervals {
+            let s = iv.state.sign();
+            if s != 0.0 {
+                self.m_all.add_interval(iv.start, iv.end, 1.0);
+                self.m_sign.add_interval(iv.start, iv.end, s);
+            }
+        }
+        self.gram.iter_mut().for_each(|v| *v = 0.0);
+        self.proj.iter_mut().for_each(|v| *v = 0.0);
+        self.m_all.add_weighted_gram(eps, self.nu, n, 1.0, &mut self.gram, dim, &mut self.cw, &mut self.sw);
+        self.m_sign.add_weighted_projection(eps, self.nu, n, 1.0, &mut self.proj);
+        Ok(())
+    }
+
+    /// AFT: `G = (2 pi / K) sum_k w_k H_k phi(tau_k) phi(tau_k)^T`, `p = (2 pi / K) sum_k w_k s_k phi(tau_k)`.
+    fn nonlinear_aft(&mut self, a: &[f64], eps: f64, b: f64, k: usize) {
+        let n = self.harmonics;
+        let dim = 2 * n + 1;
+        if self.aft_basis.len() != k * dim {
+            self.aft_basis.resize(k * dim, 0.0);
+            for s in 0..k {
+                let t = TWO_PI * s as f64 / k as f64;
+                let row = &mut self.aft_basis[s * dim..(s + 1) * dim];
+                row[0] = 1.0;
+                for h in 1..=n {
+                    let (sn, cs) = (h as f64 * t).sin_cos();
+                    row[h] = cs;
+                    row[n + h] = sn;
+                }
+            }
+        }
+        self.gram.iter_mut().for_each(|v| *v = 0.0);
+        self.proj.iter_mut().for_each(|v| *v = 0.0);
+        let law = Backlash::new(b).expect("validated backlash");
+        let q = TWO_PI / k as f64;
+        for s in 0..k {
+            let row = &self.aft_basis[s * dim..(s + 1) * dim];
+            let x: f64 = row.iter().zip(a).map(|(p, c)| p * c).sum();
+            let st = law.state(x);
+            if !st.in_contact() {
+                continue;
+            }
+            let t = TWO_PI * s as f64 / k as f64;
+            let wq = q * (1.0 + 2.0 * eps * (self.nu as f64 * t).cos());
+            let sgn = st.sign();
+            for j in 0..dim {
+                let f = wq * row[j];
+                self.proj[j] += sgn * f;
+                let col = &mut self.gram[j * dim..(j + 1) * dim];
+                for (c, p) in col.iter_mut().zip(row) {
+                    *c += f * p;
+                }
+            }
+        }
+    }
+}
+
+impl HbSystem for GearHb {
+    fn dim(&self) -> usize {
+        2 * self.harmonics + 1
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        let n = self.harmonics;
+        let dim = 2 * n + 1;
+        if a.len() != dim {
+            return Err(SystemError::Dimension { got: a.len(), want: dim });
+        }
+        if !lambda.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            return Err(SystemError::NonFinite(format!("lambda = {lambda} or a coefficient")));
+        }
+        let (omega, p) = self.resolve(lambda);
+        if self.parameter != Parameter::Omega {
+            p.validate()?;
+        }
+        if !(omega > 0.0) {
+            return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be > 0")));
+        }
+        let nu = self.nu;
+        let w = omega / nu as f64;
+        let c = p.damping();
+        let b = p.backlash;
+        match self.assembly {
+            Assembly::ClosedForm => self.nonlinear_closed_form(a, p.eps, b)?,
+            Assembly::Aft { samples } => self.nonlinear_aft(a, p.eps, b, samples.max(2 * dim)),
+        }
+        // r = G a - b p + linear + forcing
+        for (i, ri) in r.iter_mut().enumerate() {
+            let col_dot: f64 = (0..dim).map(|j| self.gram[j * dim + i] * a[j]).sum();
+            *ri = col_dot - b * self.proj[i];
+        }
+        r[0] -= TWO_PI * p.f0;
+        for k in 1..=n {
+            let kf = k as f64;
+            let (ak, bk) = (a[k], a[n + k]);
+            r[k] += PI * (-w * w * kf * kf * ak + c * w * kf * bk);
+            r[n + k] += PI * (-w * w * kf * kf * bk - c * w * kf * ak);
+        }
+        for (j, fj) in p.ste.iter().enumerate() {
+            let h = (j + 1) * nu;
+            if h <= n {
+                let jo = (j + 1) as f64 * omega;
+                r[h] += PI * jo * jo * fj;
+            }
+        }
+        if let Some(jac) = jac {
+            jac.copy_from_slice(&self.gram);
+            for k in 1..=n {
+                let kf = k as f64;
+                let (ck, sk) = (k, n + k);
+                jac[ck * dim + ck] -= PI * w * w * kf * kf;
+                jac[sk * dim + ck] += PI * c * w * kf;
+                jac[sk * dim + sk] -= PI * w * w * kf * kf;
+                jac[ck * dim + sk] -= PI * c * w * kf;
+            }
+        }
+        if let Some(d) = dr_dl {
+            d.iter_mut().for_each(|v| *v = 0.0);
+            match self.parameter {
+                Parameter::Omega => {
+                    let dw = 1.0 / nu as f64;
+                    for k in 1..=n {
+                        let kf = k as f64;
+                        let (ak, bk) = (a[k], a[n + k]);
+                        d[k] = PI * dw * (-2.0 * w * kf * kf * ak + c * kf * bk);
+                        d[n + k] = PI * dw * (-2.0 * w * kf * kf * bk - c * kf * ak);
+                    }
+                    for (j, fj) in p.ste.iter().enumerate() {
+                        let h = (j + 1) * nu;
+                        if h <= n {
+                            let jj = (j + 1) as f64;
+                            d[h] += PI * 2.0 * jj * jj * omega * fj;
+                        }
+                    }
+                }
+                Parameter::Mu => {
+                    let dc = 2.0 * p.eps;
+                    for k in 1..=n {
+                        let kf = k as f64;
+                        d[k] = PI * dc * w * kf * a[n + k];
+                        d[n + k] = -PI * dc * w * kf * a[k];
+                    }
+                }
+                Parameter::F0 => d[0] = -TWO_PI,
+                Parameter::Backlash => {
+                    for (di, pi) in d.iter_mut().zip(&self.proj) {
+                        *di = -pi;
+                    }
+                }
+                Parameter::Ste(j) => {
+                    let h = j * nu;
+                    if h <= n {
+                        let jo = j as f64 * omega;
+                        d[h] = PI * jo * jo;
+                    }
+                }
+                Parameter::Eps => {
+                    // linear in eps: d/deps of the parametric terms = (G(1) - G(0)) a - b (p(1) - p(0)),
+                    // plus the damping 2 mu.
+                    let (g_eps, p_eps) = (self.gram.clone(), self.proj.clone());
+                    match self.assembly {
+                        Assembly::ClosedForm => self.nonlinear_closed_form(a, p.eps + 1.0, b)?,
+                        Assembly::Aft { samples } => self.nonlinear_aft(a, p.eps + 1.0, b, samples.max(2 * dim)),
+                    }
+                    for (i, di) in d.iter_mut().enumerate() {
+                        let dot: f64 = (0..dim).map(|j| (self.gram[j * dim + i] - g_eps[j * dim + i]) * a[j]).sum();
+                        *di = dot - b * (self.proj[i] - p_eps[i]);
+                    }
+                    let dc = 2.0 * p.mu;
+                    for k in 1..=n {
+                        let kf = k as f64;
+                        d[k] += PI * dc * w * kf * a[n + k];
+                        d[n + k] -= PI * dc * w * kf * a[k];
+                    }
+                    self.gram = g_eps;
+                    self.proj = p_eps;
+                }
+            }
+        }
+        Ok(())
+    }
+}

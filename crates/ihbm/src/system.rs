@@ -1,0 +1,35 @@
+//! The harmonic-balance problem a solver works on.
+
+use thiserror::Error;
+
+/// Failure to evaluate a system (bad state, not bad numerics of the solver).
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SystemError {
+    #[error("coefficient vector has length {got}, the system has dimension {want}")]
+    Dimension { got: usize, want: usize },
+    #[error("non-finite coefficient or parameter: {0}")]
+    NonFinite(String),
+    #[error("invalid parameter value: {0}")]
+    InvalidParameter(String),
+}
+
+/// A Galerkin (harmonic-balance) system `r(a, lambda) = 0` in `dim` unknowns and
+/// one scalar parameter `lambda` (the frequency, or any model parameter).
+///
+/// Implementations fill caller-owned buffers and must not allocate once warm:
+/// the Newton loop and the continuation driver call this many times.
+pub trait HbSystem {
+    /// Number of unknowns (`2N + 1` for `N` harmonics).
+    fn dim(&self) -> usize;
+
+    /// Evaluate at `(a, lambda)`: the residual into `r`; when given, the Jacobian
+    /// `dr/da` (column-major `dim x dim`, overwritten) into `jac` and `dr/dlambda` into `dr_dl`.
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError>;
+}

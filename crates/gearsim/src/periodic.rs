@@ -1,0 +1,233 @@
+//! Steady state by transient integration, and periodic orbits by shooting.
+//!
+//! * [`steady_state`]: integrate period by period until the stroboscopic samples
+//!   `(x(kT), v(kT))` repeat with some period `p <= max_order` (a period-`p` orbit)
+//!   or the period budget runs out, which is reported as such.
+//! * [`shoot`]: Newton's method on the stroboscopic map `P(y0) - y0 = 0` over
+//!   `nu` forcing periods, with the monodromy `dP/dy0` from the variational
+//!   equation; converges to stable and unstable orbits alike.
+
+use crate::dopri::OdeError;
+use crate::model::GearOde;
+use crate::sim::{GearSim, SimOptions};
+use ihbm::floquet::eigenvalues2;
+use ihbm::GearParams;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum PeriodicError {
+    #[error(transparent)]
+    Ode(#[from] OdeError),
+    #[error("not periodic within {periods} periods (last stroboscopic change {last_change:e})")]
+    NotPeriodic { periods: usize, last_change: f64 },
+    #[error("shooting did not converge in {iterations} iterations (residual {residual:e})")]
+    ShootingNotConverged { iterations: usize, residual: f64 },
+    #[error("shooting Jacobian M - I is singular (a multiplier at +1)")]
+    SingularShooting,
+}
+
+/// Options of [`steady_state`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SteadyOptions {
+    pub sim: SimOptions,
+    /// Stop after this many forcing periods.
+    pub max_periods: usize,
+    /// Stroboscopic points repeat when they differ by less than this.
+    pub tol: f64,
+    /// Largest orbit period (in forcing periods) looked for.
+    pub max_order: usize,
+}
+
+impl Default for SteadyOptions {
+    fn default() -> Self {
+        SteadyOptions { sim: SimOptions::default(), max_periods: 20_000, tol: 1e-9, max_order: 8 }
+    }
+}
+
+/// A steady periodic response found by transient integration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SteadyState {
+    /// Orbit period in forcing periods (1 = period-1, 2 = period doubled, ...).
+    pub order: usize,
+    pub periods_integrated: usize,
+    /// State at the final stroboscopic time.
+    pub y: [f64; 2],
+    /// Extrema over the last `order` periods.
+    pub x_max: f64,
+    pub x_min: f64,
+    /// The last `order` stroboscopic points.
+    pub strobe: Vec<[f64; 2]>,
+}
+
+/// Integrate from `y0` until the stroboscopic map settles onto a period-`p` orbit.
+pub fn steady_state(
+    params: &GearParams,
+    omega: f64,
+    y0: [f64; 2],
+    opts: &SteadyOptions,
+) -> Result<SteadyState, PeriodicError> {
+    let mut sim = GearSim::new(GearOde::new(params.clone(), omega), opts.sim)?;
+    let period = TAU / omega;
+    let mut strobe: Vec<[f64; 2]> = vec![y0];
+    let mut y = y0;
+    let mut last_change = f64::INFINITY;
+    for k in 1..=opts.max_periods {
+        let r = sim.run((k - 1) as f64 * period, &y, k as f64 * period, f64::INFINITY, &[])?;
+        y = [r.y[0], r.y[1]];
+        strobe.push(y);
+        let len = strobe.len();
+        for p in 1..=opts.max_order.min(len / 2) {
+            // period p: the last p points repeat the p before them
+            let change = (0..p)
+                .map(|i| {
+                    let (a, b) = (strobe[len - 1 - i], strobe[len - 1 - i - p]);
+                    (a[0] - b[0]).abs().max((a[1] - b[1]).abs())
+                })
+                .fold(0.0f64, f64::max);
+            if p == 1 {
+                last_change = change;
+            }
+            // A decaying spiral onto a period-1 orbit whose rotation is near 2 pi / p
+            // makes y_k - y_{k-p} small long before y_k - y_{k-1}: a genuine
+            // period-p orbit has p clearly distinct stroboscopic points.
+            let distinct = p == 1
+                || (0..p).all(|i| {
+                    (i + 1..p).all(|j| {
+                        let (a, b) = (strobe[len - 1 - i], strobe[len - 1 - j]);
+                        (a[0] - b[0]).abs().max((a[1] - b[1]).abs()) > 1e3 * opts.tol
+                    })
+                });
+            if change < opts.tol && distinct {
+                let t0 = k as f64 * period;
+                let r = sim.run(t0, &y, t0 + p as f64 * period, t0, &[])?;
+                return Ok(SteadyState {
+                    order: p,
+                    periods_integrated: k,
+                    y,
+                    x_max: r.x_max,
+                    x_min: r.x_min,
+                    strobe: strobe[len - p..].to_vec(),
+                });
+            }
+        }
+        if strobe.len() > 2 * opts.max_order + 2 {
+            strobe.remove(0);
+        }
+    }
+    Err(PeriodicError::NotPeriodic { periods: opts.max_periods, last_change })
+}
+
+/// Options of [`shoot`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ShootingOptions {
+    pub sim: SimOptions,
+    pub tol: f64,
+    pub max_iter: usize,
+    /// Samples per orbit for the Fourier coefficients.
+    pub fourier_samples: usize,
+    /// Harmonics kept in the Fourier coefficients of the orbit.
+    pub harmonics: usize,
+}
+
+impl Default for ShootingOptions {
+    fn default() -> Self {
+        ShootingOptions {
+            sim: SimOptions { rtol: 1e-12, atol: 1e-13, ..SimOptions::default() },
+            tol: 1e-11,
+            max_iter: 30,
+            fourier_samples: 512,
+            harmonics: 32,
+        }
+    }
+}
+
+/// A periodic orbit from shooting.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShootingResult {
+    pub omega: f64,
+    pub nu: usize,
+    /// `(x, v)` at `t = 0` on the orbit.
+    pub y0: [f64; 2],
+    pub x_max: f64,
+    pub x_min: f64,
+    /// `[a0, a1..aN, b1..bN]` in slow time `tau = Omega t / nu`.
+    pub coeffs: Vec<f64>,
+    pub monodromy: [[f64; 2]; 2],
+    /// `(re, im)`, largest modulus first.
+    pub multipliers: [(f64, f64); 2],
+    pub iterations: usize,
+    pub residual: f64,
+}
+
+/// Newton shooting for a period-`nu` orbit (`nu` forcing periods) from the guess `y0`.
+pub fn shoot(
+    params: &GearParams,
+    omega: f64,
+    nu: usize,
+    y0: [f64; 2],
+    opts: &ShootingOptions,
+) -> Result<ShootingResult, PeriodicError> {
+    let mut ode = GearOde::new(params.clone(), omega);
+    ode.variational = true;
+    let mut sim = GearSim::new(ode, opts.sim)?;
+    let period = TAU * nu as f64 / omega;
+    let mut y = y0;
+    let mut residual = f64::INFINITY;
+    for it in 0..=opts.max_iter {
+        let r = sim.run(0.0, &[y[0], y[1], 1.0, 0.0, 0.0, 1.0], period, 0.0, &[])?;
+        let p = [r.y[0] - y[0], r.y[1] - y[1]];
+        residual = p[0].abs().max(p[1].abs());
+        let m = [[r.y[2], r.y[4]], [r.y[3], r.y[5]]];
+        if residual < opts.tol || it == opts.max_iter {
+            if residual >= opts.tol {
+                break;
+            }
+            // final pass: extrema and samples on the converged orbit
+            let k = opts.fourier_samples.max(2 * opts.harmonics + 2);
+            let times: Vec<f64> = (0..k).map(|i| period * i as f64 / k as f64).collect();
+            let fin = sim.run(0.0, &[y[0], y[1], 1.0, 0.0, 0.0, 1.0], period, 0.0, &times)?;
+            let coeffs = fourier_coefficients(&fin.samples, opts.harmonics);
+            return Ok(ShootingResult {
+                omega,
+                nu,
+                y0: y,
+                x_max: fin.x_max,
+                x_min: fin.x_min,
+                coeffs,
+                monodromy: m,
+                multipliers: eigenvalues2(&m),
+                iterations: it,
+                residual,
+            });
+        }
+        // (M - I) dy = -(P(y) - y)
+        let a = [[m[0][0] - 1.0, m[0][1]], [m[1][0], m[1][1] - 1.0]];
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        if det.abs() < 1e-14 {
+            return Err(PeriodicError::SingularShooting);
+        }
+        let dx = (-p[0] * a[1][1] + p[1] * a[0][1]) / det;
+        let dv = (-a[0][0] * p[1] + a[1][0] * p[0]) / det;
+        y = [y[0] + dx, y[1] + dv];
+    }
+    Err(PeriodicError::ShootingNotConverged { iterations: opts.max_iter, residual })
+}
+
+/// Trapezoidal (exact for band-limited) Fourier coefficients of uniform samples over one period.
+pub fn fourier_coefficients(samples: &[[f64; 3]], harmonics: usize) -> Vec<f64> {
+    let k = samples.len();
+    let n = harmonics;
+    let mut c = vec![0.0; 2 * n + 1];
+    for (i, s) in samples.iter().enumerate() {
+        let tau = TAU * i as f64 / k as f64;
+        c[0] += s[1] / k as f64;
+        for h in 1..=n {
+            let (sn, cs) = (h as f64 * tau).sin_cos();
+            c[h] += 2.0 * s[1] * cs / k as f64;
+            c[n + h] += 2.0 * s[1] * sn / k as f64;
+        }
+    }
+    c
+}

@@ -1,0 +1,47 @@
+//! Brute-force frequency sweeps: each frequency starts from the previous end state.
+//!
+//! The classic bifurcation diagram of the gear literature: for each `Omega`
+//! the steady state is reached by transient integration and its extrema and
+//! stroboscopic points recorded. Sweeping up and down shows hysteresis.
+
+use crate::periodic::{steady_state, PeriodicError, SteadyOptions};
+use ihbm::GearParams;
+use serde::{Deserialize, Serialize};
+
+/// One frequency of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    pub omega: f64,
+    /// `None` when no periodic orbit was found within the period limit.
+    pub order: Option<usize>,
+    pub x_max: f64,
+    pub x_min: f64,
+    pub strobe: Vec<[f64; 2]>,
+    pub periods: usize,
+}
+
+/// Sweep over `omegas` in the given order, starting from the static equilibrium.
+pub fn sweep(params: &GearParams, omegas: &[f64], opts: &SteadyOptions) -> Result<Vec<SweepPoint>, PeriodicError> {
+    let mut y = [params.backlash + params.f0, 0.0];
+    let mut out = Vec::with_capacity(omegas.len());
+    for &omega in omegas {
+        match steady_state(params, omega, y, opts) {
+            Ok(s) => {
+                y = s.y;
+                out.push(SweepPoint {
+                    omega,
+                    order: Some(s.order),
+                    x_max: s.x_max,
+                    x_min: s.x_min,
+                    strobe: s.strobe,
+                    periods: s.periods_integrated,
+                });
+            }
+            Err(PeriodicError::NotPeriodic { periods, .. }) => {
+                out.push(SweepPoint { omega, order: None, x_max: f64::NAN, x_min: f64::NAN, strobe: vec![], periods });
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,108 @@
+//! The integrator against Hairer's reference run and against exact solutions.
+
+use gearsim::dopri::{Dopri5, Dopri5Options, OdeSystem};
+
+struct Arenstorf;
+
+impl OdeSystem for Arenstorf {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        let mu = 0.012277471;
+        let mp = 1.0 - mu;
+        let d1 = ((y[0] + mu).powi(2) + y[1].powi(2)).powf(1.5);
+        let d2 = ((y[0] - mp).powi(2) + y[1].powi(2)).powf(1.5);
+        dy[0] = y[2];
+        dy[1] = y[3];
+        dy[2] = y[0] + 2.0 * y[3] - mp * (y[0] + mu) / d1 - mu * (y[0] - mp) / d2;
+        dy[3] = y[1] - 2.0 * y[2] - mp * y[1] / d1 - mu * y[1] / d2;
+    }
+}
+
+/// Hairer's dopri5.f on the Arenstorf orbit, rtol = atol = 1e-7, h0 = 1e-4
+/// (reference values as recorded by russell's test of the Fortran code).
+#[test]
+fn arenstorf_matches_hairer_dopri5() {
+    let mut y = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
+    let t_end = 17.0652165601579625588917206249;
+    let mut o = Dopri5Options::new(4, 1e-7, 1e-7);
+    o.h_init = 1e-4;
+    let mut s = Dopri5::new(o);
+    let stats = s.solve(&mut Arenstorf, 0.0, &mut y, t_end).unwrap();
+    assert!((y[0] - 9.940021704030663e-01).abs() < 1e-11, "y0 = {}", y[0]);
+    assert!((y[1] - 9.040891036151961e-06).abs() < 1e-11, "y1 = {}", y[1]);
+    assert!((y[2] - 1.459758305600828e-03).abs() < 1e-9);
+    assert!((y[3] + 2.001245515834718e+00).abs() < 1e-9);
+    assert_eq!(stats.function_evals, 1429);
+    assert_eq!(stats.steps, 238);
+    assert_eq!(stats.accepted, 217);
+    assert_eq!(stats.rejected, 21);
+}
+
+struct Oscillator;
+impl OdeSystem for Oscillator {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = -y[0];
+    }
+}
+
+/// Global error against the exact solution falls with the tolerance: the
+/// error per tolerance decade is about one decade (tolerance proportionality),
+/// and the step count grows like tol^(-1/5) (fifth order).
+#[test]
+fn order_of_accuracy_on_the_harmonic_oscillator() {
+    let t_end = 20.0;
+    let mut errs = Vec::new();
+    let mut steps = Vec::new();
+    for tol in [1e-4, 1e-6, 1e-8, 1e-10] {
+        let mut y = [1.0, 0.0];
+        let mut s = Dopri5::new(Dopri5Options::new(2, tol, tol));
+        let st = s.solve(&mut Oscillator, 0.0, &mut y, t_end).unwrap();
+        errs.push((y[0] - t_end.cos()).abs().max((y[1] + t_end.sin()).abs()));
+        steps.push(st.accepted as f64);
+    }
+    for w in errs.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(ratio > 30.0 && ratio < 300.0, "error ratio per 100x tol: {ratio} ({errs:?})");
+    }
+    let order = (100f64).log10() / (steps[3] / steps[2]).log10();
+    assert!(order > 4.0 && order < 6.5, "observed order {order} from steps {steps:?}");
+}
+
+/// Dense output is 4th order: interpolation error inside steps is at the level of the tolerance.
+#[test]
+fn dense_output_accuracy() {
+    let mut o = Dopri5Options::new(2, 1e-10, 1e-10);
+    o.h_max = 0.5;
+    let mut s = Dopri5::new(o);
+    s.init(&mut Oscillator, 0.0, &[1.0, 0.0], 10.0, 0.0).unwrap();
+    let mut worst = 0.0f64;
+    let mut out = [0.0; 2];
+    while s.step(&mut Oscillator).unwrap() == gearsim::dopri::StepOutcome::Accepted {
+        for k in 1..10 {
+            let t = s.t_old() + (s.t() - s.t_old()) * k as f64 / 10.0;
+            s.interpolate(t, &mut out);
+            worst = worst.max((out[0] - t.cos()).abs());
+        }
+    }
+    assert!(worst < 1e-8, "dense output error {worst}");
+}
+
+#[test]
+fn bad_options_are_errors() {
+    let mut s = Dopri5::new(Dopri5Options::new(2, 0.0, 0.0));
+    assert!(s.init(&mut Oscillator, 0.0, &[1.0, 0.0], 1.0, 0.0).is_err());
+    let mut s = Dopri5::new(Dopri5Options::new(2, 1e-6, 1e-6));
+    assert!(s.init(&mut Oscillator, 1.0, &[1.0, 0.0], 0.0, 0.0).is_err());
+    assert!(s.init(&mut Oscillator, 0.0, &[f64::NAN, 0.0], 1.0, 0.0).is_err());
+    let mut o = Dopri5Options::new(2, 1e-12, 1e-12);
+    o.max_steps = 5;
+    let mut s = Dopri5::new(o);
+    let mut y = [1.0, 0.0];
+    assert!(matches!(s.solve(&mut Oscillator, 0.0, &mut y, 100.0), Err(gearsim::OdeError::TooManySteps { .. })));
+}

@@ -1,0 +1,97 @@
+//! The gear simulation against IHBM and against itself.
+
+use gearsim::periodic::{shoot, steady_state, ShootingOptions, SteadyOptions};
+use gearsim::sim::{GearSim, SimOptions};
+use gearsim::sweep::sweep;
+use gearsim::GearOde;
+use ihbm::{solve_point, GearParams, SolveOptions};
+use std::f64::consts::TAU;
+
+fn ihbm64(omega: f64) -> ihbm::PointResult {
+    solve_point(&GearParams::baseline(), omega, &SolveOptions { harmonics: 64, ..Default::default() }).unwrap()
+}
+
+/// Shooting from the IHBM orbit converges to the same orbit: x_max, x_min to 1e-6,
+/// multipliers to 1e-6, at points with and without contact loss.
+#[test]
+fn shooting_agrees_with_ihbm_n64() {
+    let p = GearParams::baseline();
+    for omega in [0.5, 0.9, 1.0, 1.3] {
+        let hb = ihbm64(omega);
+        let s = shoot(&p, omega, 1, hb.solution.state_at(0.0), &ShootingOptions::default()).unwrap();
+        assert!((s.x_max - hb.solution.x_max()).abs() < 1e-6, "omega {omega}: {} vs {}", s.x_max, hb.solution.x_max());
+        assert!((s.x_min - hb.solution.x_min()).abs() < 1e-6, "omega {omega}: {} vs {}", s.x_min, hb.solution.x_min());
+        // the orbit's own Fourier coefficients match the IHBM coefficients
+        for k in 0..8 {
+            assert!((s.coeffs[k] - hb.solution.coeffs[k]).abs() < 1e-6, "omega {omega} coeff {k}");
+        }
+        // multipliers: compare as unordered complex pairs
+        let (a, b) = (s.multipliers, hb.floquet.multipliers);
+        let d = |x: (f64, f64), y: (f64, f64)| (x.0 - y.0).hypot(x.1 - y.1);
+        let err = d(a[0], b[0]).max(d(a[1], b[1])).min(d(a[0], b[1]).max(d(a[1], b[0])));
+        assert!(err < 1e-6, "omega {omega}: multipliers {a:?} vs {b:?}");
+        // Liouville on both
+        let det = |m: [[f64; 2]; 2]| m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let want = (-p.damping() * TAU / omega).exp();
+        assert!((det(s.monodromy) - want).abs() < 1e-9 * want);
+        assert!(hb.floquet.liouville_error < 1e-12);
+    }
+}
+
+/// Long transient integration from the static equilibrium lands on the shooting orbit.
+#[test]
+fn steady_state_agrees_with_shooting_at_a_stable_point() {
+    let p = GearParams::baseline();
+    let omega = 1.0;
+    let st = steady_state(&p, omega, [p.backlash + p.f0, 0.0], &SteadyOptions::default()).unwrap();
+    assert_eq!(st.order, 1);
+    let s = shoot(&p, omega, 1, st.y, &ShootingOptions::default()).unwrap();
+    assert!((st.x_max - s.x_max).abs() < 1e-7 && (st.x_min - s.x_min).abs() < 1e-7, "{st:?} vs {s:?}");
+}
+
+/// With event restarts x_max/x_min over one orbit period converge with rtol;
+/// without them they lag by one to two orders of magnitude at every tolerance.
+#[test]
+fn event_restarts_make_extrema_converge() {
+    let p = GearParams::baseline();
+    let omega = 1.0;
+    let hb = ihbm64(omega);
+    let orbit = shoot(&p, omega, 1, hb.solution.state_at(0.0), &ShootingOptions::default()).unwrap();
+    let mut errs = [[0.0f64; 2]; 4];
+    for (i, tol) in [1e-6, 1e-8, 1e-10, 1e-12].into_iter().enumerate() {
+        for (j, restart) in [true, false].into_iter().enumerate() {
+            let so = SimOptions { rtol: tol, atol: tol, restart_at_switch: restart, ..Default::default() };
+            let mut sim = GearSim::new(GearOde::new(p.clone(), omega), so).unwrap();
+            let r = sim.run(0.0, &orbit.y0, TAU / omega, 0.0, &[]).unwrap();
+            errs[i][j] = (r.x_max - orbit.x_max).abs().max((r.x_min - orbit.x_min).abs());
+        }
+    }
+    // restart: error within a small factor of the tolerance, at every tolerance
+    for (i, tol) in [1e-6, 1e-8, 1e-10, 1e-12].into_iter().enumerate() {
+        assert!(errs[i][0] < 30.0 * tol, "restart at tol {tol}: {:?}", errs);
+    }
+    // without restarts the error is clearly worse at the tight end
+    assert!(errs[3][1] > 5.0 * errs[3][0], "{errs:?}");
+}
+
+/// The sweep reproduces the IHBM value at a point well away from the jumps.
+#[test]
+fn sweep_points_match_ihbm_where_unique() {
+    let p = GearParams::baseline();
+    let pts = sweep(&p, &[1.5, 1.4], &SteadyOptions::default()).unwrap();
+    for pt in pts {
+        let hb = ihbm64(pt.omega);
+        assert_eq!(pt.order, Some(1));
+        assert!((pt.x_max - hb.solution.x_max()).abs() < 1e-6);
+        assert!((pt.x_min - hb.solution.x_min()).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let p = GearParams::baseline();
+    assert!(GearSim::new(GearOde::new(p.clone(), -1.0), SimOptions::default()).is_err());
+    assert!(GearSim::new(GearOde::new(GearParams { backlash: 0.0, ..p.clone() }, 1.0), SimOptions::default()).is_err());
+    let so = SteadyOptions { max_periods: 3, ..Default::default() };
+    assert!(matches!(steady_state(&p, 1.0, [1.9, 0.0], &so), Err(gearsim::PeriodicError::NotPeriodic { .. })));
+}

@@ -250,13 +250,23 @@ impl RootFinder {
             }
         }
         self.raw.sort_by(|a, b| a.tau.total_cmp(&b.tau));
+        // Two crossings of one direction cannot be adjacent (an opposite one must lie
+        // between), so adjacent same-kind roots this close are one root found from
+        // two cells, e.g. on both sides of the wrap point.
+        const DUP: f64 = 1e-9;
         for &r in &self.raw {
             if let Some(last) = out.last() {
-                if (r.tau - last.tau).abs() < 4.0 * f64::EPSILON * TWO_PI && r.kind == last.kind {
+                if (r.tau - last.tau).abs() < DUP && r.kind == last.kind {
                     continue;
                 }
             }
             out.push(r);
+        }
+        if out.len() >= 2 {
+            let (first, last) = (out[0], out[out.len() - 1]);
+            if first.kind == last.kind && first.tau + TWO_PI - last.tau < DUP {
+                out.pop();
+            }
         }
         // A tangency found between two opposite crossings is the same unresolved
         // touch seen from different cells: keep the crossings and let the pair

@@ -132,9 +132,13 @@ proptest! {
         prop_assume!(resolvable);
         let found = find_roots(x.view(), 0.0);
         prop_assert_eq!(found.len(), roots.len(), "found {:?} want {:?}", found, roots);
+        // Accuracy is bounded by conditioning: evaluation error (a few ulps of the
+        // coefficient scale) over the slope at the root.
         for r in &roots {
             let nearest = found.iter().map(|f| wrap_dist(f.tau, *r)).fold(f64::MAX, f64::min);
-            prop_assert!(nearest < 1e-12 / min_sep.min(1.0), "{} missed by {}", r, nearest);
+            let slope = x.view().eval_derivs(*r)[1].abs();
+            let bound = 64.0 * f64::EPSILON * scale / slope + 1e-14;
+            prop_assert!(nearest < bound, "{} missed by {} (bound {})", r, nearest, bound);
         }
     }
 }

@@ -20,6 +20,7 @@ impl OdeSystem for Arenstorf {
     }
 }
 
+#[allow(clippy::excessive_precision)] // the literals as printed in dopri5.f
 /// Hairer's dopri5.f on the Arenstorf orbit, rtol = atol = 1e-7, h0 = 1e-4
 /// (reference values as recorded by russell's test of the Fortran code).
 #[test]

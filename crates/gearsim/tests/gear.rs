@@ -95,3 +95,25 @@ fn bad_inputs_are_errors() {
     let so = SteadyOptions { max_periods: 3, ..Default::default() };
     assert!(matches!(steady_state(&p, 1.0, [1.9, 0.0], &so), Err(gearsim::PeriodicError::NotPeriodic { .. })));
 }
+
+/// An unstable orbit on the middle branch of the primary resonance (from the
+/// N = 11 continuation, re-solved at N = 64): shooting converges to it and
+/// agrees in x_max, x_min and the (real, > 1) multiplier.
+#[test]
+fn shooting_agrees_with_ihbm_on_the_unstable_branch() {
+    let p = GearParams::baseline();
+    let curve = ihbm::frequency_response(&p, 0.6, 1.2, &ihbm::CurveOptions::default()).unwrap();
+    let folds: Vec<_> = curve.events.iter().filter(|e| e.kind == ihbm::EventKind::Fold).collect();
+    let i = curve.points.iter().position(|q| !q.stable && q.omega < folds[0].omega - 0.01).expect("unstable point");
+    let q = &curve.points[i];
+    let guess = fourier::FourierSeries::from_coeffs(q.coeffs.clone()).unwrap().resized(64);
+    let hb = ihbm::solve_from(&p, q.omega, Some(guess.coeffs()), &SolveOptions { harmonics: 64, ..Default::default() })
+        .unwrap();
+    assert!(!hb.floquet.stable);
+    let s = shoot(&p, q.omega, 1, hb.solution.state_at(0.0), &ShootingOptions::default()).unwrap();
+    assert!((s.x_max - hb.solution.x_max()).abs() < 1e-6, "{} vs {}", s.x_max, hb.solution.x_max());
+    assert!((s.x_min - hb.solution.x_min()).abs() < 1e-6, "{} vs {}", s.x_min, hb.solution.x_min());
+    let (ls, lh) = (s.multipliers[0], hb.floquet.multipliers[0]);
+    assert!(ls.1 == 0.0 && lh.1 == 0.0 && ls.0 > 1.0);
+    assert!((ls.0 - lh.0).abs() < 1e-6 * ls.0.abs(), "{ls:?} vs {lh:?}");
+}

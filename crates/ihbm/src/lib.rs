@@ -7,6 +7,8 @@
 //! * [`linear`]: exact solutions without contact loss (the oracle).
 //! * [`floquet`]: monodromy matrix and Floquet multipliers of an orbit.
 //! * [`solve_point`]: one periodic solution from the linear initial guess.
+//! * [`continuation`] and [`frc`]: pseudo-arclength continuation with folds,
+//!   period doubling and grazing events; frequency-response curves.
 //!
 //! # Example
 //!
@@ -19,15 +21,19 @@
 //! println!("x_max = {}, x_min = {}, regime = {:?}", sol.solution.x_max(), sol.solution.x_min(), sol.solution.regime());
 //! ```
 
+pub mod continuation;
 pub mod dense;
 pub mod floquet;
+pub mod frc;
 pub mod gear;
 pub mod linear;
 pub mod newton;
 pub mod solution;
 pub mod system;
 
+pub use continuation::{ContinuationOptions, StopReason};
 pub use floquet::{floquet_multipliers, FloquetResult, MonodromyOptions};
+pub use frc::{frequency_response, trace, Curve, CurveEvent, CurveOptions, CurvePoint, EventKind};
 pub use gear::{Assembly, GearHb, GearParams, Parameter};
 pub use newton::{NewtonError, NewtonOptions, NewtonReport, NewtonSolver};
 pub use solution::{PeriodicSolution, Regime, ResponseSummary};

@@ -1,0 +1,379 @@
+//! Pseudo-arclength continuation of `r(a, lambda) = 0` for any [`HbSystem`].
+//!
+//! Unknown `y = (a, lambda)`. Each step: tangent `t` from the bordered system
+//! `[J r_l; t_prev^T] t = [0; 1]` (normalised, so its orientation is kept through
+//! folds), predictor `y + ds t`, and a Newton corrector on
+//! `r(y) = 0, t . (y - y_pred) = 0` (Keller). The step grows after easy
+//! corrections, is cut and retried after failures, and steps that turn the
+//! tangent by more than a set angle are retried shorter (no silent jumps
+//! between branches). Test functions from a [`BranchMonitor`] are evaluated at
+//! every point; a sign change is an event, located by the Illinois method on
+//! the arclength with every trial point corrected onto the branch.
+
+use crate::dense::{DenseError, DenseLu};
+use crate::newton::{max_abs, NewtonOptions, NewtonSolver};
+use crate::system::{HbSystem, SystemError};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ContinuationError {
+    #[error("initial point did not converge: {0}")]
+    Start(#[from] crate::newton::NewtonError),
+    #[error("system evaluation failed: {0}")]
+    System(#[from] SystemError),
+    #[error("tangent computation failed: {0}")]
+    Tangent(DenseError),
+    #[error("invalid continuation options: {0}")]
+    Options(String),
+}
+
+/// Options of [`Continuation`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContinuationOptions {
+    pub lambda_min: f64,
+    pub lambda_max: f64,
+    pub ds_initial: f64,
+    pub ds_min: f64,
+    pub ds_max: f64,
+    pub max_points: usize,
+    /// Corrector: converged when `max |dy| < step_tol` and `max |r| < residual_tol`.
+    pub step_tol: f64,
+    pub residual_tol: f64,
+    pub max_corrector_iter: usize,
+    /// Retry a step whose tangent turns by more than this (radians).
+    pub max_turn: f64,
+    /// Event location tolerance on the arclength.
+    pub event_tol: f64,
+}
+
+impl Default for ContinuationOptions {
+    fn default() -> Self {
+        ContinuationOptions {
+            lambda_min: 0.0,
+            lambda_max: f64::INFINITY,
+            ds_initial: 0.01,
+            ds_min: 1e-7,
+            ds_max: 0.1,
+            max_points: 20_000,
+            step_tol: 1e-10,
+            residual_tol: 1e-9,
+            max_corrector_iter: 8,
+            max_turn: 0.35,
+            event_tol: 1e-12,
+        }
+    }
+}
+
+/// Why a branch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    RangeEnd,
+    StepBelowMinimum,
+    PointLimit,
+}
+
+/// One point on a branch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BranchPoint {
+    pub a: Vec<f64>,
+    pub lambda: f64,
+    /// Unit tangent `(da/ds, dlambda/ds)`.
+    pub tangent: Vec<f64>,
+    /// Arclength from the start.
+    pub s: f64,
+    /// Test-function values of the monitor.
+    pub tests: Vec<f64>,
+    pub corrector_iterations: usize,
+}
+
+/// A located sign change of test function `index`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocatedEvent {
+    pub index: usize,
+    pub point: BranchPoint,
+    /// Index of the branch point just before the event.
+    pub after_point: usize,
+}
+
+/// Test functions watched along a branch (folds, bifurcations, grazing ...).
+pub trait BranchMonitor {
+    /// Number of test functions.
+    fn count(&self) -> usize;
+    /// Values at a corrected point (with its unit tangent) into `out`.
+    fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]);
+}
+
+/// A continuation run: the driver owning the bordered-system workspace.
+pub struct Continuation {
+    pub opts: ContinuationOptions,
+    n: usize,
+    r: Vec<f64>,
+    jac: Vec<f64>,
+    rl: Vec<f64>,
+    big: Vec<f64>,
+    rhs: Vec<f64>,
+    lu: DenseLu,
+}
+
+/// Result of [`Continuation::run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch {
+    pub points: Vec<BranchPoint>,
+    pub events: Vec<LocatedEvent>,
+    pub stop: StopReason,
+}
+
+impl Continuation {
+    pub fn new(dim: usize, opts: ContinuationOptions) -> Self {
+        let m = dim + 1;
+        Continuation {
+            opts,
+            n: dim,
+            r: vec![0.0; dim],
+            jac: vec![0.0; dim * dim],
+            rl: vec![0.0; dim],
+            big: vec![0.0; m * m],
+            rhs: vec![0.0; m],
+            lu: DenseLu::new(m),
+        }
+    }
+
+    /// Fill the bordered matrix `[J r_l; border^T]` at `y`, and the residual.
+    fn bordered<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &[f64], border: &[f64]) -> Result<(), SystemError> {
+        let n = self.n;
+        let m = n + 1;
+        sys.evaluate(&y[..n], y[n], &mut self.r, Some(&mut self.jac), Some(&mut self.rl))?;
+        for j in 0..n {
+            self.big[j * m..j * m + n].copy_from_slice(&self.jac[j * n..(j + 1) * n]);
+            self.big[j * m + n] = border[j];
+        }
+        self.big[n * m..n * m + n].copy_from_slice(&self.rl);
+        self.big[n * m + n] = border[n];
+        Ok(())
+    }
+
+    /// Unit tangent at `y`, oriented so that `t . reference > 0`.
+    fn tangent<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        y: &[f64],
+        reference: &[f64],
+    ) -> Result<Vec<f64>, ContinuationError> {
+        let n = self.n;
+        self.bordered(sys, y, reference)?;
+        self.rhs.iter_mut().for_each(|v| *v = 0.0);
+        self.rhs[n] = 1.0;
+        self.lu.solve(&self.big, &mut self.rhs, 1e-15).map_err(ContinuationError::Tangent)?;
+        let norm = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
+        Ok(self.rhs.iter().map(|v| v / norm).collect())
+    }
+
+    /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`. Returns iterations.
+    fn correct<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], t: &[f64]) -> Option<usize> {
+        let n = self.n;
+        let pred = y.to_vec();
+        for it in 0..self.opts.max_corrector_iter {
+            if self.bordered(sys, y, t).is_err() {
+                return None;
+            }
+            let res = max_abs(&self.r);
+            if !res.is_finite() {
+                return None;
+            }
+            self.rhs[..n].copy_from_slice(&self.r);
+            self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
+            if self.lu.solve(&self.big, &mut self.rhs, 1e-15).is_err() {
+                return None;
+            }
+            for (yi, d) in y.iter_mut().zip(&self.rhs) {
+                *yi -= d;
+            }
+            if max_abs(&self.rhs) < self.opts.step_tol {
+                // confirm the residual at the updated point
+                if sys.evaluate(&y[..n], y[n], &mut self.r, None, None).is_err() {
+                    return None;
+                }
+                if max_abs(&self.r) < self.opts.residual_tol {
+                    return Some(it + 1);
+                }
+            }
+        }
+        None
+    }
+
+    fn make_point<M: BranchMonitor + ?Sized>(
+        &self,
+        mon: &mut M,
+        y: &[f64],
+        t: Vec<f64>,
+        s: f64,
+        iters: usize,
+    ) -> BranchPoint {
+        let n = self.n;
+        let mut tests = vec![0.0; mon.count()];
+        mon.tests(&y[..n], y[n], &t, &mut tests);
+        BranchPoint { a: y[..n].to_vec(), lambda: y[n], tangent: t, s, tests, corrector_iterations: iters }
+    }
+
+    /// Trace a branch from `(a0, lambda0)` (corrected first at fixed `lambda0`)
+    /// in the direction `direction` (`+1`: increasing `lambda` at the start).
+    pub fn run<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        a0: &[f64],
+        lambda0: f64,
+        direction: f64,
+    ) -> Result<Branch, ContinuationError> {
+        let o = self.opts;
+        if !(o.ds_min > 0.0 && o.ds_min <= o.ds_initial && o.ds_initial <= o.ds_max) {
+            return Err(ContinuationError::Options(format!(
+                "need 0 < ds_min <= ds_initial <= ds_max, got {} {} {}",
+                o.ds_min, o.ds_initial, o.ds_max
+            )));
+        }
+        if !(o.lambda_min < o.lambda_max) || !(lambda0 >= o.lambda_min && lambda0 <= o.lambda_max) {
+            return Err(ContinuationError::Options(format!(
+                "start {lambda0} must lie in a non-empty range [{}, {}]",
+                o.lambda_min, o.lambda_max
+            )));
+        }
+        let n = self.n;
+        let mut a = a0.to_vec();
+        let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
+        NewtonSolver::new(n, nopts).solve(sys, &mut a, lambda0)?;
+        let mut y: Vec<f64> = a.clone();
+        y.push(lambda0);
+        let mut reference = vec![0.0; n + 1];
+        reference[n] = direction.signum();
+        let t = self.tangent(sys, &y, &reference)?;
+        let mut points = vec![self.make_point(mon, &y, t, 0.0, 0)];
+        let mut events = Vec::new();
+        let mut ds = o.ds_initial;
+        let stop;
+        loop {
+            if points.len() >= o.max_points {
+                stop = StopReason::PointLimit;
+                break;
+            }
+            let last = points.last().expect("non-empty").clone();
+            let mut yl = last.a.clone();
+            yl.push(last.lambda);
+            let mut accepted = None;
+            while ds >= o.ds_min {
+                let mut trial: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + ds * t).collect();
+                if let Some(iters) = self.correct(sys, &mut trial, &last.tangent) {
+                    if let Ok(t) = self.tangent(sys, &trial, &last.tangent) {
+                        let cos = t.iter().zip(&last.tangent).map(|(a, b)| a * b).sum::<f64>();
+                        if cos > o.max_turn.cos() {
+                            accepted = Some((trial, t, iters));
+                            break;
+                        }
+                    }
+                }
+                ds *= 0.5;
+            }
+            let Some((yn, tn, iters)) = accepted else {
+                stop = StopReason::StepBelowMinimum;
+                break;
+            };
+            let s = last.s + ds;
+            let mut pt = self.make_point(mon, &yn, tn, s, iters);
+            // range end: land exactly on the bound
+            let out_of_range = pt.lambda > o.lambda_max || pt.lambda < o.lambda_min;
+            if out_of_range {
+                let bound = if pt.lambda > o.lambda_max { o.lambda_max } else { o.lambda_min };
+                let frac = (bound - last.lambda) / (pt.lambda - last.lambda);
+                let mut yb: Vec<f64> = yl.iter().zip(&yn).map(|(a, b)| a + frac * (b - a)).collect();
+                let mut ab = yb[..n].to_vec();
+                if NewtonSolver::new(n, nopts).solve(sys, &mut ab, bound).is_ok() {
+                    yb[..n].copy_from_slice(&ab);
+                    yb[n] = bound;
+                    if let Ok(tb) = self.tangent(sys, &yb, &last.tangent) {
+                        pt = self.make_point(mon, &yb, tb, last.s + frac * ds, 0);
+                    }
+                }
+            }
+            // events between last and pt
+            for k in 0..pt.tests.len() {
+                if last.tests[k] * pt.tests[k] < 0.0 {
+                    if let Some(ev) = self.locate(sys, mon, &last, pt.s - last.s, k) {
+                        events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1 });
+                    }
+                }
+            }
+            let done = out_of_range;
+            points.push(pt);
+            if done {
+                stop = StopReason::RangeEnd;
+                break;
+            }
+            if iters <= 3 {
+                ds = (ds * 1.5).min(o.ds_max);
+            } else if iters >= 6 {
+                ds *= 0.7;
+            }
+            ds = ds.max(o.ds_min);
+        }
+        events.sort_by(|a, b| a.point.s.total_cmp(&b.point.s));
+        Ok(Branch { points, events, stop })
+    }
+
+    /// The point at arclength offset `sigma` from `from`, corrected on the branch.
+    fn point_at<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        from: &BranchPoint,
+        sigma: f64,
+    ) -> Option<BranchPoint> {
+        let mut y: Vec<f64> =
+            from.a.iter().chain(std::iter::once(&from.lambda)).zip(&from.tangent).map(|(y, t)| y + sigma * t).collect();
+        let iters = self.correct(sys, &mut y, &from.tangent)?;
+        let t = self.tangent(sys, &y, &from.tangent).ok()?;
+        Some(self.make_point(mon, &y, t, from.s + sigma, iters))
+    }
+
+    /// Illinois on `sigma in (0, h)` for a sign change of test `k`.
+    fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        from: &BranchPoint,
+        h: f64,
+        k: usize,
+    ) -> Option<BranchPoint> {
+        let (mut lo, mut hi) = (0.0, h);
+        let (mut flo, mut fhi) = (from.tests[k], {
+            let p = self.point_at(sys, mon, from, h)?;
+            p.tests[k]
+        });
+        let mut best: Option<BranchPoint> = None;
+        for _ in 0..100 {
+            let mut sig = (lo * fhi - hi * flo) / (fhi - flo);
+            if !(sig > lo && sig < hi) {
+                sig = 0.5 * (lo + hi);
+            }
+            let p = self.point_at(sys, mon, from, sig)?;
+            let f = p.tests[k];
+            let done = f == 0.0 || (hi - lo).abs() < self.opts.event_tol;
+            if f * fhi < 0.0 {
+                lo = hi;
+                flo = fhi;
+                hi = sig;
+                fhi = f;
+            } else {
+                flo *= 0.5;
+                hi = sig;
+                fhi = f;
+            }
+            best = Some(p);
+            if done || (hi - lo).abs() < self.opts.event_tol {
+                break;
+            }
+        }
+        best
+    }
+}

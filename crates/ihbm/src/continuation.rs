@@ -234,7 +234,8 @@ impl Continuation {
                 o.ds_min, o.ds_initial, o.ds_max
             )));
         }
-        if !(o.lambda_min < o.lambda_max) || !(lambda0 >= o.lambda_min && lambda0 <= o.lambda_max) {
+        let in_range = o.lambda_min < o.lambda_max && lambda0 >= o.lambda_min && lambda0 <= o.lambda_max;
+        if !in_range {
             return Err(ContinuationError::Options(format!(
                 "start {lambda0} must lie in a non-empty range [{}, {}]",
                 o.lambda_min, o.lambda_max

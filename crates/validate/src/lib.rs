@@ -1,1 +1,81 @@
-//! Studies and reports (see issue 6).
+//! What users run: TOML-configured studies of the spur-gear pair, IHBM against
+//! RK45 validation, Markdown/CSV/JSON reports and SVG plots, and the
+//! `spurgear` command-line program.
+//!
+//! # Example
+//!
+//! ```
+//! let text = r#"
+//! [model]
+//! mu = 0.2
+//! [[study]]
+//! kind = "point"
+//! name = "one"
+//! omegas = [0.5]
+//! "#;
+//! let v = validate::config::Config::parse(text, "inline.toml").unwrap();
+//! let out = validate::studies::run_study(&v, &v.config.studies[0]).unwrap();
+//! assert!(out.markdown.contains("no_impact"));
+//! ```
+
+pub mod config;
+pub mod output;
+pub mod plot;
+pub mod studies;
+
+use std::path::Path;
+
+/// Run every study of a validated config into `out_dir`; returns whether every
+/// validation bound held. Files are written atomically; `report.md` last.
+pub fn run_config(
+    v: &config::Validated,
+    source: &str,
+    out_dir: &Path,
+    quiet: bool,
+) -> Result<bool, Box<dyn std::error::Error>> {
+    let mut report = String::new();
+    report.push_str(&format!("# spurgear report: {source}\n\n"));
+    let p = &v.params;
+    report.push_str(&format!(
+        "Model (dimensionless): eps = {}, mu = {} (damping 2 eps mu = {}), f0 = {}, ste = {:?}, b = {}. Solver: N = {}, nu = {}, {:?}.\n\n",
+        p.eps,
+        p.mu,
+        p.damping(),
+        p.f0,
+        p.ste,
+        p.backlash,
+        v.solve.harmonics,
+        v.solve.nu,
+        v.solve.assembly
+    ));
+    if let Some(m) = &v.mapping {
+        report.push_str(&format!(
+            "Converted from the physical model: m0 = {:.6e}, omega_n = {:.6e} (Omega = mesh frequency / omega_n, x = DTE / half-backlash).\n\n",
+            m.equivalent_mass, m.natural_frequency
+        ));
+    }
+    let mut all_pass = true;
+    for st in &v.config.studies {
+        if !quiet {
+            eprintln!("running study `{}` ...", st.name());
+        }
+        let out = studies::run_study(v, st)?;
+        if !quiet {
+            println!("{}", out.markdown);
+        }
+        for (name, bytes) in &out.files {
+            output::write_atomic(&out_dir.join(name), bytes)?;
+        }
+        if out.passed == Some(false) {
+            all_pass = false;
+        }
+        report.push_str(&out.markdown);
+    }
+    report.push_str(if all_pass {
+        "\nAll validation bounds hold.\n"
+    } else {
+        "\n**At least one validation bound failed** (see the tables).\n"
+    });
+    output::write_atomic(&out_dir.join("report.md"), report.as_bytes())?;
+    Ok(all_pass)
+}

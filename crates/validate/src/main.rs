@@ -1,1 +1,292 @@
-fn main() {}
+//! `spurgear`: the command-line program. Exit codes: 0 success (every validation
+//! bound holds), 1 a validation bound failed, 2 bad input, 3 a computation failed.
+
+use clap::{Args, Parser, Subcommand};
+use ihbm::{GearParams, SolveOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use validate::config::{check_params, Config, MAX_HARMONICS, MAX_NU};
+
+#[derive(Parser)]
+#[command(name = "spurgear", version, about = "Nonlinear dynamics of spur gears: exact IHBM and RK45")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run every study of a TOML config; writes report.md, CSV, JSON and SVG into --out.
+    Run {
+        config: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// One IHBM periodic solution.
+    Solve {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        omega: f64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// A frequency-response curve by continuation.
+    Frc {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        from: f64,
+        #[arg(long)]
+        to: f64,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// RK45 time history and steady state from the static equilibrium.
+    Simulate {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        omega: f64,
+        #[arg(long, default_value_t = 200)]
+        periods: usize,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Args)]
+struct ModelArgs {
+    /// Take the model (and solver N, nu) from a config; flags override.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, allow_negative_numbers = true)]
+    eps: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    mu: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    f0: Option<f64>,
+    /// STE amplitudes, comma separated.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    ste: Option<Vec<f64>>,
+    #[arg(long, allow_negative_numbers = true)]
+    backlash: Option<f64>,
+    #[arg(long)]
+    harmonics: Option<usize>,
+    #[arg(long)]
+    nu: Option<usize>,
+}
+
+enum Fail {
+    Input(String),
+    Compute(String),
+}
+
+impl ModelArgs {
+    fn resolve(&self) -> Result<(GearParams, SolveOptions), Fail> {
+        let (mut p, mut o) = match &self.config {
+            Some(path) => {
+                let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
+                (v.params, v.solve)
+            }
+            None => (GearParams::baseline(), SolveOptions::default()),
+        };
+        if let Some(v) = self.eps {
+            p.eps = v;
+        }
+        if let Some(v) = self.mu {
+            p.mu = v;
+        }
+        if let Some(v) = self.f0 {
+            p.f0 = v;
+        }
+        if let Some(v) = &self.ste {
+            p.ste = v.clone();
+        }
+        if let Some(v) = self.backlash {
+            p.backlash = v;
+        }
+        check_params(&p, "command line").map_err(|e| Fail::Input(e.to_string()))?;
+        if let Some(n) = self.harmonics {
+            if n == 0 || n > MAX_HARMONICS {
+                return Err(Fail::Input(format!("--harmonics {n}: must be in 1..={MAX_HARMONICS}")));
+            }
+            o.harmonics = n;
+        }
+        if let Some(nu) = self.nu {
+            if nu == 0 || nu > MAX_NU {
+                return Err(Fail::Input(format!("--nu {nu}: must be in 1..={MAX_NU}")));
+            }
+            o.nu = nu;
+        }
+        Ok((p, o))
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), Fail> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Fail::Input(format!("--{name} {v}: must be finite and > 0")))
+    }
+}
+
+fn pair(c: (f64, f64)) -> [f64; 2] {
+    [c.0, c.1]
+}
+
+fn run(cli: Cli) -> Result<ExitCode, Fail> {
+    match cli.cmd {
+        Cmd::Run { config, out, quiet } => {
+            let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            let ok = validate::run_config(&v, &config.display().to_string(), &out, quiet)
+                .map_err(|e| Fail::Compute(e.to_string()))?;
+            eprintln!("wrote {}/report.md", out.display());
+            Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
+        Cmd::Solve { model, omega, json } => {
+            let (p, o) = model.resolve()?;
+            positive("omega", omega)?;
+            let r = ihbm::solve_point(&p, omega, &o).map_err(|e| Fail::Compute(e.to_string()))?;
+            let s = &r.solution;
+            let n = s.harmonics;
+            if json {
+                let v = serde_json::json!({
+                    "omega": omega, "nu": s.nu, "harmonics": n, "a0": s.coeffs[0],
+                    "a": &s.coeffs[1..=n], "b": &s.coeffs[n + 1..],
+                    "x_max": s.x_max(), "x_min": s.x_min(), "mean": s.summary.mean,
+                    "half_peak_to_peak": s.summary.half_peak_to_peak,
+                    "harmonic_amplitudes": &s.summary.harmonic_amplitudes,
+                    "response_type": s.summary.response_type(s.nu),
+                    "stable": r.floquet.stable,
+                    "floquet_multipliers": [pair(r.floquet.multipliers[0]), pair(r.floquet.multipliers[1])],
+                    "regime": s.regime().as_str(), "iterations": s.report.iterations, "residual": s.report.final_residual,
+                });
+                println!("{v}");
+            } else {
+                println!(
+                    "Omega = {omega}: x_max = {:.10}, x_min = {:.10}, mean = {:.10}, half p-p = {:.10}\nregime {}, {}, stable {}, multipliers {:?}\n{} iterations, residual {:.2e}",
+                    s.x_max(),
+                    s.x_min(),
+                    s.summary.mean,
+                    s.summary.half_peak_to_peak,
+                    s.regime().as_str(),
+                    s.summary.response_type(s.nu),
+                    r.floquet.stable,
+                    r.floquet.multipliers,
+                    s.report.iterations,
+                    s.report.final_residual
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Frc { model, from, to, csv, json } => {
+            let (p, o) = model.resolve()?;
+            positive("from", from)?;
+            positive("to", to)?;
+            if from == to {
+                return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
+            }
+            let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+            let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
+            if let Some(path) = csv {
+                let mut t = validate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
+                for q in &c.points {
+                    t.row(&[
+                        q.omega.to_string(),
+                        q.x_max.to_string(),
+                        q.x_min.to_string(),
+                        q.a0.to_string(),
+                        q.stable.to_string(),
+                        q.regime.as_str().into(),
+                    ]);
+                }
+                validate::output::write_atomic(&path, &t.into_bytes())
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+            }
+            if json {
+                let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
+                let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": format!("{:?}", e.kind).to_lowercase().replace("perioddoubling", "period_doubling"), "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
+                println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+            } else {
+                println!("{} points, stop {:?}", c.points.len(), c.stop);
+                for e in &c.events {
+                    println!(
+                        "{:?} {} at Omega = {:.10}: x_max {:.6}, x_min {:.6}",
+                        e.kind, e.detail, e.omega, e.x_max, e.x_min
+                    );
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Simulate { model, omega, periods, csv, json } => {
+            let (p, _) = model.resolve()?;
+            positive("omega", omega)?;
+            if periods == 0 || periods > 1_000_000 {
+                return Err(Fail::Input(format!("--periods {periods}: must be in 1..=1000000")));
+            }
+            let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
+            let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so)
+                .map_err(|e| Fail::Compute(e.to_string()))?;
+            let regime = ihbm::Regime::classify(st.x_min, p.backlash);
+            if let Some(path) = csv {
+                let mut sim =
+                    gearsim::GearSim::new(gearsim::GearOde::new(p.clone(), omega), gearsim::SimOptions::default())
+                        .map_err(|e| Fail::Compute(e.to_string()))?;
+                let t = std::f64::consts::TAU / omega * st.order as f64;
+                let times: Vec<f64> = (0..=400).map(|i| t * i as f64 / 400.0).collect();
+                let r = sim.run(0.0, &st.y, t, 0.0, &times).map_err(|e| Fail::Compute(e.to_string()))?;
+                let mut c = validate::output::Csv::new(&["t", "x", "v"]);
+                for s in &r.samples {
+                    c.row(&[s[0].to_string(), s[1].to_string(), s[2].to_string()]);
+                }
+                validate::output::write_atomic(&path, &c.into_bytes())
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe})
+                );
+            } else {
+                println!(
+                    "period-{} orbit after {} periods: x_max = {:.10}, x_min = {:.10}, regime {}",
+                    st.order,
+                    st.periods_integrated,
+                    st.x_max,
+                    st.x_min,
+                    regime.as_str()
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(c) => c,
+        Err(Fail::Input(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(Fail::Compute(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(3)
+        }
+    }
+}

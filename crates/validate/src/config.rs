@@ -1,0 +1,513 @@
+//! The TOML configuration: model, solver and studies, with full validation.
+//!
+//! ```toml
+//! [model]                     # dimensionless (DESIGN.md section 1) ...
+//! eps = 0.05
+//! mu = 0.2
+//! f0 = 0.9
+//! ste = [0.05, 0.02, 0.01]
+//! backlash = 1.0
+//!
+//! # ... or physical, converted with m0 = Ia Ib / (Ib Ra^2 + Ia Rb^2), omega_n = sqrt(k / m0):
+//! # [model.physical]
+//! # inertia_a, inertia_b, radius_a, radius_b, mesh_stiffness, stiffness_variation,
+//! # damping, torque_a, ste (lengths), backlash (half-backlash, length)
+//!
+//! [solver]
+//! harmonics = 11
+//!
+//! [[study]]
+//! kind = "frc"
+//! name = "baseline"
+//! from = 0.2
+//! to = 2.0
+//! ```
+
+use ihbm::{Assembly, GearParams, Parameter};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Largest accepted numbers of harmonics, samples and points (resource bounds).
+pub const MAX_HARMONICS: usize = 1024;
+pub const MAX_NU: usize = 16;
+pub const MAX_STE: usize = 64;
+pub const MAX_AFT_SAMPLES: usize = 1 << 20;
+pub const MAX_POINTS: usize = 100_000;
+
+/// A configuration error: always names where.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    #[error("{file}: cannot read: {source}")]
+    Io { file: String, source: std::io::Error },
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: field `{field}` = {value}: {expected}")]
+    Invalid { file: String, field: String, value: String, expected: String },
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub model: ModelConfig,
+    #[serde(default)]
+    pub solver: SolverConfig,
+    #[serde(default, rename = "study")]
+    pub studies: Vec<Study>,
+}
+
+/// Either dimensionless fields or a `physical` sub-table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    pub eps: Option<f64>,
+    pub mu: Option<f64>,
+    pub f0: Option<f64>,
+    pub ste: Option<Vec<f64>>,
+    pub backlash: Option<f64>,
+    pub physical: Option<PhysicalModel>,
+}
+
+/// Dimensional gear pair (SI or any consistent units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicalModel {
+    pub inertia_a: f64,
+    pub inertia_b: f64,
+    pub radius_a: f64,
+    pub radius_b: f64,
+    /// Mean mesh stiffness `k`.
+    pub mesh_stiffness: f64,
+    /// Amplitude `dk` of the stiffness variation `k + dk cos(omega t)` (so `eps = dk / (2k)`).
+    pub stiffness_variation: f64,
+    /// Mesh damping coefficient `c`.
+    pub damping: f64,
+    /// Driving torque `T_a` (the load force is `T_a / R_a` at equilibrium).
+    pub torque_a: f64,
+    /// STE amplitudes `e_j` (length) of `e(t) = -sum_j e_j cos(j omega t)`.
+    #[serde(default)]
+    pub ste: Vec<f64>,
+    /// Half-backlash (length), the length scale.
+    pub backlash: f64,
+}
+
+/// Dimensionless numbers of a physical model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mapping {
+    pub equivalent_mass: f64,
+    pub natural_frequency: f64,
+    pub params: GearParams,
+}
+
+impl PhysicalModel {
+    /// `m0 = Ia Ib / (Ib Ra^2 + Ia Rb^2)`, `omega_n = sqrt(k/m0)`, `x = x_bar / b`, `t = omega_n t_bar`:
+    /// `eps = dk/(2k)`, `2 eps mu = c / (m0 omega_n)`, `f0 = (T_a/R_a) / (k b)`, `f_j = e_j / b`.
+    pub fn to_dimensionless(&self, file: &str) -> Result<Mapping, ConfigError> {
+        let pos = |name: &str, v: f64| -> Result<(), ConfigError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(file, &format!("model.physical.{name}"), v, "must be finite and > 0"))
+            }
+        };
+        pos("inertia_a", self.inertia_a)?;
+        pos("inertia_b", self.inertia_b)?;
+        pos("radius_a", self.radius_a)?;
+        pos("radius_b", self.radius_b)?;
+        pos("mesh_stiffness", self.mesh_stiffness)?;
+        pos("stiffness_variation", self.stiffness_variation)?;
+        pos("backlash", self.backlash)?;
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return Err(invalid(file, "model.physical.damping", self.damping, "must be finite and >= 0"));
+        }
+        if !self.torque_a.is_finite() {
+            return Err(invalid(file, "model.physical.torque_a", self.torque_a, "must be finite"));
+        }
+        let m0 = self.inertia_a * self.inertia_b
+            / (self.inertia_b * self.radius_a.powi(2) + self.inertia_a * self.radius_b.powi(2));
+        let wn = (self.mesh_stiffness / m0).sqrt();
+        let eps = self.stiffness_variation / (2.0 * self.mesh_stiffness);
+        let mu = self.damping / (m0 * wn) / (2.0 * eps);
+        let f0 = self.torque_a / self.radius_a / (self.mesh_stiffness * self.backlash);
+        let ste = self.ste.iter().map(|e| e / self.backlash).collect();
+        Ok(Mapping {
+            equivalent_mass: m0,
+            natural_frequency: wn,
+            params: GearParams { eps, mu, f0, ste, backlash: 1.0 },
+        })
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverConfig {
+    #[serde(default = "default_harmonics")]
+    pub harmonics: usize,
+    #[serde(default = "one")]
+    pub nu: usize,
+    /// `"closed_form"` (default) or `"aft"` with `aft_samples`.
+    #[serde(default = "closed_form")]
+    pub assembly: String,
+    #[serde(default = "default_aft")]
+    pub aft_samples: usize,
+    #[serde(default = "default_step_tol")]
+    pub step_tol: f64,
+    #[serde(default = "default_residual_tol")]
+    pub residual_tol: f64,
+    #[serde(default = "default_max_iter")]
+    pub max_iter: usize,
+}
+
+fn linear_start() -> String {
+    "linear".into()
+}
+fn default_harmonics() -> usize {
+    11
+}
+fn one() -> usize {
+    1
+}
+fn closed_form() -> String {
+    "closed_form".into()
+}
+fn default_aft() -> usize {
+    256
+}
+fn default_step_tol() -> f64 {
+    1e-7
+}
+fn default_residual_tol() -> f64 {
+    1e-10
+}
+fn default_max_iter() -> usize {
+    50
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            harmonics: 11,
+            nu: 1,
+            assembly: closed_form(),
+            aft_samples: 256,
+            step_tol: 1e-7,
+            residual_tol: 1e-10,
+            max_iter: 50,
+        }
+    }
+}
+
+/// One study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Study {
+    /// IHBM solutions at listed frequencies.
+    Point { name: String, omegas: Vec<f64> },
+    /// Frequency-response curve by continuation; optionally with an RK45 sweep overlay.
+    Frc {
+        name: String,
+        from: f64,
+        to: f64,
+        #[serde(default)]
+        sweep_points: usize,
+    },
+    /// Brute-force RK45 sweep up and down.
+    Sweep { name: String, from: f64, to: f64, points: usize },
+    /// Continuation in a model parameter at fixed Omega. `start = "linear"` (default)
+    /// starts from the linear guess; `"worst_stable"` from the stable response of
+    /// largest x_max among all coexisting ones at `omega` (found on the frequency-response curve).
+    Param {
+        name: String,
+        parameter: String,
+        omega: f64,
+        from: f64,
+        to: f64,
+        #[serde(default = "linear_start")]
+        start: String,
+    },
+    /// IHBM against RK45 (shooting and transient) at listed frequencies.
+    Validate {
+        name: String,
+        omegas: Vec<f64>,
+        /// Relative-error bound on x_max and x_min.
+        rel_error: f64,
+        /// The paper's published maxima at the same frequencies, shown side by side.
+        #[serde(default)]
+        paper_max: Vec<f64>,
+        /// Harmonics for this study (default: `solver.harmonics`).
+        harmonics: Option<usize>,
+    },
+}
+
+impl Study {
+    pub fn name(&self) -> &str {
+        match self {
+            Study::Point { name, .. }
+            | Study::Frc { name, .. }
+            | Study::Sweep { name, .. }
+            | Study::Param { name, .. }
+            | Study::Validate { name, .. } => name,
+        }
+    }
+}
+
+fn invalid(file: &str, field: &str, value: impl std::fmt::Display, expected: &str) -> ConfigError {
+    ConfigError::Invalid { file: file.into(), field: field.into(), value: value.to_string(), expected: expected.into() }
+}
+
+/// Parse a model parameter name (`mu`, `f0`, `eps`, `backlash`, `ste1`, ...).
+pub fn parse_parameter(s: &str) -> Option<Parameter> {
+    match s {
+        "omega" => Some(Parameter::Omega),
+        "mu" => Some(Parameter::Mu),
+        "f0" => Some(Parameter::F0),
+        "eps" => Some(Parameter::Eps),
+        "backlash" => Some(Parameter::Backlash),
+        _ => s
+            .strip_prefix("ste")
+            .and_then(|j| j.parse().ok())
+            .filter(|&j: &usize| (1..=MAX_STE).contains(&j))
+            .map(Parameter::Ste),
+    }
+}
+
+/// A validated configuration, ready to run.
+#[derive(Debug, Clone)]
+pub struct Validated {
+    pub config: Config,
+    pub params: GearParams,
+    pub mapping: Option<Mapping>,
+    pub solve: ihbm::SolveOptions,
+}
+
+impl Config {
+    /// Read and validate a config file.
+    pub fn load(path: &Path) -> Result<Validated, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io { file: file.clone(), source })?;
+        Self::parse(&text, &file)
+    }
+
+    /// Parse and validate TOML text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Validated, ConfigError> {
+        let config: Config =
+            toml::from_str(text).map_err(|e| ConfigError::Parse { file: file.into(), message: e.to_string() })?;
+        config.validate(file)
+    }
+
+    pub fn validate(self, file: &str) -> Result<Validated, ConfigError> {
+        let m = &self.model;
+        let (params, mapping) = match &m.physical {
+            Some(ph) => {
+                if m.eps.is_some() || m.mu.is_some() || m.f0.is_some() || m.ste.is_some() || m.backlash.is_some() {
+                    return Err(invalid(
+                        file,
+                        "model",
+                        "both",
+                        "give either dimensionless fields or [model.physical], not both",
+                    ));
+                }
+                let map = ph.to_dimensionless(file)?;
+                (map.params.clone(), Some(map))
+            }
+            None => {
+                let b = GearParams::baseline();
+                (
+                    GearParams {
+                        eps: m.eps.unwrap_or(b.eps),
+                        mu: m.mu.unwrap_or(b.mu),
+                        f0: m.f0.unwrap_or(b.f0),
+                        ste: m.ste.clone().unwrap_or(b.ste),
+                        backlash: m.backlash.unwrap_or(b.backlash),
+                    },
+                    None,
+                )
+            }
+        };
+        check_params(&params, file)?;
+        let s = &self.solver;
+        if s.harmonics == 0 || s.harmonics > MAX_HARMONICS {
+            return Err(invalid(file, "solver.harmonics", s.harmonics, &format!("must be in 1..={MAX_HARMONICS}")));
+        }
+        if s.nu == 0 || s.nu > MAX_NU {
+            return Err(invalid(file, "solver.nu", s.nu, &format!("must be in 1..={MAX_NU}")));
+        }
+        let assembly = match s.assembly.as_str() {
+            "closed_form" => Assembly::ClosedForm,
+            "aft" => {
+                if s.aft_samples < 4 || s.aft_samples > MAX_AFT_SAMPLES {
+                    return Err(invalid(
+                        file,
+                        "solver.aft_samples",
+                        s.aft_samples,
+                        &format!("must be in 4..={MAX_AFT_SAMPLES}"),
+                    ));
+                }
+                Assembly::Aft { samples: s.aft_samples }
+            }
+            other => return Err(invalid(file, "solver.assembly", other, "expected \"closed_form\" or \"aft\"")),
+        };
+        for (name, v) in [("solver.step_tol", s.step_tol), ("solver.residual_tol", s.residual_tol)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(file, name, v, "must be finite and > 0"));
+            }
+        }
+        if s.max_iter == 0 || s.max_iter > 10_000 {
+            return Err(invalid(file, "solver.max_iter", s.max_iter, "must be in 1..=10000"));
+        }
+        if self.studies.is_empty() {
+            return Err(invalid(file, "study", "[]", "at least one [[study]] is needed"));
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, st) in self.studies.iter().enumerate() {
+            let at = |f: &str| format!("study[{i}].{f}");
+            let name = st.name();
+            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+                return Err(invalid(
+                    file,
+                    &at("name"),
+                    format!("{name:?}"),
+                    "must be non-empty, letters, digits, '_' or '-'",
+                ));
+            }
+            if !names.insert(name.to_string()) {
+                return Err(invalid(file, &at("name"), name, "study names must be unique"));
+            }
+            let omega_ok = |f: &str, v: f64| {
+                if v.is_finite() && v > 0.0 {
+                    Ok(())
+                } else {
+                    Err(invalid(file, &at(f), v, "must be finite and > 0"))
+                }
+            };
+            let range = |from: f64, to: f64| -> Result<(), ConfigError> {
+                if !(from.is_finite() && to.is_finite()) {
+                    return Err(invalid(file, &at("from/to"), format!("{from} .. {to}"), "must be finite"));
+                }
+                if from == to {
+                    return Err(invalid(file, &at("from/to"), format!("{from} .. {to}"), "the range is empty"));
+                }
+                Ok(())
+            };
+            match st {
+                Study::Point { omegas, .. } => {
+                    if omegas.is_empty() || omegas.len() > MAX_POINTS {
+                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 100000 frequencies"));
+                    }
+                    for w in omegas {
+                        omega_ok("omegas", *w)?;
+                    }
+                }
+                Study::Frc { from, to, sweep_points, .. } => {
+                    range(*from, *to)?;
+                    omega_ok("from", *from)?;
+                    omega_ok("to", *to)?;
+                    if *sweep_points == 1 || *sweep_points > 2000 {
+                        return Err(invalid(file, &at("sweep_points"), sweep_points, "0 (no sweep) or 2..=2000"));
+                    }
+                }
+                Study::Sweep { from, to, points, .. } => {
+                    range(*from, *to)?;
+                    omega_ok("from", *from)?;
+                    omega_ok("to", *to)?;
+                    if *points < 2 || *points > 2000 {
+                        return Err(invalid(file, &at("points"), points, "must be in 2..=2000"));
+                    }
+                }
+                Study::Param { parameter, omega, from, to, start, .. } => {
+                    if start != "linear" && start != "worst_stable" {
+                        return Err(invalid(file, &at("start"), start, "expected \"linear\" or \"worst_stable\""));
+                    }
+                    match parse_parameter(parameter) {
+                        Some(Parameter::Omega) | None => {
+                            return Err(invalid(
+                                file,
+                                &at("parameter"),
+                                parameter,
+                                "expected mu, f0, eps, backlash or steJ",
+                            ));
+                        }
+                        Some(p) => {
+                            let mut lo = params.clone();
+                            lo.set(p, *from);
+                            check_params(&lo, file).map_err(|_| {
+                                invalid(file, &at("from"), from, &format!("not a valid value of {parameter}"))
+                            })?;
+                            let mut hi = params.clone();
+                            hi.set(p, *to);
+                            check_params(&hi, file).map_err(|_| {
+                                invalid(file, &at("to"), to, &format!("not a valid value of {parameter}"))
+                            })?;
+                        }
+                    }
+                    omega_ok("omega", *omega)?;
+                    range(*from, *to)?;
+                }
+                Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
+                    if let Some(n) = harmonics {
+                        if *n == 0 || *n > MAX_HARMONICS {
+                            return Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")));
+                        }
+                    }
+                    if omegas.is_empty() || omegas.len() > 1000 {
+                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 1000 frequencies"));
+                    }
+                    for w in omegas {
+                        omega_ok("omegas", *w)?;
+                    }
+                    if !(rel_error.is_finite() && *rel_error > 0.0) {
+                        return Err(invalid(file, &at("rel_error"), rel_error, "must be finite and > 0"));
+                    }
+                    if !paper_max.is_empty() && paper_max.len() != omegas.len() {
+                        return Err(invalid(file, &at("paper_max"), paper_max.len(), "must list one value per omega"));
+                    }
+                }
+            }
+        }
+        let solve = ihbm::SolveOptions {
+            harmonics: s.harmonics,
+            nu: s.nu,
+            assembly,
+            newton: ihbm::NewtonOptions {
+                step_tol: s.step_tol,
+                residual_tol: s.residual_tol,
+                max_iter: s.max_iter,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        Ok(Validated { config: self, params, mapping, solve })
+    }
+}
+
+/// Field-by-field validation of model parameters.
+pub fn check_params(p: &GearParams, file: &str) -> Result<(), ConfigError> {
+    for (name, v) in [("model.eps", p.eps), ("model.mu", p.mu), ("model.f0", p.f0), ("model.backlash", p.backlash)] {
+        if !v.is_finite() {
+            return Err(invalid(file, name, v, "must be finite"));
+        }
+    }
+    if p.ste.len() > MAX_STE {
+        return Err(invalid(
+            file,
+            "model.ste",
+            format!("{} entries", p.ste.len()),
+            &format!("at most {MAX_STE} STE harmonics"),
+        ));
+    }
+    for (j, v) in p.ste.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(invalid(file, &format!("model.ste[{j}]"), v, "must be finite"));
+        }
+    }
+    if p.mu < 0.0 {
+        return Err(invalid(file, "model.mu", p.mu, "damping must be >= 0"));
+    }
+    if p.backlash <= 0.0 {
+        return Err(invalid(file, "model.backlash", p.backlash, "half-backlash must be > 0"));
+    }
+    if p.eps.abs() >= 0.5 {
+        return Err(invalid(file, "model.eps", p.eps, "|eps| must be < 0.5 (positive mesh stiffness)"));
+    }
+    Ok(())
+}

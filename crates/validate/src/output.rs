@@ -1,0 +1,47 @@
+//! Atomic output files: written to a temporary name in the same directory and
+//! renamed into place, so an interrupted run leaves complete files or none.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// A CSV table built in memory.
+#[derive(Debug, Default)]
+pub struct Csv {
+    buf: String,
+}
+
+impl Csv {
+    pub fn new(header: &[&str]) -> Self {
+        let mut c = Csv { buf: String::new() };
+        c.buf.push_str(&header.join(","));
+        c.buf.push('\n');
+        c
+    }
+
+    pub fn row(&mut self, cells: &[String]) {
+        self.buf.push_str(&cells.join(","));
+        self.buf.push('\n');
+    }
+
+    pub fn into_bytes(self) -> Vec<u8> {
+        self.buf.into_bytes()
+    }
+}
+
+/// Full-precision float for CSV/JSON tables.
+pub fn f(v: f64) -> String {
+    format!("{v:.15e}")
+}

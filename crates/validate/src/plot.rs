@@ -1,0 +1,112 @@
+//! SVG plots (plotters, pure Rust, no system libraries).
+
+use ihbm::Curve;
+use plotters::prelude::*;
+
+/// Sweep overlay points `(omega, x_max, x_min)`, up and down.
+pub struct SweepOverlay<'a> {
+    pub up: &'a [(f64, f64, f64)],
+    pub down: &'a [(f64, f64, f64)],
+}
+
+fn segments(curve: &Curve, value: impl Fn(&ihbm::CurvePoint) -> f64) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for p in &curve.points {
+        let xy = (p.lambda, value(p));
+        match out.last_mut() {
+            Some((s, pts)) if *s == p.stable => pts.push(xy),
+            Some((_, pts)) => {
+                let last = *pts.last().expect("non-empty");
+                out.push((p.stable, vec![last, xy]));
+            }
+            None => out.push((p.stable, vec![xy])),
+        }
+    }
+    out
+}
+
+/// x_max and x_min against the continuation parameter: stable solid, unstable
+/// dashed, the lines x = ±b, events marked, optional RK45 sweep points.
+pub fn curve_svg(
+    curve: &Curve,
+    b: f64,
+    title: &str,
+    xlabel: &str,
+    sweep: Option<SweepOverlay<'_>>,
+) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut ymin, mut ymax) = (-b * 1.2, b * 1.2);
+        for p in &curve.points {
+            lo = lo.min(p.lambda);
+            hi = hi.max(p.lambda);
+            ymin = ymin.min(p.x_min);
+            ymax = ymax.max(p.x_max);
+        }
+        let pad = 0.05 * (ymax - ymin);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(lo..hi, (ymin - pad)..(ymax + pad))
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc(xlabel).y_desc("x (dimensionless DTE)").draw().map_err(|e| e.to_string())?;
+        for lvl in [b, -b] {
+            chart
+                .draw_series(LineSeries::new(vec![(lo, lvl), (hi, lvl)], BLACK.mix(0.4)))
+                .map_err(|e| e.to_string())?;
+        }
+        for (value, color, label) in [(0usize, BLUE, "x_max"), (1, RED, "x_min")] {
+            let f = move |p: &ihbm::CurvePoint| if value == 0 { p.x_max } else { p.x_min };
+            let mut first = true;
+            for (stable, pts) in segments(curve, f) {
+                let style = color.stroke_width(2);
+                if stable {
+                    let s = chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
+                    if first {
+                        s.label(format!("{label} (IHBM; dashed: unstable)"))
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                        first = false;
+                    }
+                } else {
+                    chart
+                        .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        for e in &curve.events {
+            let marker = match e.kind {
+                ihbm::EventKind::Fold => Circle::new((e.lambda, e.x_max), 5, BLACK.filled()),
+                ihbm::EventKind::PeriodDoubling => Circle::new((e.lambda, e.x_max), 5, MAGENTA.filled()),
+                ihbm::EventKind::Grazing => Circle::new((e.lambda, e.x_min), 5, GREEN.filled()),
+            };
+            chart.draw_series(std::iter::once(marker)).map_err(|e| e.to_string())?;
+        }
+        if let Some(sw) = sweep {
+            for (pts, color, label) in
+                [(sw.up, RGBColor(0, 150, 0), "RK45 sweep up"), (sw.down, RGBColor(200, 120, 0), "RK45 sweep down")]
+            {
+                let s = chart
+                    .draw_series(
+                        pts.iter()
+                            .flat_map(|&(w, mx, mn)| [Cross::new((w, mx), 4, color), Cross::new((w, mn), 4, color)]),
+                    )
+                    .map_err(|e| e.to_string())?;
+                s.label(label).legend(move |(x, y)| Cross::new((x + 10, y), 4, color));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -1,0 +1,157 @@
+//! The spurgear binary: good configs, bad configs, JSON output.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spurgear"))
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spurgear-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const GOOD: &str = r#"
+[model]
+eps = 0.05
+mu = 0.2
+f0 = 0.9
+ste = [0.05, 0.02, 0.01]
+backlash = 1.0
+
+[[study]]
+kind = "validate"
+name = "v"
+omegas = [0.5]
+rel_error = 1e-6
+
+[[study]]
+kind = "frc"
+name = "curve"
+from = 0.8
+to = 1.2
+"#;
+
+#[test]
+fn good_config_runs_and_writes_complete_outputs() {
+    let d = tmpdir("good");
+    let cfg = write(&d, "good.toml", GOOD);
+    let out = d.join("out");
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]).status().unwrap();
+    assert_eq!(st.code(), Some(0));
+    for f in ["report.md", "v.csv", "curve_points.csv", "curve_events.csv", "curve.json", "curve.svg"] {
+        let p = out.join(f);
+        assert!(p.exists(), "{f} missing");
+        assert!(std::fs::metadata(&p).unwrap().len() > 0);
+    }
+    // no temporary files left behind
+    assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().contains(".tmp")));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("All validation bounds hold"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("curve.json")).unwrap()).unwrap();
+    assert!(json["points"].as_array().unwrap().len() > 10);
+}
+
+#[test]
+fn failed_bound_exits_one() {
+    let d = tmpdir("fail");
+    // an absurdly tight bound at a contact-loss point with N = 3 must fail
+    let cfg = write(&d, "f.toml", "[model]\n[solver]\nharmonics = 3\n[[study]]\nkind = \"validate\"\nname = \"v\"\nomegas = [1.0]\nrel_error = 1e-12\n");
+    let out = d.join("out");
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]).status().unwrap();
+    assert_eq!(st.code(), Some(1));
+    assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("**NO**"));
+}
+
+/// Each bad config: exit code 2, and the message names the field or the place.
+#[test]
+fn bad_configs_exit_two_naming_the_field() {
+    let d = tmpdir("bad");
+    let study = "[[study]]\nkind = \"point\"\nname = \"p\"\nomegas = [0.5]\n";
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("unknown key", format!("[model]\nmuu = 0.2\n{study}"), "muu"),
+        ("wrong type", format!("[model]\nmu = \"high\"\n{study}"), "mu"),
+        ("negative damping", format!("[model]\nmu = -0.1\n{study}"), "model.mu"),
+        ("nan", format!("[model]\nf0 = nan\n{study}"), "model.f0"),
+        ("inf ste", format!("[model]\nste = [0.1, inf]\n{study}"), "model.ste[1]"),
+        ("zero backlash", format!("[model]\nbacklash = 0.0\n{study}"), "model.backlash"),
+        ("N = 0", format!("[model]\n[solver]\nharmonics = 0\n{study}"), "solver.harmonics"),
+        ("N huge", format!("[model]\n[solver]\nharmonics = 100000\n{study}"), "solver.harmonics"),
+        ("nu = 0", format!("[model]\n[solver]\nnu = 0\n{study}"), "solver.nu"),
+        ("empty range", "[model]\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 1.0\nto = 1.0\n".into(), "from/to"),
+        ("negative omega", "[model]\n[[study]]\nkind = \"point\"\nname = \"p\"\nomegas = [-0.5]\n".into(), "omegas"),
+        ("no studies", "[model]\n".into(), "study"),
+        ("not toml", "this is = = not toml".into(), "bad.toml"),
+        ("unknown study", "[model]\n[[study]]\nkind = \"magic\"\nname = \"x\"\n".into(), "magic"),
+        ("zero inertia", format!("[model.physical]\ninertia_a = 0.0\ninertia_b = 1.0\nradius_a = 0.05\nradius_b = 0.08\nmesh_stiffness = 1e8\nstiffness_variation = 1e7\ndamping = 100.0\ntorque_a = 100.0\nbacklash = 1e-5\n{study}"), "inertia_a"),
+        ("bad parameter", "[model]\n[[study]]\nkind = \"param\"\nname = \"q\"\nparameter = \"color\"\nomega = 1.0\nfrom = 0.1\nto = 1.0\n".into(), "parameter"),
+    ];
+    for (what, text, needle) in &cases {
+        let cfg = write(&d, "bad.toml", text);
+        let out = bin()
+            .args(["run", cfg.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--quiet"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{what}: {}", String::from_utf8_lossy(&out.stderr));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{what}: message {err:?} does not name {needle:?}");
+        assert!(!err.contains("panicked"), "{what}");
+    }
+    // missing file
+    let out = bin().args(["run", "/nonexistent/x.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.toml"));
+}
+
+#[test]
+fn solve_json_matches_the_library() {
+    let out = bin().args(["solve", "--omega", "1.0", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let lib = ihbm::solve_point(&ihbm::GearParams::baseline(), 1.0, &ihbm::SolveOptions::default()).unwrap();
+    assert_eq!(v["harmonics"], 11);
+    assert_eq!(v["nu"], 1);
+    assert_eq!(v["a"].as_array().unwrap().len(), 11);
+    assert_eq!(v["b"].as_array().unwrap().len(), 11);
+    assert!((v["x_max"].as_f64().unwrap() - lib.solution.x_max()).abs() < 1e-14);
+    assert!((v["x_min"].as_f64().unwrap() - lib.solution.x_min()).abs() < 1e-14);
+    assert!((v["a0"].as_f64().unwrap() - lib.solution.coeffs[0]).abs() < 1e-14);
+    assert_eq!(v["regime"], "single_sided");
+    assert_eq!(v["stable"], lib.floquet.stable);
+    assert_eq!(v["floquet_multipliers"].as_array().unwrap().len(), 2);
+    assert!(v["residual"].as_f64().unwrap() < 1e-10);
+    // bad CLI input: exit 2, no panic
+    for args in [
+        vec!["solve", "--omega", "-1"],
+        vec!["solve", "--omega", "1", "--mu", "-0.2"],
+        vec!["solve", "--omega", "1", "--harmonics", "0"],
+        vec!["frc", "--from", "1", "--to", "1"],
+        vec!["solve"],
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    }
+}
+
+#[test]
+fn frc_json_has_points_and_events() {
+    let out = bin().args(["frc", "--from", "0.85", "--to", "1.1", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert!(pts.iter().all(|p| p["omega"].is_f64() && p["x_max"].is_f64() && p["stable"].is_boolean()));
+    let ev = v["events"].as_array().unwrap();
+    assert!(ev.iter().any(|e| e["kind"] == "fold"));
+    assert!(ev.iter().any(|e| e["kind"] == "grazing"));
+}

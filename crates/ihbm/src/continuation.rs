@@ -45,6 +45,8 @@ pub struct ContinuationOptions {
     pub max_turn: f64,
     /// Event location tolerance on the arclength.
     pub event_tol: f64,
+    /// Stop when `max |a|` exceeds this (a branch running off to infinity).
+    pub max_norm: f64,
 }
 
 impl Default for ContinuationOptions {
@@ -61,6 +63,7 @@ impl Default for ContinuationOptions {
             max_corrector_iter: 8,
             max_turn: 0.35,
             event_tol: 1e-12,
+            max_norm: 1e3,
         }
     }
 }
@@ -72,6 +75,8 @@ pub enum StopReason {
     RangeEnd,
     StepBelowMinimum,
     PointLimit,
+    /// The solution norm exceeded [`ContinuationOptions::max_norm`].
+    NormLimit,
 }
 
 /// One point on a branch.
@@ -249,7 +254,28 @@ impl Continuation {
         y.push(lambda0);
         let mut reference = vec![0.0; n + 1];
         reference[n] = direction.signum();
-        let t = self.tangent(sys, &y, &reference)?;
+        self.run_from(sys, mon, y, &reference)
+    }
+
+    /// Correct `y` onto the branch within the hyperplane through `y` normal to
+    /// `normal` (length `dim + 1`). Returns the corrector iterations, `None` on failure.
+    pub fn correct_on<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], normal: &[f64]) -> Option<usize> {
+        self.correct(sys, y, normal)
+    }
+
+    /// Trace a branch from an already corrected point `y = (a, lambda)`, leaving
+    /// in the direction of the tangent that has a positive product with `reference`.
+    pub fn run_from<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        y: Vec<f64>,
+        reference: &[f64],
+    ) -> Result<Branch, ContinuationError> {
+        let o = self.opts;
+        let n = self.n;
+        let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
+        let t = self.tangent(sys, &y, reference)?;
         let mut points = vec![self.make_point(mon, &y, t, 0.0, 0)];
         let mut events = Vec::new();
         let mut ds = o.ds_initial;
@@ -306,9 +332,14 @@ impl Continuation {
                 }
             }
             let done = out_of_range;
+            let too_large = max_abs(&pt.a) > o.max_norm;
             points.push(pt);
             if done {
                 stop = StopReason::RangeEnd;
+                break;
+            }
+            if too_large {
+                stop = StopReason::NormLimit;
                 break;
             }
             if iters <= 3 {

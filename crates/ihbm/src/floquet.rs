@@ -94,6 +94,45 @@ pub fn eigenvalues2(m: &M2) -> [(f64, f64); 2] {
     ev
 }
 
+/// Transition matrix of the variational equation over `[t0, t1]` (dimensionless
+/// time) with the contact state fixed: exact when separated, Magnus-4 in contact.
+pub fn segment_flow(params: &GearParams, omega: f64, t0: f64, t1: f64, in_contact: bool, opts: MonodromyOptions) -> M2 {
+    let c = params.damping();
+    let len = t1 - t0;
+    if len <= 0.0 {
+        return [[1.0, 0.0], [0.0, 1.0]];
+    }
+    if !in_contact {
+        let e = (-c * len).exp();
+        let q = if c * len > 1e-8 { (1.0 - e) / c } else { len * (1.0 - 0.5 * c * len) };
+        return [[1.0, q], [0.0, e]];
+    }
+    let eps = params.eps;
+    let g = 3f64.sqrt() / 6.0;
+    let steps = (len / opts.max_step).ceil().max(1.0) as usize;
+    let h = len / steps as f64;
+    let k = |t: f64| 1.0 + 2.0 * eps * (omega * t).cos();
+    let f = 3f64.sqrt() / 12.0 * h * h;
+    let mut phi: M2 = [[1.0, 0.0], [0.0, 1.0]];
+    for s in 0..steps {
+        let ts = t0 + h * s as f64;
+        let (k1, k2) = (k(ts + (0.5 - g) * h), k(ts + (0.5 + g) * h));
+        // Magnus: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1], A_i = [[0, 1], [-k_i, -c]]
+        let a1: M2 = [[0.0, 1.0], [-k1, -c]];
+        let a2: M2 = [[0.0, 1.0], [-k2, -c]];
+        let p = mul(&a2, &a1);
+        let q = mul(&a1, &a2);
+        let mut om: M2 = [[0.0; 2]; 2];
+        for r in 0..2 {
+            for col in 0..2 {
+                om[r][col] = 0.5 * h * (a1[r][col] + a2[r][col]) + f * (p[r][col] - q[r][col]);
+            }
+        }
+        phi = mul(&expm2(&om), &phi);
+    }
+    phi
+}
+
 /// The monodromy matrix over one period given the contact intervals in slow
 /// time `tau` (from the IHBM solution) and `w = Omega / nu`.
 pub fn monodromy(
@@ -104,49 +143,65 @@ pub fn monodromy(
     opts: MonodromyOptions,
 ) -> M2 {
     let w = omega / nu as f64;
-    let c = params.damping();
-    let eps = params.eps;
     let mut phi: M2 = [[1.0, 0.0], [0.0, 1.0]];
-    let g = 3f64.sqrt() / 6.0;
     for iv in intervals {
-        let (t0, t1) = (iv.start / w, iv.end / w);
-        let len = t1 - t0;
-        if len <= 0.0 {
-            continue;
-        }
-        if !iv.state.in_contact() {
-            let e = (-c * len).exp();
-            let q = if c * len > 1e-8 { (1.0 - e) / c } else { len * (1.0 - 0.5 * c * len) };
-            phi = mul(&[[1.0, q], [0.0, e]], &phi);
-            continue;
-        }
-        let steps = (len / opts.max_step).ceil().max(1.0) as usize;
-        let h = len / steps as f64;
-        let k = |t: f64| 1.0 + 2.0 * eps * (omega * t).cos();
-        for s in 0..steps {
-            let ts = t0 + h * s as f64;
-            let (k1, k2) = (k(ts + (0.5 - g) * h), k(ts + (0.5 + g) * h));
-            // A_i = [[0, 1], [-k_i, -c]];  [A2, A1] = A2 A1 - A1 A2 = [[k1 - k2, 0], [c (k2 - k1)... ]]
-            // [A2, A1]: with A = [[0,1],[-k,-c]]: A2 A1 = [[-k1, -c], [c k1, k2... ]] computed explicitly below
-            let a1: M2 = [[0.0, 1.0], [-k1, -c]];
-            let a2: M2 = [[0.0, 1.0], [-k2, -c]];
-            let p = mul(&a2, &a1);
-            let q = mul(&a1, &a2);
-            let f = 3f64.sqrt() / 12.0 * h * h;
-            let om: M2 = [
-                [
-                    0.5 * h * (a1[0][0] + a2[0][0]) + f * (p[0][0] - q[0][0]),
-                    0.5 * h * (a1[0][1] + a2[0][1]) + f * (p[0][1] - q[0][1]),
-                ],
-                [
-                    0.5 * h * (a1[1][0] + a2[1][0]) + f * (p[1][0] - q[1][0]),
-                    0.5 * h * (a1[1][1] + a2[1][1]) + f * (p[1][1] - q[1][1]),
-                ],
-            ];
-            phi = mul(&expm2(&om), &phi);
-        }
+        let m = segment_flow(params, omega, iv.start / w, iv.end / w, iv.state.in_contact(), opts);
+        phi = mul(&m, &phi);
     }
     phi
+}
+
+/// The solution `y(t) = Phi(t) y0` of the variational equation along an orbit of
+/// period `T = 2 pi nu / Omega` (contact intervals in its slow time), sampled at
+/// `t_k = periods T k / samples`, `k = 0..samples`: the `x` components.
+pub fn variational_samples(
+    params: &GearParams,
+    omega: f64,
+    nu: usize,
+    intervals: &[ContactInterval],
+    y0: [f64; 2],
+    periods: usize,
+    samples: usize,
+    opts: MonodromyOptions,
+) -> Vec<f64> {
+    let w = omega / nu as f64;
+    let period = fourier::TWO_PI / w;
+    let mut cuts: Vec<(f64, bool)> = Vec::new();
+    for p in 0..periods {
+        for iv in intervals {
+            cuts.push((p as f64 * period + iv.start / w, iv.state.in_contact()));
+        }
+    }
+    let state_at = |t: f64| {
+        let mut st = cuts[0].1;
+        for &(c, s) in &cuts {
+            if c <= t {
+                st = s;
+            } else {
+                break;
+            }
+        }
+        st
+    };
+    let mut breaks: Vec<f64> = cuts.iter().map(|c| c.0).collect();
+    let t_end = periods as f64 * period;
+    breaks.extend((0..samples).map(|k| t_end * k as f64 / samples as f64));
+    breaks.push(t_end);
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let mut y = y0;
+    let mut out = Vec::with_capacity(samples);
+    let mut next = 0;
+    for win in breaks.windows(2) {
+        let (a, b) = (win[0], win[1]);
+        while next < samples && t_end * next as f64 / samples as f64 <= a + 1e-12 * period {
+            out.push(y[0]);
+            next += 1;
+        }
+        let m = segment_flow(params, omega, a, b, state_at(0.5 * (a + b)), opts);
+        y = [m[0][0] * y[0] + m[0][1] * y[1], m[1][0] * y[0] + m[1][1] * y[1]];
+    }
+    out
 }
 
 /// Floquet multipliers of an IHBM orbit; stable means `max |lambda| < 1`.

@@ -90,6 +90,12 @@ impl Default for CurveOptions {
     }
 }
 
+/// Responses beyond this coefficient size are far outside gear practice
+/// (tens of backlash widths): branches running off to infinity stop there.
+fn amplitude_limit(p: &GearParams) -> f64 {
+    20.0 * (p.backlash + p.f0.abs() + 1.0)
+}
+
 /// Test functions of the gear branch.
 struct GearMonitor {
     params: GearParams,
@@ -203,6 +209,7 @@ pub fn trace(
     let mut co = opts.continuation;
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
+    co.max_norm = co.max_norm.min(amplitude_limit(params));
     let mut mon = GearMonitor {
         params: params.clone(),
         parameter,
@@ -215,6 +222,11 @@ pub fn trace(
     let dim = sys.dim();
     let mut cont = Continuation::new(dim, co);
     let branch: Branch = cont.run(&mut sys, &mut mon, &a0, from, (to - from).signum())?;
+    Ok(build_curve(params, parameter, omega, opts, &branch))
+}
+
+fn build_curve(params: &GearParams, parameter: Parameter, omega: f64, opts: &CurveOptions, branch: &Branch) -> Curve {
+    let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch
         .points
         .iter()
@@ -224,6 +236,15 @@ pub fn trace(
     for ev in &branch.events {
         let bp = &ev.point;
         let cp = curve_point(params, parameter, omega, opts.nu, opts.monodromy, &bp.a, bp.lambda);
+        if ev.index == TEST_FOLD {
+            // On the vertical linear family that leaves a period doubling before
+            // contact is lost, d lambda/ds vanishes identically: sign flips of
+            // rounding noise there are not folds.
+            let around = [ev.after_point, (ev.after_point + 1).min(branch.points.len() - 1)];
+            if around.iter().all(|&i| branch.points[i].tangent[dim].abs() < 1e-6) {
+                continue;
+            }
+        }
         let (kind, detail) = match ev.index {
             TEST_FOLD => {
                 // the sign of d lambda/ds before the fold tells which end of the hysteresis it is
@@ -243,7 +264,89 @@ pub fn trace(
             coeffs: bp.a.clone(),
         });
     }
-    Ok(Curve { parameter, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop })
+    Curve { parameter, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop }
+}
+
+/// Branch switching at a period doubling of an `Omega`-curve of order `nu`: the
+/// new branch of order `2 nu` with `2N` harmonics leaves the bifurcation along
+/// the critical Floquet vector (multiplier -1). Its time series over two
+/// periods (the variational flow from the eigenvector of the monodromy matrix)
+/// is projected on the doubled-period basis; the corrector starts a step
+/// `delta` along it, in the hyperplane normal to it, so it cannot fall back
+/// onto the old branch. The new branch is traced within `[lo, hi]` in `Omega`.
+pub fn switch_at_period_doubling(
+    params: &GearParams,
+    event: &CurveEvent,
+    nu: usize,
+    lo: f64,
+    hi: f64,
+    opts: &CurveOptions,
+) -> Result<Curve, ContinuationError> {
+    if event.kind != EventKind::PeriodDoubling {
+        return Err(ContinuationError::Options("branch switching needs a period-doubling event".into()));
+    }
+    let n1 = (event.coeffs.len() - 1) / 2;
+    let omega = event.omega;
+    let x1 = SeriesView::new(&event.coeffs).expect("layout");
+    let iv = backlash::contact_intervals(x1, params.backlash).map_err(|e| ContinuationError::Options(e.to_string()))?;
+    let m = crate::floquet::monodromy(params, omega, nu, &iv, opts.monodromy);
+    // eigenvector for the real multiplier nearest -1
+    let ev = crate::floquet::eigenvalues2(&m);
+    let lam = if (ev[0].0 + 1.0).abs() < (ev[1].0 + 1.0).abs() { ev[0].0 } else { ev[1].0 };
+    let e = if (m[0][1]).abs() > (m[1][0]).abs() { [m[0][1], lam - m[0][0]] } else { [lam - m[1][1], m[1][0]] };
+    let n2 = 2 * n1;
+    let k = 8 * n2 + 16;
+    let xs = crate::floquet::variational_samples(params, omega, nu, &iv, e, 2, k, opts.monodromy);
+    let dim2 = 2 * n2 + 1;
+    let mut q = vec![0.0; dim2 + 1];
+    for (j, xj) in xs.iter().enumerate() {
+        let tau = fourier::TWO_PI * j as f64 / k as f64;
+        q[0] += xj / k as f64;
+        for h in 1..=n2 {
+            let (sn, cs) = (h as f64 * tau).sin_cos();
+            q[h] += 2.0 * xj * cs / k as f64;
+            q[n2 + h] += 2.0 * xj * sn / k as f64;
+        }
+    }
+    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    q.iter_mut().for_each(|v| *v /= norm);
+    // the old orbit in the doubled-period slow time: harmonic k -> 2k
+    let mut y = vec![0.0; dim2 + 1];
+    y[0] = event.coeffs[0];
+    for h in 1..=n1 {
+        y[2 * h] = event.coeffs[h];
+        y[n2 + 2 * h] = event.coeffs[n1 + h];
+    }
+    y[dim2] = omega;
+    let amp = (1..=n1).map(|h| x1.amplitude(h)).sum::<f64>().max(1e-3);
+    let delta = 0.05 * amp;
+    let opts2 = CurveOptions { harmonics: n2, nu: 2 * nu, ..*opts };
+    let mut sys = GearHb::new(params.clone(), n2, 2 * nu)?;
+    let mut co = opts.continuation;
+    co.lambda_min = lo;
+    co.lambda_max = hi;
+    co.max_norm = co.max_norm.min(amplitude_limit(params));
+    let mut cont = Continuation::new(dim2, co);
+    let mut start: Vec<f64> = y.iter().zip(&q).map(|(a, b)| a + delta * b).collect();
+    if cont.correct_on(&mut sys, &mut start, &q).is_none() {
+        return Err(ContinuationError::Options(format!(
+            "no period-{} branch found next to the period doubling at Omega = {omega}",
+            2 * nu
+        )));
+    }
+    let mut mon = GearMonitor {
+        params: params.clone(),
+        parameter: Parameter::Omega,
+        omega: f64::NAN,
+        nu: 2 * nu,
+        mono: opts.monodromy,
+        finder: ContactFinder::default(),
+        intervals: Vec::new(),
+    };
+    // leave away from the old branch
+    let away: Vec<f64> = start.iter().zip(&y).map(|(a, b)| a - b).collect();
+    let branch = cont.run_from(&mut sys, &mut mon, start, &away)?;
+    Ok(build_curve(params, Parameter::Omega, f64::NAN, &opts2, &branch))
 }
 
 /// The frequency-response curve over `[from, to]` in `Omega`.

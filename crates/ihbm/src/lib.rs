@@ -5,7 +5,8 @@
 //! * [`gear::GearHb`]: the spur-gear system with exact closed-form Galerkin
 //!   integrals over the contact intervals (or AFT for comparison).
 //! * [`linear`]: exact solutions without contact loss (the oracle).
-//! * [`floquet`]: monodromy matrix and Floquet multipliers of an orbit.
+//! * [`floquet`]: monodromy matrix and Floquet multipliers of an orbit;
+//!   [`hill`]: Hill's method on the IHBM Jacobian as a second estimate.
 //! * [`solve_point`]: one periodic solution from the linear initial guess.
 //! * [`continuation`] and [`frc`]: pseudo-arclength continuation with folds,
 //!   period doubling and grazing events; frequency-response curves.
@@ -26,6 +27,7 @@ pub mod dense;
 pub mod floquet;
 pub mod frc;
 pub mod gear;
+pub mod hill;
 pub mod linear;
 pub mod newton;
 pub mod solution;
@@ -33,7 +35,9 @@ pub mod system;
 
 pub use continuation::{ContinuationOptions, StopReason};
 pub use floquet::{floquet_multipliers, FloquetResult, MonodromyOptions};
-pub use frc::{frequency_response, trace, Curve, CurveEvent, CurveOptions, CurvePoint, EventKind};
+pub use frc::{
+    frequency_response, switch_at_period_doubling, trace, Curve, CurveEvent, CurveOptions, CurvePoint, EventKind,
+};
 pub use gear::{Assembly, GearHb, GearParams, Parameter};
 pub use newton::{NewtonError, NewtonOptions, NewtonReport, NewtonSolver};
 pub use solution::{PeriodicSolution, Regime, ResponseSummary};

@@ -106,3 +106,30 @@ fn bad_ranges_are_errors() {
     assert!(frequency_response(&p, f64::NAN, 1.0, &CurveOptions::default()).is_err());
     assert!(frequency_response(&p, -1.0, 1.0, &CurveOptions::default()).is_err());
 }
+
+/// Period doubling near Omega = 2 (principal parametric resonance): switching onto
+/// the period-2 branch along the critical Floquet vector gives a genuinely new
+/// branch (odd harmonics in the doubled slow time), which loses contact and
+/// turns back at a fold well below the period doubling (the hysteresis an RK45
+/// sweep down shows).
+#[test]
+fn branch_switching_at_period_doubling() {
+    let p = GearParams::baseline();
+    let opts = CurveOptions::default();
+    let c = frequency_response(&p, 1.5, 2.4, &opts).unwrap();
+    let pds: Vec<_> = c.events.iter().filter(|e| e.kind == EventKind::PeriodDoubling).collect();
+    assert_eq!(pds.len(), 2, "entry and exit of the instability tongue");
+    // between the two period doublings the period-1 response is unstable
+    let mid = c.points.iter().find(|q| q.omega > pds[0].omega + 0.01 && q.omega < pds[1].omega - 0.01).unwrap();
+    assert!(!mid.stable && mid.multipliers[0].0 < -1.0, "{:?}", mid.multipliers);
+    let b = ihbm::switch_at_period_doubling(&p, pds[0], 1, 1.0, 2.4, &opts).unwrap();
+    assert_eq!(b.nu, 2);
+    // odd harmonics (true period doubling) are present on the new branch
+    let q = &b.points[b.points.len() / 4];
+    let odd: f64 = q.harmonic_amplitudes.iter().skip(1).step_by(2).sum();
+    assert!(odd > 1e-2, "odd harmonic content {odd}");
+    let folds: Vec<_> = b.events.iter().filter(|e| e.kind == EventKind::Fold && e.omega < pds[0].omega - 0.1).collect();
+    assert!(!folds.is_empty(), "{:?}", b.events);
+    assert!(b.events.iter().any(|e| e.kind == EventKind::Grazing && e.detail == "x_min = -b"));
+    assert!(matches!(b.stop, StopReason::RangeEnd | StopReason::NormLimit));
+}

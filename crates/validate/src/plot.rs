@@ -27,8 +27,10 @@ fn segments(curve: &Curve, value: impl Fn(&ihbm::CurvePoint) -> f64) -> Vec<(boo
 
 /// x_max and x_min against the continuation parameter: stable solid, unstable
 /// dashed, the lines x = ±b, events marked, optional RK45 sweep points.
+/// `extra` curves (e.g. a period-2 branch) are drawn in their own colours.
 pub fn curve_svg(
     curve: &Curve,
+    extra: &[&Curve],
     b: f64,
     title: &str,
     xlabel: &str,
@@ -40,11 +42,23 @@ pub fn curve_svg(
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let (mut ymin, mut ymax) = (-b * 1.2, b * 1.2);
+        // the y range follows the main curve and the sweep; extra branches that run
+        // off (e.g. an unbounded period-2 branch) are clipped to it
         for p in &curve.points {
-            lo = lo.min(p.lambda);
-            hi = hi.max(p.lambda);
             ymin = ymin.min(p.x_min);
             ymax = ymax.max(p.x_max);
+        }
+        if let Some(sw) = &sweep {
+            for &(_, mx, mn) in sw.up.iter().chain(sw.down.iter()) {
+                ymin = ymin.min(mn);
+                ymax = ymax.max(mx);
+            }
+        }
+        let span = ymax - ymin;
+        let (ymin, ymax) = (ymin - 0.25 * span, ymax + 0.25 * span);
+        for p in curve.points.iter().chain(extra.iter().flat_map(|c| c.points.iter())) {
+            lo = lo.min(p.lambda);
+            hi = hi.max(p.lambda);
         }
         let pad = 0.05 * (ymax - ymin);
         let mut chart = ChartBuilder::on(&root)
@@ -60,26 +74,31 @@ pub fn curve_svg(
                 .draw_series(LineSeries::new(vec![(lo, lvl), (hi, lvl)], BLACK.mix(0.4)))
                 .map_err(|e| e.to_string())?;
         }
-        for (value, color, label) in [(0usize, BLUE, "x_max"), (1, RED, "x_min")] {
-            let f = move |p: &ihbm::CurvePoint| if value == 0 { p.x_max } else { p.x_min };
-            let mut first = true;
-            for (stable, pts) in segments(curve, f) {
-                let style = color.stroke_width(2);
-                if stable {
-                    let s = chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
-                    if first {
-                        s.label(format!("{label} (IHBM; dashed: unstable)"))
-                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-                        first = false;
+        let all: Vec<&Curve> = std::iter::once(curve).chain(extra.iter().copied()).collect();
+        for (ci, c) in all.iter().enumerate() {
+            let (cmax, cmin) = if ci == 0 { (BLUE, RED) } else { (RGBColor(120, 0, 160), RGBColor(230, 120, 0)) };
+            for (value, color, label) in [(0usize, cmax, "x_max"), (1, cmin, "x_min")] {
+                let f = move |p: &ihbm::CurvePoint| if value == 0 { p.x_max } else { p.x_min };
+                let mut first = true;
+                for (stable, pts) in segments(c, f) {
+                    let pts: Vec<(f64, f64)> = pts.into_iter().filter(|q| q.1 >= ymin && q.1 <= ymax).collect();
+                    let style = color.stroke_width(2);
+                    if stable {
+                        let s = chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
+                        if first {
+                            s.label(format!("{label} (IHBM, period {}; dashed: unstable)", c.nu))
+                                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                            first = false;
+                        }
+                    } else {
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
+                            .map_err(|e| e.to_string())?;
                     }
-                } else {
-                    chart
-                        .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
-                        .map_err(|e| e.to_string())?;
                 }
             }
         }
-        for e in &curve.events {
+        for e in all.iter().flat_map(|c| c.events.iter()) {
             let marker = match e.kind {
                 ihbm::EventKind::Fold => Circle::new((e.lambda, e.x_max), 5, BLACK.filled()),
                 ihbm::EventKind::PeriodDoubling => Circle::new((e.lambda, e.x_max), 5, MAGENTA.filled()),

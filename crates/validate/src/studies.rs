@@ -83,6 +83,7 @@ fn md_point_rows(md: &mut String, rows: &[PointResult], nu: usize) {
 fn curve_files(
     name: &str,
     curve: &Curve,
+    extra: &[&Curve],
     b: f64,
     xlabel: &str,
     overlay: Option<SweepOverlay<'_>>,
@@ -128,7 +129,7 @@ fn curve_files(
             f(e.x_min),
         ]);
     }
-    let svg = curve_svg(curve, b, name, xlabel, overlay)
+    let svg = curve_svg(curve, extra, b, name, xlabel, overlay)
         .map_err(|message| StudyError::Plot { study: name.into(), message })?;
     Ok(vec![
         (format!("{name}_points.csv"), pts.into_bytes()),
@@ -309,8 +310,43 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             } else {
                 None
             };
+            // period-2 branch from the first period doubling, if any
+            let mut extra = Vec::new();
+            if let Some(pd) = curve.events.iter().find(|e| e.kind == ihbm::EventKind::PeriodDoubling) {
+                match ihbm::switch_at_period_doubling(p, pd, opts.nu, from.min(*to), from.max(*to), &curve_opts) {
+                    Ok(b2) => {
+                        let _ = writeln!(
+                            md,
+                            "### Period-{} branch from the period doubling at Omega = {:.10}\n",
+                            b2.nu, pd.omega
+                        );
+                        md_events(&mut md, &b2, "Omega");
+                        let mut pts = Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
+                        for q in &b2.points {
+                            pts.row(&[
+                                f(q.omega),
+                                f(q.x_max),
+                                f(q.x_min),
+                                f(q.a0),
+                                q.stable.to_string(),
+                                q.regime.as_str().into(),
+                            ]);
+                        }
+                        files.push((format!("{name}_nu{}_points.csv", b2.nu), pts.into_bytes()));
+                        extra.push(b2);
+                    }
+                    Err(e) => {
+                        let _ = writeln!(
+                            md,
+                            "Branch switching at the period doubling (Omega = {:.10}) failed: {e}\n",
+                            pd.omega
+                        );
+                    }
+                }
+            }
+            let extra_refs: Vec<&Curve> = extra.iter().collect();
             let overlay = overlay_data.as_ref().map(|(u, d)| SweepOverlay { up: u, down: d });
-            files.extend(curve_files(&name, &curve, p.backlash, "Omega", overlay)?);
+            files.extend(curve_files(&name, &curve, &extra_refs, p.backlash, "Omega", overlay)?);
             let _ = writeln!(md, "![{name}]({name}.svg)\n");
         }
         Study::Sweep { from, to, points, .. } => {
@@ -356,7 +392,7 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
                 );
             }
             md.push('\n');
-            files.extend(curve_files(&name, &curve, p.backlash, parameter, None)?);
+            files.extend(curve_files(&name, &curve, &[], p.backlash, parameter, None)?);
             let _ = writeln!(md, "![{name}]({name}.svg)\n");
         }
         Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {

@@ -124,7 +124,18 @@ impl RootFinder {
         self.raw.clear();
         self.stack.clear();
         let n = x.harmonics();
-        let amp_sum = x.derivative_bound(0);
+        // L_k = sum_n n^k r_n, all four from one pass over the amplitudes
+        let mut bound = [0.0f64; 4];
+        for k in 1..=n {
+            let (a, b) = (x.cos_coeff(k), x.sin_coeff(k));
+            let r = (a * a + b * b).sqrt();
+            let kf = k as f64;
+            bound[0] += r;
+            bound[1] += kf * r;
+            bound[2] += kf * kf * r;
+            bound[3] += kf * kf * kf * r;
+        }
+        let amp_sum = bound[0];
         let scale = (x.a0() - level).abs() + amp_sum;
         if n == 0 || amp_sum == 0.0 {
             // A constant: roots only if identically equal, which has no isolated roots.
@@ -134,8 +145,8 @@ impl RootFinder {
         let prob = Problem {
             x,
             level,
-            bound: [amp_sum, x.derivative_bound(1), x.derivative_bound(2), x.derivative_bound(3)],
-            slack: [ulp * scale, ulp * x.derivative_bound(1), ulp * x.derivative_bound(2)],
+            bound,
+            slack: [ulp * scale, ulp * bound[1], ulp * bound[2]],
             tangent_abs: self.opts.tangent_tol * scale,
         };
         let cells = 2 * n + 2;
@@ -191,6 +202,7 @@ impl RootFinder {
                     c.l,
                     c.r,
                     pl[1],
+                    prob.slack[1],
                 );
                 let ps = prob.eval(ts)[0];
                 if ps.abs() <= prob.tangent_abs {
@@ -234,6 +246,7 @@ impl RootFinder {
             l,
             r,
             pl,
+            prob.slack[0],
         );
         let kind = if pl < 0.0 { RootKind::Rising } else { RootKind::Falling };
         self.raw.push(Root { tau: t, kind });
@@ -326,7 +339,8 @@ impl RootFinder {
 
 /// Root of `g` in `[l, r]` where `g(l)` has sign `gl` and `g(r)` the opposite
 /// one: Newton's method on `(g, g')` kept inside the shrinking bracket.
-fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64) -> f64 {
+/// Stops early once `|g| <= vtol` (the rounding level of `g`) after a Newton step.
+fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64, vtol: f64) -> f64 {
     let left_negative = gl < 0.0;
     let mut t = 0.5 * (l + r);
     for _ in 0..200 {
@@ -340,7 +354,12 @@ fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64)
             r = t;
         }
         let newton = t - v / d;
-        let next = if d != 0.0 && newton > l && newton < r { newton } else { 0.5 * (l + r) };
+        let inside = d != 0.0 && newton > l && newton < r;
+        if inside && v.abs() <= vtol {
+            // one more Newton step from a rounding-level residual is the best available
+            return newton;
+        }
+        let next = if inside { newton } else { 0.5 * (l + r) };
         if (next - t).abs() <= 2.0 * f64::EPSILON * t.abs().max(1.0) || r - l <= 4.0 * f64::EPSILON * r.abs().max(1.0) {
             return next;
         }

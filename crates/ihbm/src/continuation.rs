@@ -88,7 +88,7 @@ pub struct BranchPoint {
     pub tangent: Vec<f64>,
     /// Arclength from the start.
     pub s: f64,
-    /// Test-function values of the monitor.
+    /// Test-function values of the monitor, followed by its payload values.
     pub tests: Vec<f64>,
     pub corrector_iterations: usize,
 }
@@ -104,9 +104,14 @@ pub struct LocatedEvent {
 
 /// Test functions watched along a branch (folds, bifurcations, grazing ...).
 pub trait BranchMonitor {
-    /// Number of test functions.
+    /// Number of test functions (watched for sign changes).
     fn count(&self) -> usize;
-    /// Values at a corrected point (with its unit tangent) into `out`.
+    /// Number of extra values stored with each point after the tests (not watched),
+    /// so that expensive by-products (e.g. the monodromy) need not be recomputed.
+    fn payload(&self) -> usize {
+        0
+    }
+    /// Test values, then payload values, at a corrected point (with its unit tangent) into `out`.
     fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]);
 }
 
@@ -217,7 +222,7 @@ impl Continuation {
         iters: usize,
     ) -> BranchPoint {
         let n = self.n;
-        let mut tests = vec![0.0; mon.count()];
+        let mut tests = vec![0.0; mon.count() + mon.payload()];
         mon.tests(&y[..n], y[n], &t, &mut tests);
         BranchPoint { a: y[..n].to_vec(), lambda: y[n], tangent: t, s, tests, corrector_iterations: iters }
     }
@@ -324,7 +329,7 @@ impl Continuation {
                 }
             }
             // events between last and pt
-            for k in 0..pt.tests.len() {
+            for k in 0..mon.count() {
                 if last.tests[k] * pt.tests[k] < 0.0 {
                     if let Some(ev) = self.locate(sys, mon, &last, pt.s - last.s, k) {
                         events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1 });

@@ -10,10 +10,12 @@
 //! | `det(M + I)` | period doubling (a real multiplier through -1) |
 //! | `x_min - b`, `x_min + b`, `x_max - b` | grazing: impact-regime boundaries |
 
-use crate::continuation::{Branch, BranchMonitor, Continuation, ContinuationError, ContinuationOptions, StopReason};
+use crate::continuation::{
+    Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, ContinuationOptions, StopReason,
+};
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{GearHb, GearParams, Parameter};
-use crate::solution::{Regime, ResponseSummary};
+use crate::solution::Regime;
 use crate::system::HbSystem;
 use backlash::{ContactFinder, ContactInterval};
 use fourier::SeriesView;
@@ -128,6 +130,11 @@ impl BranchMonitor for GearMonitor {
         5
     }
 
+    /// `x_max`, `x_min`, trace and determinant of the monodromy matrix.
+    fn payload(&self) -> usize {
+        4
+    }
+
     fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) {
         let (omega, p) = self.resolve(lambda);
         let x = SeriesView::new(a).expect("layout");
@@ -141,40 +148,38 @@ impl BranchMonitor for GearMonitor {
         out[2] = e.min - p.backlash;
         out[3] = e.min + p.backlash;
         out[4] = e.max - p.backlash;
+        out[5] = e.max;
+        out[6] = e.min;
+        out[7] = m[0][0] + m[1][1];
+        out[8] = det;
     }
 }
 
-fn curve_point(
-    params: &GearParams,
-    parameter: Parameter,
-    omega_fixed: f64,
-    nu: usize,
-    mono: MonodromyOptions,
-    a: &[f64],
-    lambda: f64,
-) -> CurvePoint {
+/// A curve point from a branch point and the monitor's payload (no recomputation).
+fn curve_point(params: &GearParams, parameter: Parameter, omega_fixed: f64, bp: &BranchPoint) -> CurvePoint {
     let mut p = params.clone();
     let omega = if parameter == Parameter::Omega {
-        lambda
+        bp.lambda
     } else {
-        p.set(parameter, lambda);
+        p.set(parameter, bp.lambda);
         omega_fixed
     };
-    let s = ResponseSummary::of(a, p.backlash);
-    let iv = backlash::contact_intervals(SeriesView::new(a).expect("layout"), p.backlash).expect("valid backlash");
-    let f = floquet_multipliers(&p, omega, nu, &iv, mono);
+    let x = SeriesView::new(&bp.a).expect("layout");
+    let (x_max, x_min, tr, det) = (bp.tests[5], bp.tests[6], bp.tests[7], bp.tests[8]);
+    // eigenvalues depend on trace and determinant only
+    let multipliers = crate::floquet::eigenvalues2(&[[tr, -det], [1.0, 0.0]]);
     CurvePoint {
-        lambda,
+        lambda: bp.lambda,
         omega,
-        x_max: s.x_max,
-        x_min: s.x_min,
-        a0: s.mean,
-        half_peak_to_peak: s.half_peak_to_peak,
-        harmonic_amplitudes: s.harmonic_amplitudes,
-        stable: f.stable,
-        multipliers: f.multipliers,
-        regime: s.regime,
-        coeffs: a.to_vec(),
+        x_max,
+        x_min,
+        a0: x.a0(),
+        half_peak_to_peak: 0.5 * (x_max - x_min),
+        harmonic_amplitudes: (0..=x.harmonics()).map(|n| x.amplitude(n)).collect(),
+        stable: multipliers[0].0.hypot(multipliers[0].1) < 1.0,
+        multipliers,
+        regime: Regime::classify(x_min, p.backlash),
+        coeffs: bp.a.clone(),
     }
 }
 
@@ -227,15 +232,11 @@ pub fn trace(
 
 fn build_curve(params: &GearParams, parameter: Parameter, omega: f64, opts: &CurveOptions, branch: &Branch) -> Curve {
     let dim = 2 * opts.harmonics + 1;
-    let points: Vec<CurvePoint> = branch
-        .points
-        .iter()
-        .map(|bp| curve_point(params, parameter, omega, opts.nu, opts.monodromy, &bp.a, bp.lambda))
-        .collect();
+    let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
     for ev in &branch.events {
         let bp = &ev.point;
-        let cp = curve_point(params, parameter, omega, opts.nu, opts.monodromy, &bp.a, bp.lambda);
+        let cp = curve_point(params, parameter, omega, bp);
         if ev.index == TEST_FOLD {
             // On the vertical linear family that leaves a period doubling before
             // contact is lost, d lambda/ds vanishes identically: sign flips of

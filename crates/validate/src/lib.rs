@@ -18,6 +18,7 @@
 //! assert!(out.markdown.contains("no_impact"));
 //! ```
 
+pub mod bench;
 pub mod config;
 pub mod output;
 pub mod plot;

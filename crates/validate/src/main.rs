@@ -46,6 +46,14 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Speed, measured side by side in this run: IHBM curve vs RK45 sweep, closed form vs AFT, cost vs N.
+    Bench {
+        #[arg(long)]
+        json: bool,
+        /// Fewer repetitions and a coarser sweep.
+        #[arg(long)]
+        quick: bool,
+    },
     /// RK45 time history and steady state from the static equilibrium.
     Simulate {
         #[command(flatten)]
@@ -222,6 +230,15 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
                         e.kind, e.detail, e.omega, e.x_max, e.x_min
                     );
                 }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Bench { json, quick } => {
+            let r = validate::bench::run(quick);
+            if json {
+                println!("{}", serde_json::to_string(&r).map_err(|e| Fail::Compute(e.to_string()))?);
+            } else {
+                print!("{}", validate::bench::table(&r));
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -129,3 +129,86 @@ pub fn curve_svg(
     }
     Ok(svg)
 }
+
+/// Time history over one period and phase portrait, IHBM against RK45 samples
+/// `(t, x, v)`, and the IHBM harmonic amplitude spectrum (log scale).
+pub fn point_svg(title: &str, sol: &ihbm::PeriodicSolution, rk: &[[f64; 3]], b: f64) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1350, 450)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+        let panels = root.split_evenly((1, 3));
+        let period = sol.period();
+        let m = 400;
+        let ihbm: Vec<[f64; 3]> = (0..=m)
+            .map(|i| {
+                let t = period * i as f64 / m as f64;
+                let s = sol.state_at(t);
+                [t, s[0], s[1]]
+            })
+            .collect();
+        let (xmin, xmax) = (sol.x_min().min(-b) - 0.1, sol.x_max().max(b) + 0.1);
+        let vabs = ihbm.iter().chain(rk).fold(0.0f64, |a, s| a.max(s[2].abs())) * 1.1 + 1e-9;
+        // time history
+        let mut c = ChartBuilder::on(&panels[0])
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0.0..period, xmin..xmax)
+            .map_err(|e| e.to_string())?;
+        c.configure_mesh().x_desc("t").y_desc("x").draw().map_err(|e| e.to_string())?;
+        c.draw_series(LineSeries::new(ihbm.iter().map(|s| (s[0], s[1])), BLUE.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("IHBM")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+        c.draw_series(rk.iter().step_by((rk.len() / 60).max(1)).map(|s| Cross::new((s[0], s[1]), 3, RED)))
+            .map_err(|e| e.to_string())?
+            .label("RK45")
+            .legend(|(x, y)| Cross::new((x + 10, y), 3, RED));
+        for lvl in [b, -b] {
+            c.draw_series(LineSeries::new(vec![(0.0, lvl), (period, lvl)], BLACK.mix(0.4)))
+                .map_err(|e| e.to_string())?;
+        }
+        c.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        // phase portrait
+        let mut c = ChartBuilder::on(&panels[1])
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(xmin..xmax, -vabs..vabs)
+            .map_err(|e| e.to_string())?;
+        c.configure_mesh().x_desc("x").y_desc("dx/dt").draw().map_err(|e| e.to_string())?;
+        c.draw_series(LineSeries::new(ihbm.iter().map(|s| (s[1], s[2])), BLUE.stroke_width(2)))
+            .map_err(|e| e.to_string())?;
+        c.draw_series(rk.iter().step_by((rk.len() / 60).max(1)).map(|s| Cross::new((s[1], s[2]), 3, RED)))
+            .map_err(|e| e.to_string())?;
+        // spectrum
+        let amps = &sol.summary.harmonic_amplitudes;
+        let n = amps.len() - 1;
+        let lo = amps.iter().skip(1).cloned().filter(|a| *a > 0.0).fold(1.0f64, f64::min).max(1e-16);
+        let hi = amps.iter().skip(1).cloned().fold(1e-16f64, f64::max) * 2.0;
+        let mut c = ChartBuilder::on(&panels[2])
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..(n as f64 + 1.0), (lo * 0.5..hi).log_scale())
+            .map_err(|e| e.to_string())?;
+        c.configure_mesh()
+            .x_desc("harmonic n (frequency n Omega / nu)")
+            .y_desc("amplitude")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        c.draw_series((1..=n).map(|k| {
+            Rectangle::new([(k as f64 - 0.35, lo * 0.5), (k as f64 + 0.35, amps[k].max(lo * 0.5))], BLUE.filled())
+        }))
+        .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -416,6 +416,7 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
                 "pass",
             ]);
             let mut all = true;
+            let mut plots = String::new();
             for (i, r) in rows.iter().enumerate() {
                 let w = r.solution.omega;
                 let err = |source| StudyError::Simulation { study: name.clone(), source };
@@ -459,7 +460,23 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
                     paper,
                     ok.to_string(),
                 ]);
+                // time history, phase portrait and spectrum: IHBM against the RK45 orbit
+                let period = r.solution.period();
+                let times: Vec<f64> = (0..=240).map(|k| period * k as f64 / 240.0).collect();
+                let sim_err = |e: gearsim::OdeError| StudyError::Simulation { study: name.clone(), source: e.into() };
+                let mut sim =
+                    gearsim::GearSim::new(gearsim::GearOde::new(p.clone(), w), gearsim::SimOptions::default())
+                        .map_err(sim_err)?;
+                let run = sim.run(0.0, &sh.y0, period, 0.0, &times).map_err(sim_err)?;
+                let title = format!("{name}: Omega = {w:.6} (IHBM N = {} vs RK45)", opts.harmonics);
+                let svg = crate::plot::point_svg(&title, &r.solution, &run.samples, p.backlash)
+                    .map_err(|message| StudyError::Plot { study: name.clone(), message })?;
+                let fname = format!("{name}_point{i}.svg");
+                let _ = writeln!(plots, "![{fname}]({fname})");
+                files.push((fname, svg.into_bytes()));
             }
+            md.push('\n');
+            md.push_str(&plots);
             md.push('\n');
             if !paper_max.is_empty() {
                 let bound = p.backlash + p.f0 / (1.0 + 2.0 * p.eps.abs());

@@ -56,13 +56,22 @@ pub fn run_config(
         ));
     }
     let mut all_pass = true;
+    // drawn on stderr only when it is a terminal (indicatif hides it otherwise)
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(v.config.studies.len() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} studies  {msg}  [{elapsed}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     for st in &v.config.studies {
-        if !quiet {
-            eprintln!("running study `{}` ...", st.name());
-        }
+        bar.set_message(format!("running `{}`", st.name()));
         let out = studies::run_study(v, st)?;
+        bar.inc(1);
         if !quiet {
-            println!("{}", out.markdown);
+            bar.suspend(|| println!("{}", out.markdown));
         }
         for (name, bytes) in &out.files {
             output::write_atomic(&out_dir.join(name), bytes)?;
@@ -72,6 +81,7 @@ pub fn run_config(
         }
         report.push_str(&out.markdown);
     }
+    bar.finish_and_clear();
     report.push_str(if all_pass {
         "\nAll validation bounds hold.\n"
     } else {

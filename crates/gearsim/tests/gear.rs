@@ -117,3 +117,75 @@ fn shooting_agrees_with_ihbm_on_the_unstable_branch() {
     assert!(ls.1 == 0.0 && lh.1 == 0.0 && ls.0 > 1.0);
     assert!((ls.0 - lh.0).abs() < 1e-6 * ls.0.abs(), "{ls:?} vs {lh:?}");
 }
+
+/// The monodromy by finite differences of the flow (no variational equation)
+/// agrees with the IHBM monodromy multipliers at a stable and an unstable point.
+#[test]
+fn finite_difference_monodromy_agrees() {
+    let p = GearParams::baseline();
+    let curve = ihbm::frequency_response(&p, 0.6, 1.2, &ihbm::CurveOptions::default()).unwrap();
+    let unstable = curve.points.iter().find(|q| !q.stable).unwrap().clone();
+    for (omega, guess) in [(1.0, None), (unstable.omega, Some(unstable.coeffs.clone()))] {
+        let g = guess.map(|g: Vec<f64>| fourier::FourierSeries::from_coeffs(g).unwrap().resized(64).coeffs().to_vec());
+        let hb = ihbm::solve_from(&p, omega, g.as_deref(), &SolveOptions { harmonics: 64, ..Default::default() }).unwrap();
+        let orbit = shoot(&p, omega, 1, hb.solution.state_at(0.0), &ShootingOptions::default()).unwrap();
+        let so = SimOptions { rtol: 1e-13, atol: 1e-14, ..Default::default() };
+        let mut sim = GearSim::new(GearOde::new(p.clone(), omega), so).unwrap();
+        let t = TAU / omega;
+        let h = 1e-5;
+        let mut m = [[0.0; 2]; 2];
+        for j in 0..2 {
+            let mut yp = orbit.y0;
+            let mut ym = orbit.y0;
+            yp[j] += h;
+            ym[j] -= h;
+            let rp = sim.run(0.0, &yp, t, f64::INFINITY, &[]).unwrap();
+            let rm = sim.run(0.0, &ym, t, f64::INFINITY, &[]).unwrap();
+            for i in 0..2 {
+                m[i][j] = (rp.y[i] - rm.y[i]) / (2.0 * h);
+            }
+        }
+        let fd = ihbm::floquet::eigenvalues2(&m);
+        let d = |x: (f64, f64), y: (f64, f64)| (x.0 - y.0).hypot(x.1 - y.1);
+        let (a, b) = (fd, hb.floquet.multipliers);
+        let err = d(a[0], b[0]).max(d(a[1], b[1])).min(d(a[0], b[1]).max(d(a[1], b[0])));
+        assert!(err < 1e-5, "Omega {omega}: FD {fd:?} vs IHBM {b:?}");
+    }
+}
+
+/// Sweeping up and down jumps where the IHBM continuation has its folds:
+/// up just after the fold at ~0.92692, down just before the one at ~0.73537.
+#[test]
+fn sweep_hysteresis_matches_ihbm_folds() {
+    let p = GearParams::baseline();
+    let curve = ihbm::frequency_response(&p, 0.6, 1.2, &ihbm::CurveOptions { harmonics: 32, ..Default::default() }).unwrap();
+    let folds: Vec<_> = curve.events.iter().filter(|e| e.kind == ihbm::EventKind::Fold).collect();
+    let up_fold = folds.iter().find(|e| e.detail == "jump_up" && e.omega < 0.95).unwrap().omega;
+    let down_fold = folds.iter().filter(|e| e.detail == "jump_down").map(|e| e.omega).fold(f64::INFINITY, f64::min);
+    let so = SteadyOptions { tol: 1e-8, ..Default::default() };
+    let step = 0.004;
+    // up: start at 0.6 (a single response) on the lower branch, then fine steps across the fold
+    let mut up_w: Vec<f64> = (0..=30).map(|k| 0.6 + 0.01 * k as f64).collect();
+    up_w.extend((0..=10).map(|k| up_fold - 5.0 * step + step * k as f64 + 1e-4));
+    let up_all = sweep(&p, &up_w, &so).unwrap();
+    let up = &up_all[31..];
+    let jump_up = up.windows(2).position(|w| (w[1].x_max - w[0].x_max).abs() > 0.1).expect("a jump sweeping up");
+    assert!(up[jump_up].omega < up_fold && up[jump_up + 1].omega > up_fold, "jump between {} and {}, fold {up_fold}", up[jump_up].omega, up[jump_up + 1].omega);
+    // down: from 1.2 in steps of 0.005 the sweep rides the upper branch, jumps at the
+    // fold near 0.785 onto the large-amplitude loop, and leaves it at the fold near 0.735
+    let downs: Vec<f64> = {
+        let mut v: Vec<f64> = folds.iter().filter(|e| e.detail == "jump_down").map(|e| e.omega).collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    };
+    assert_eq!(downs.len(), 2);
+    assert!((downs[1] - down_fold).abs() < 1e-12);
+    // grid offset so that no frequency sits within 1e-3 of a fold (critical slowing down there)
+    let down_w: Vec<f64> = (0..=100).map(|k| 1.2023 - 0.005 * k as f64).collect();
+    let down = sweep(&p, &down_w, &so).unwrap();
+    let jumps: Vec<usize> = down.windows(2).enumerate().filter(|(_, w)| (w[1].x_max - w[0].x_max).abs() > 0.1).map(|(i, _)| i).collect();
+    assert_eq!(jumps.len(), 2, "jumps at {:?}", jumps.iter().map(|&i| down[i].omega).collect::<Vec<_>>());
+    for (&i, fold) in jumps.iter().zip(&downs) {
+        assert!(down[i].omega > *fold && down[i + 1].omega < *fold, "jump between {} and {}, fold {fold}", down[i].omega, down[i + 1].omega);
+    }
+}

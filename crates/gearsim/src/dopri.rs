@@ -395,6 +395,7 @@ impl Dopri5 {
         y0: &mut [f64],
         t_end: f64,
     ) -> Result<Stats, OdeError> {
+        self.stats = Stats::default();
         self.init(sys, t0, y0, t_end, 0.0)?;
         while self.step(sys)? == StepOutcome::Accepted {}
         y0.copy_from_slice(&self.y);
@@ -440,5 +441,102 @@ pub fn locate_root(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f
         a
     } else {
         b
+    }
+}
+
+/// Event functions `g_k(t, y)` watched for sign changes.
+pub trait EventFunctions {
+    fn count(&self) -> usize;
+    fn eval(&mut self, t: f64, y: &[f64], out: &mut [f64]);
+}
+
+/// What to do at a located event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventAction {
+    /// End the integration at the event.
+    Stop,
+    /// Restart the integrator at the event state (the callback may have changed the system).
+    Restart,
+    /// Record it and go on with the step as is.
+    Continue,
+}
+
+/// One located event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventHit {
+    pub t: f64,
+    pub index: usize,
+    pub y: Vec<f64>,
+}
+
+impl Dopri5 {
+    /// Integrate from `(t0, y0)` to `t_end` watching `events`: each sign change
+    /// within an accepted step is located on the dense output (Illinois, to
+    /// ~1e-15 relative in `t`); the earliest one is passed to `on_event`, which
+    /// decides to stop, restart (after possibly changing the system) or continue.
+    /// Returns the hits and the final state.
+    pub fn integrate_with_events<S: OdeSystem + ?Sized, E: EventFunctions + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        events: &mut E,
+        t0: f64,
+        y0: &[f64],
+        t_end: f64,
+        mut on_event: impl FnMut(&EventHit, &mut S) -> EventAction,
+    ) -> Result<(Vec<EventHit>, Vec<f64>), OdeError> {
+        let m = events.count();
+        let (mut ga, mut gb) = (vec![0.0; m], vec![0.0; m]);
+        let mut yb = vec![0.0; self.n];
+        let mut hits: Vec<EventHit> = Vec::new();
+        self.stats = Stats::default();
+        self.init(sys, t0, y0, t_end, 0.0)?;
+        events.eval(t0, y0, &mut ga);
+        // after an event, the same function may still read as a rounding-level
+        // sign change at the same time: that is not a new event
+        let mut last: Option<(f64, usize)> = None;
+        loop {
+            let outcome = self.step(sys)?;
+            let (ta, tb) = (self.t_old, self.t);
+            events.eval(tb, &self.y, &mut gb);
+            // earliest sign change in this step
+            let mut first: Option<(f64, usize)> = None;
+            for k in 0..m {
+                if ga[k] * gb[k] < 0.0 || (gb[k] == 0.0 && ga[k] != 0.0) {
+                    let mut g = |t: f64| {
+                        self.interpolate(t, &mut yb);
+                        let mut out = vec![0.0; m];
+                        events.eval(t, &yb, &mut out);
+                        out[k]
+                    };
+                    let te = locate_root(&mut g, ta, tb, 1e-15 * tb.abs().max(1.0));
+                    let repeat = last.is_some_and(|(tl, kl)| kl == k && te - tl <= 1e-10 * tl.abs().max(1.0));
+                    if !repeat && first.is_none_or(|(t, _)| te < t) {
+                        first = Some((te, k));
+                    }
+                }
+            }
+            if let Some((te, k)) = first {
+                self.interpolate(te, &mut yb);
+                let hit = EventHit { t: te, index: k, y: yb.clone() };
+                last = Some((te, k));
+                let action = on_event(&hit, sys);
+                hits.push(hit);
+                match action {
+                    EventAction::Stop => return Ok((hits, yb)),
+                    EventAction::Restart => {
+                        let h = self.h;
+                        let y = yb.clone();
+                        self.init(sys, te, &y, t_end, h)?;
+                        events.eval(te, &y, &mut ga);
+                        continue;
+                    }
+                    EventAction::Continue => {}
+                }
+            }
+            std::mem::swap(&mut ga, &mut gb);
+            if outcome == StepOutcome::Finished {
+                return Ok((hits, self.y.clone()));
+            }
+        }
     }
 }

@@ -107,3 +107,46 @@ fn bad_options_are_errors() {
     let mut y = [1.0, 0.0];
     assert!(matches!(s.solve(&mut Oscillator, 0.0, &mut y, 100.0), Err(gearsim::OdeError::TooManySteps { .. })));
 }
+
+struct ZeroOfX;
+impl gearsim::dopri::EventFunctions for ZeroOfX {
+    fn count(&self) -> usize {
+        1
+    }
+    fn eval(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        out[0] = y[0];
+    }
+}
+
+/// Events on the dense output: the zeros of cos(t) located to the integration
+/// accuracy; stop ends at the first, continue records all, restart resumes.
+#[test]
+fn events_are_located_and_acted_on() {
+    use gearsim::dopri::EventAction;
+    let tol = 1e-12;
+    let mut s = Dopri5::new(Dopri5Options::new(2, tol, tol));
+    let (hits, y) = s
+        .integrate_with_events(&mut Oscillator, &mut ZeroOfX, 0.0, &[1.0, 0.0], 20.0, |_, _| EventAction::Continue)
+        .unwrap();
+    assert_eq!(hits.len(), 6); // pi/2 + k pi < 20
+    for (k, h) in hits.iter().enumerate() {
+        let want = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI;
+        assert!((h.t - want).abs() < 1e-10, "event {k}: {} vs {want}", h.t);
+        assert!(h.y[0].abs() < 1e-10);
+    }
+    assert!((y[0] - 20f64.cos()).abs() < 1e-9);
+    let (hits, y) = s
+        .integrate_with_events(&mut Oscillator, &mut ZeroOfX, 0.0, &[1.0, 0.0], 20.0, |_, _| EventAction::Stop)
+        .unwrap();
+    assert_eq!(hits.len(), 1);
+    assert!((y[1] + 1.0).abs() < 1e-10);
+    let mut n = 0;
+    let (hits, y) = s
+        .integrate_with_events(&mut Oscillator, &mut ZeroOfX, 0.0, &[1.0, 0.0], 20.0, |_, _| {
+            n += 1;
+            EventAction::Restart
+        })
+        .unwrap();
+    assert_eq!((hits.len(), n), (6, 6));
+    assert!((y[0] - 20f64.cos()).abs() < 1e-9);
+}

@@ -127,7 +127,8 @@ fn finite_difference_monodromy_agrees() {
     let unstable = curve.points.iter().find(|q| !q.stable).unwrap().clone();
     for (omega, guess) in [(1.0, None), (unstable.omega, Some(unstable.coeffs.clone()))] {
         let g = guess.map(|g: Vec<f64>| fourier::FourierSeries::from_coeffs(g).unwrap().resized(64).coeffs().to_vec());
-        let hb = ihbm::solve_from(&p, omega, g.as_deref(), &SolveOptions { harmonics: 64, ..Default::default() }).unwrap();
+        let hb =
+            ihbm::solve_from(&p, omega, g.as_deref(), &SolveOptions { harmonics: 64, ..Default::default() }).unwrap();
         let orbit = shoot(&p, omega, 1, hb.solution.state_at(0.0), &ShootingOptions::default()).unwrap();
         let so = SimOptions { rtol: 1e-13, atol: 1e-14, ..Default::default() };
         let mut sim = GearSim::new(GearOde::new(p.clone(), omega), so).unwrap();
@@ -158,7 +159,8 @@ fn finite_difference_monodromy_agrees() {
 #[test]
 fn sweep_hysteresis_matches_ihbm_folds() {
     let p = GearParams::baseline();
-    let curve = ihbm::frequency_response(&p, 0.6, 1.2, &ihbm::CurveOptions { harmonics: 32, ..Default::default() }).unwrap();
+    let curve =
+        ihbm::frequency_response(&p, 0.6, 1.2, &ihbm::CurveOptions { harmonics: 32, ..Default::default() }).unwrap();
     let folds: Vec<_> = curve.events.iter().filter(|e| e.kind == ihbm::EventKind::Fold).collect();
     let up_fold = folds.iter().find(|e| e.detail == "jump_up" && e.omega < 0.95).unwrap().omega;
     let down_fold = folds.iter().filter(|e| e.detail == "jump_down").map(|e| e.omega).fold(f64::INFINITY, f64::min);
@@ -170,7 +172,12 @@ fn sweep_hysteresis_matches_ihbm_folds() {
     let up_all = sweep(&p, &up_w, &so).unwrap();
     let up = &up_all[31..];
     let jump_up = up.windows(2).position(|w| (w[1].x_max - w[0].x_max).abs() > 0.1).expect("a jump sweeping up");
-    assert!(up[jump_up].omega < up_fold && up[jump_up + 1].omega > up_fold, "jump between {} and {}, fold {up_fold}", up[jump_up].omega, up[jump_up + 1].omega);
+    assert!(
+        up[jump_up].omega < up_fold && up[jump_up + 1].omega > up_fold,
+        "jump between {} and {}, fold {up_fold}",
+        up[jump_up].omega,
+        up[jump_up + 1].omega
+    );
     // down: from 1.2 in steps of 0.005 the sweep rides the upper branch, jumps at the
     // fold near 0.785 onto the large-amplitude loop, and leaves it at the fold near 0.735
     let downs: Vec<f64> = {
@@ -183,9 +190,15 @@ fn sweep_hysteresis_matches_ihbm_folds() {
     // grid offset so that no frequency sits within 1e-3 of a fold (critical slowing down there)
     let down_w: Vec<f64> = (0..=100).map(|k| 1.2023 - 0.005 * k as f64).collect();
     let down = sweep(&p, &down_w, &so).unwrap();
-    let jumps: Vec<usize> = down.windows(2).enumerate().filter(|(_, w)| (w[1].x_max - w[0].x_max).abs() > 0.1).map(|(i, _)| i).collect();
+    let jumps: Vec<usize> =
+        down.windows(2).enumerate().filter(|(_, w)| (w[1].x_max - w[0].x_max).abs() > 0.1).map(|(i, _)| i).collect();
     assert_eq!(jumps.len(), 2, "jumps at {:?}", jumps.iter().map(|&i| down[i].omega).collect::<Vec<_>>());
     for (&i, fold) in jumps.iter().zip(&downs) {
-        assert!(down[i].omega > *fold && down[i + 1].omega < *fold, "jump between {} and {}, fold {fold}", down[i].omega, down[i + 1].omega);
+        assert!(
+            down[i].omega > *fold && down[i + 1].omega < *fold,
+            "jump between {} and {}, fold {fold}",
+            down[i].omega,
+            down[i + 1].omega
+        );
     }
 }

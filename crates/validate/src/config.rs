@@ -210,6 +210,8 @@ pub enum Study {
         to: f64,
         #[serde(default)]
         sweep_points: usize,
+        /// Harmonics for this study (default: `solver.harmonics`).
+        harmonics: Option<usize>,
     },
     /// Brute-force RK45 sweep up and down.
     Sweep { name: String, from: f64, to: f64, points: usize },
@@ -398,7 +400,12 @@ impl Config {
                         omega_ok("omegas", *w)?;
                     }
                 }
-                Study::Frc { from, to, sweep_points, .. } => {
+                Study::Frc { from, to, sweep_points, harmonics, .. } => {
+                    if let Some(n) = harmonics {
+                        if *n == 0 || *n > MAX_HARMONICS {
+                            return Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")));
+                        }
+                    }
                     range(*from, *to)?;
                     omega_ok("from", *from)?;
                     omega_ok("to", *to)?;

@@ -220,7 +220,7 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
             }
             if json {
                 let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
-                let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": format!("{:?}", e.kind).to_lowercase().replace("perioddoubling", "period_doubling"), "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
+                let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
                 println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
             } else {
                 println!("{} points, stop {:?}", c.points.len(), c.stop);

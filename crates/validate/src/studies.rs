@@ -120,14 +120,7 @@ fn curve_files(
     }
     let mut ev = Csv::new(&["kind", "detail", "lambda", "omega", "x_max", "x_min"]);
     for e in &curve.events {
-        ev.row(&[
-            format!("{:?}", e.kind).to_lowercase(),
-            e.detail.clone(),
-            f(e.lambda),
-            f(e.omega),
-            f(e.x_max),
-            f(e.x_min),
-        ]);
+        ev.row(&[kind_name(e.kind).into(), e.detail.clone(), f(e.lambda), f(e.omega), f(e.x_max), f(e.x_min)]);
     }
     let svg = curve_svg(curve, extra, b, name, xlabel, overlay)
         .map_err(|message| StudyError::Plot { study: name.into(), message })?;
@@ -137,6 +130,14 @@ fn curve_files(
         (format!("{name}.json"), json(curve)),
         (format!("{name}.svg"), svg.into_bytes()),
     ])
+}
+
+fn kind_name(k: ihbm::EventKind) -> &'static str {
+    match k {
+        ihbm::EventKind::Fold => "fold",
+        ihbm::EventKind::PeriodDoubling => "period_doubling",
+        ihbm::EventKind::Grazing => "grazing",
+    }
 }
 
 fn md_events(md: &mut String, curve: &Curve, pname: &str) {
@@ -270,7 +271,9 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             }
             files.push((format!("{name}.csv"), csv.into_bytes()));
         }
-        Study::Frc { from, to, sweep_points, .. } => {
+        Study::Frc { from, to, sweep_points, harmonics, .. } => {
+            let curve_opts = CurveOptions { harmonics: harmonics.unwrap_or(opts.harmonics), ..curve_opts };
+            let opts = &SolveOptions { harmonics: curve_opts.harmonics, ..opts.clone() };
             let t0 = std::time::Instant::now();
             let curve = trace(p, Parameter::Omega, f64::NAN, *from, *to, None, &curve_opts)
                 .map_err(|source| StudyError::Continuation { study: name.clone(), source })?;

@@ -342,7 +342,12 @@ impl RootFinder {
 /// Stops early once `|g| <= vtol` (the rounding level of `g`) after a Newton step.
 fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64, vtol: f64) -> f64 {
     let left_negative = gl < 0.0;
-    let mut t = 0.5 * (l + r);
+    // start from the regula-falsi point of the bracket, not its midpoint: Newton
+    // then stays inside and converges in a few steps
+    let mut t = match (g(l).0, g(r).0) {
+        (a, b) if a != b && a * b < 0.0 => (l - a * (r - l) / (b - a)).clamp(l, r),
+        _ => 0.5 * (l + r),
+    };
     for _ in 0..200 {
         let (v, d) = g(t);
         if v == 0.0 {

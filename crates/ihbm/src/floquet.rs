@@ -56,7 +56,7 @@ pub struct MonodromyOptions {
 
 impl Default for MonodromyOptions {
     fn default() -> Self {
-        MonodromyOptions { max_step: 0.01 }
+        MonodromyOptions { max_step: 0.04 }
     }
 }
 

@@ -20,7 +20,11 @@ fn hill_agrees_with_monodromy() {
     for (omega, guess, tol) in cases {
         let n = 64;
         let g = guess.map(|g: Vec<f64>| fourier::FourierSeries::from_coeffs(g).unwrap().resized(n).coeffs().to_vec());
-        let r = solve_from(&p, omega, g.as_deref(), &SolveOptions { harmonics: n, ..Default::default() }).unwrap();
+        // a fine monodromy step so the comparison is limited by Hill's truncation, not by Magnus
+        let fine = ihbm::MonodromyOptions { max_step: 0.002 };
+        let r =
+            solve_from(&p, omega, g.as_deref(), &SolveOptions { harmonics: n, monodromy: fine, ..Default::default() })
+                .unwrap();
         let mut sys = GearHb::new(p.clone(), n, 1).unwrap();
         let h = hill_multipliers(&mut sys, &r.solution.coeffs, omega).unwrap();
         let d = dist(h, r.floquet.multipliers);

@@ -42,6 +42,9 @@ pub struct BenchReport {
     pub sweep_rk45_s: f64,
     pub sweep_frequencies: usize,
     pub ratio: f64,
+    /// The two sweep directions on two rayon threads.
+    pub sweep_parallel_s: f64,
+    pub threads: usize,
     pub assembly: Vec<AssemblyRow>,
     /// `(N, seconds)` for a converged solve at Omega = 1 from the linear guess.
     pub solve_vs_n: Vec<(usize, f64)>,
@@ -77,6 +80,12 @@ pub fn run(quick: bool) -> BenchReport {
     sweep(&p, &w, &so).expect("sweep up");
     sweep(&p, &wd, &so).expect("sweep down");
     let sweep_s = t.elapsed().as_secs_f64();
+    // 5. the same two sweeps in parallel (rayon, one direction per thread)
+    let t = Instant::now();
+    let (a, b) = rayon::join(|| sweep(&p, &w, &so), || sweep(&p, &wd, &so));
+    a.expect("sweep up");
+    b.expect("sweep down");
+    let sweep_parallel_s = t.elapsed().as_secs_f64();
     // 3. one Newton-iteration worth of assembly + LU, closed form against AFT
     let mut rows = Vec::new();
     for n in [11usize, 64, 256] {
@@ -152,6 +161,8 @@ pub fn run(quick: bool) -> BenchReport {
         sweep_rk45_s: sweep_s,
         sweep_frequencies: 2 * nw,
         ratio: sweep_s / frc_s,
+        sweep_parallel_s,
+        threads: rayon::current_num_threads(),
         assembly: rows,
         solve_vs_n,
         solve_exponent: exponent,
@@ -168,6 +179,12 @@ pub fn table(r: &BenchReport) -> String {
     s.push_str(&format!(
         "2. RK45 brute-force sweep up + down, {} frequencies (stroboscopic tol 1e-7, rtol 1e-9): {:.3} s  -> ratio sweep / IHBM = {:.1}\n",
         r.sweep_frequencies, r.sweep_rk45_s, r.ratio
+    ));
+    s.push_str(&format!(
+        "   the same sweeps on {} rayon threads: {:.3} s (speed-up {:.2})\n",
+        r.threads,
+        r.sweep_parallel_s,
+        r.sweep_rk45_s / r.sweep_parallel_s
     ));
     s.push_str("3. one Newton iteration (assembly + LU) at Omega = 1 (contact loss):\n     N   closed form      AFT (K = 8 dim)   AFT/closed   K for 1e-8 residual agreement\n");
     for a in &r.assembly {

@@ -177,8 +177,9 @@ fn run_sweeps(
         ..Default::default()
     };
     let err = |source| StudyError::Simulation { study: study.into(), source };
-    let up = sweep(p, &up_w, &so).map_err(err)?;
-    let down = sweep(p, &down_w, &so).map_err(err)?;
+    // the two directions are independent: one thread each (faer stays sequential inside)
+    let (up, down) = rayon::join(|| sweep(p, &up_w, &so), || sweep(p, &down_w, &so));
+    let (up, down) = (up.map_err(err)?, down.map_err(err)?);
     let mut csv = Csv::new(&["direction", "omega", "order", "x_max", "x_min", "periods"]);
     let mut rows = |dir: &str, pts: &[gearsim::sweep::SweepPoint]| -> SweepRows {
         pts.iter()

@@ -29,7 +29,7 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Largest accepted numbers of harmonics, samples and points (resource bounds).
-pub const MAX_HARMONICS: usize = 1024;
+pub const MAX_HARMONICS: usize = 512;
 pub const MAX_NU: usize = 16;
 pub const MAX_STE: usize = 64;
 pub const MAX_AFT_SAMPLES: usize = 1 << 20;

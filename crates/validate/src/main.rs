@@ -245,8 +245,8 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
         Cmd::Simulate { model, omega, periods, csv, json } => {
             let (p, _) = model.resolve()?;
             positive("omega", omega)?;
-            if periods == 0 || periods > 1_000_000 {
-                return Err(Fail::Input(format!("--periods {periods}: must be in 1..=1000000")));
+            if periods == 0 || periods > 100_000 {
+                return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
             }
             let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
             let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so)

@@ -279,9 +279,12 @@ impl Dopri5 {
             }
             self.stats.steps += 1;
             let (t, h) = (self.t, self.h);
-            let y = &self.y;
+            // re-slice to length n so the stage loops compile without bounds checks
+            let y = &self.y[..n];
             let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
-            let y1 = &mut self.y1;
+            let (k1, k2, k3, k4, k5, k6, k7) =
+                (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], &mut k5[..n], &mut k6[..n], &mut k7[..n]);
+            let y1 = &mut self.y1[..n];
             for i in 0..n {
                 y1[i] = y[i] + h * A21 * k1[i];
             }
@@ -298,7 +301,7 @@ impl Dopri5 {
                 y1[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
             }
             sys.rhs(t + C5 * h, y1, k5);
-            let ysti = &mut self.ysti;
+            let ysti = &mut self.ysti[..n];
             for i in 0..n {
                 ysti[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
             }
@@ -342,7 +345,8 @@ impl Dopri5 {
                 if y1.iter().any(|v| !v.is_finite()) {
                     return Err(OdeError::NonFiniteState { t: tph });
                 }
-                std::mem::swap(k1, k7);
+                // FSAL: the last stage is the first of the next step
+                self.k.swap(0, 6);
                 std::mem::swap(&mut self.y, &mut self.y1);
                 self.t_old = t;
                 self.t = tph;

@@ -1,0 +1,110 @@
+//! Our Dormand-Prince against the `ode_solvers` crate on the same ODE and
+//! tolerances, measured side by side in one run: steps, evaluations, time.
+//!
+//! `cargo bench -p gearsim --bench peer`
+
+use gearsim::dopri::{Dopri5, Dopri5Options, OdeSystem};
+use ode_solvers::{System, Vector4};
+use std::time::Instant;
+
+const MU: f64 = 0.012277471;
+
+fn arenstorf(y: &[f64], dy: &mut [f64]) {
+    let mp = 1.0 - MU;
+    let d1 = ((y[0] + MU).powi(2) + y[1].powi(2)).powf(1.5);
+    let d2 = ((y[0] - mp).powi(2) + y[1].powi(2)).powf(1.5);
+    dy[0] = y[2];
+    dy[1] = y[3];
+    dy[2] = y[0] + 2.0 * y[3] - mp * (y[0] + MU) / d1 - MU * (y[0] - mp) / d2;
+    dy[3] = y[1] - 2.0 * y[2] - mp * y[1] / d1 - MU * y[1] / d2;
+}
+
+struct Ours;
+impl OdeSystem for Ours {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        arenstorf(y, dy);
+    }
+}
+
+struct Peer;
+impl System<f64, Vector4<f64>> for Peer {
+    fn system(&self, _x: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
+        let mut d = [0.0; 4];
+        arenstorf(y.as_slice(), &mut d);
+        dy.copy_from_slice(&d);
+    }
+}
+
+#[allow(clippy::excessive_precision)]
+fn main() {
+    let y0 = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
+    let t_end = 17.0652165601579625588917206249;
+    println!("Arenstorf orbit, one period, h0 = 1e-4; time per solve (best of 20)");
+    println!(
+        "{:>8} | {:>7} {:>7} {:>8} {:>10} | {:>7} {:>7} {:>8} {:>10} | time ratio peer/ours",
+        "rtol", "steps", "rej", "f evals", "time", "steps", "rej", "f evals", "time"
+    );
+    for tol in [1e-7, 1e-10, 1e-12] {
+        let mut best_ours = f64::INFINITY;
+        let mut ours_stats = None;
+        let mut y_ours = y0;
+        for _ in 0..20 {
+            let mut o = Dopri5Options::new(4, tol, tol);
+            o.h_init = 1e-4;
+            let mut s = Dopri5::new(o);
+            let mut y = y0;
+            let t = Instant::now();
+            let st = s.solve(&mut Ours, 0.0, &mut y, t_end).unwrap();
+            best_ours = best_ours.min(t.elapsed().as_secs_f64());
+            ours_stats = Some(st);
+            y_ours = y;
+        }
+        let mut best_peer = f64::INFINITY;
+        let mut peer_stats = None;
+        let mut y_peer = [0.0; 4];
+        for _ in 0..20 {
+            // dx = t_end: no intermediate dense output, like our solve
+            let mut s = ode_solvers::Dopri5::from_param(
+                Peer,
+                0.0,
+                t_end,
+                t_end,
+                Vector4::from_column_slice(&y0),
+                tol,
+                tol,
+                0.9,
+                0.04,
+                0.2,
+                10.0,
+                t_end,
+                1e-4,
+                100_000,
+                1000,
+                ode_solvers::dop_shared::OutputType::Sparse,
+            );
+            let t = Instant::now();
+            let st = s.integrate().unwrap();
+            best_peer = best_peer.min(t.elapsed().as_secs_f64());
+            y_peer.copy_from_slice(s.y_out().last().unwrap().as_slice());
+            peer_stats = Some(st);
+        }
+        let (o, p) = (ours_stats.unwrap(), peer_stats.unwrap());
+        println!(
+            "{:>8.0e} | {:>7} {:>7} {:>8} {:>8.1}us | {:>7} {:>7} {:>8} {:>8.1}us | {:.2}   (|y_ours - y_peer| = {:.1e})",
+            tol,
+            o.accepted,
+            o.rejected,
+            o.function_evals,
+            best_ours * 1e6,
+            p.accepted_steps,
+            p.rejected_steps,
+            p.num_eval,
+            best_peer * 1e6,
+            best_peer / best_ours,
+            y_ours.iter().zip(&y_peer).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        );
+    }
+}

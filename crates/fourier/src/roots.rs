@@ -373,6 +373,49 @@ fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64,
     t
 }
 
+/// A root of a scalar function on a bracket `[lo, hi]` with `f(lo) f(hi) < 0`,
+/// by the Illinois variant of regula falsi, to `tol` in the argument.
+///
+/// `g` returns the value and a by-product of the evaluation (so callers whose
+/// evaluations are expensive, e.g. a corrected continuation point, keep it), or
+/// `None` to abort. Returns the last evaluated argument and its by-product.
+pub fn illinois<T>(
+    mut g: impl FnMut(f64) -> Option<(f64, T)>,
+    lo: f64,
+    hi: f64,
+    flo: f64,
+    fhi: f64,
+    tol: f64,
+) -> Option<(f64, T)> {
+    // (a, fa) is the retained end, (b, fb) the newest iterate
+    let (mut a, mut fa, mut b, mut fb) = (lo, flo, hi, fhi);
+    let mut last = None;
+    for _ in 0..200 {
+        let mut c = (a * fb - b * fa) / (fb - fa);
+        if !(c > a.min(b) && c < a.max(b)) {
+            c = 0.5 * (a + b);
+        }
+        let (fc, payload) = g(c)?;
+        last = Some((c, payload));
+        if fc == 0.0 {
+            break;
+        }
+        if fc * fb < 0.0 {
+            a = b;
+            fa = fb;
+        } else {
+            // the retained end's value is halved so it cannot stall
+            fa *= 0.5;
+        }
+        b = c;
+        fb = fc;
+        if (b - a).abs() <= tol {
+            break;
+        }
+    }
+    last
+}
+
 /// All roots of `x(tau) = level` in `[0, 2 pi)` with default options.
 pub fn find_roots(x: SeriesView<'_>, level: f64) -> Vec<Root> {
     let mut out = Vec::new();

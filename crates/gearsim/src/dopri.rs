@@ -407,45 +407,17 @@ impl Dopri5 {
     }
 }
 
-/// A root of `g` on `[a, b]` with `g(a) g(b) <= 0` by the Illinois variant of
-/// regula falsi, to `tol` in the argument.
-pub fn locate_root(mut g: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> f64 {
-    let (mut fa, mut fb) = (g(a), g(b));
+/// A root of `g` on `[a, b]` with `g(a) g(b) <= 0` to `tol` in the argument
+/// (Illinois, [`fourier::roots::illinois`]).
+pub fn locate_root(mut g: impl FnMut(f64) -> f64, a: f64, b: f64, tol: f64) -> f64 {
+    let (fa, fb) = (g(a), g(b));
     if fa == 0.0 {
         return a;
     }
-    if fb == 0.0 {
+    if fb == 0.0 || fa * fb > 0.0 {
         return b;
     }
-    for _ in 0..200 {
-        if (b - a).abs() <= tol {
-            break;
-        }
-        let mut c = (a * fb - b * fa) / (fb - fa);
-        if !(c > a.min(b) && c < a.max(b)) {
-            c = 0.5 * (a + b);
-        }
-        let fc = g(c);
-        if fc == 0.0 {
-            return c;
-        }
-        if fc * fb < 0.0 {
-            a = b;
-            fa = fb;
-            b = c;
-            fb = fc;
-        } else {
-            // Illinois: the retained end's value is halved so it cannot stall
-            fa *= 0.5;
-            b = c;
-            fb = fc;
-        }
-    }
-    if fa.abs() < fb.abs() {
-        a
-    } else {
-        b
-    }
+    fourier::roots::illinois(|t| Some((g(t), ())), a, b, fa, fb, tol).map_or(b, |(t, ())| t)
 }
 
 /// Event functions `g_k(t, y)` watched for sign changes.

@@ -373,7 +373,8 @@ impl Continuation {
         Some(self.make_point(mon, &y, t, from.s + sigma, iters))
     }
 
-    /// Illinois on `sigma in (0, h)` for a sign change of test `k`.
+    /// Illinois on `sigma in (0, h)` for a sign change of test `k`; every trial
+    /// point is corrected onto the branch.
     fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -382,35 +383,19 @@ impl Continuation {
         h: f64,
         k: usize,
     ) -> Option<BranchPoint> {
-        let (mut lo, mut hi) = (0.0, h);
-        let (mut flo, mut fhi) = (from.tests[k], {
-            let p = self.point_at(sys, mon, from, h)?;
-            p.tests[k]
-        });
-        let mut best: Option<BranchPoint> = None;
-        for _ in 0..100 {
-            let mut sig = (lo * fhi - hi * flo) / (fhi - flo);
-            if !(sig > lo && sig < hi) {
-                sig = 0.5 * (lo + hi);
-            }
-            let p = self.point_at(sys, mon, from, sig)?;
-            let f = p.tests[k];
-            let done = f == 0.0 || (hi - lo).abs() < self.opts.event_tol;
-            if f * fhi < 0.0 {
-                lo = hi;
-                flo = fhi;
-                hi = sig;
-                fhi = f;
-            } else {
-                flo *= 0.5;
-                hi = sig;
-                fhi = f;
-            }
-            best = Some(p);
-            if done || (hi - lo).abs() < self.opts.event_tol {
-                break;
-            }
-        }
-        best
+        let end = self.point_at(sys, mon, from, h)?;
+        let tol = self.opts.event_tol;
+        fourier::roots::illinois(
+            |sig| {
+                let p = self.point_at(sys, mon, from, sig)?;
+                Some((p.tests[k], p))
+            },
+            0.0,
+            h,
+            from.tests[k],
+            end.tests[k],
+            tol,
+        )
+        .map(|(_, p)| p)
     }
 }

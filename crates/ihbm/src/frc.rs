@@ -14,7 +14,7 @@ use crate::continuation::{
     Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, ContinuationOptions, StopReason,
 };
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
-use crate::gear::{GearHb, GearParams, Parameter};
+use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
 use crate::solution::Regime;
 use crate::system::HbSystem;
 use backlash::{ContactFinder, ContactInterval};
@@ -115,13 +115,7 @@ const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
 impl GearMonitor {
     fn resolve(&self, lambda: f64) -> (f64, GearParams) {
-        let mut p = self.params.clone();
-        if self.parameter == Parameter::Omega {
-            (lambda, p)
-        } else {
-            p.set(self.parameter, lambda);
-            (self.omega, p)
-        }
+        resolve_parameter(&self.params, self.parameter, self.omega, lambda)
     }
 }
 
@@ -157,13 +151,7 @@ impl BranchMonitor for GearMonitor {
 
 /// A curve point from a branch point and the monitor's payload (no recomputation).
 fn curve_point(params: &GearParams, parameter: Parameter, omega_fixed: f64, bp: &BranchPoint) -> CurvePoint {
-    let mut p = params.clone();
-    let omega = if parameter == Parameter::Omega {
-        bp.lambda
-    } else {
-        p.set(parameter, bp.lambda);
-        omega_fixed
-    };
+    let (omega, p) = resolve_parameter(params, parameter, omega_fixed, bp.lambda);
     let x = SeriesView::new(&bp.a).expect("layout");
     let (x_max, x_min, tr, det) = (bp.tests[5], bp.tests[6], bp.tests[7], bp.tests[8]);
     // eigenvalues depend on trace and determinant only

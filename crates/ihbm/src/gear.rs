@@ -113,6 +113,19 @@ impl GearParams {
     }
 }
 
+/// The frequency and model parameters at continuation value `lambda`: `lambda`
+/// is `Omega` itself for [`Parameter::Omega`], else the value of `parameter`
+/// at the fixed frequency `omega`.
+pub fn resolve_parameter(params: &GearParams, parameter: Parameter, omega: f64, lambda: f64) -> (f64, GearParams) {
+    let mut p = params.clone();
+    if parameter == Parameter::Omega {
+        (lambda, p)
+    } else {
+        p.set(parameter, lambda);
+        (omega, p)
+    }
+}
+
 /// A scalar the gear system can be continued in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -238,13 +251,7 @@ impl GearHb {
 
     /// `(Omega, params)` for a given `lambda`.
     fn resolve(&self, lambda: f64) -> (f64, GearParams) {
-        let mut p = self.params.clone();
-        if self.parameter == Parameter::Omega {
-            (lambda, p)
-        } else {
-            p.set(self.parameter, lambda);
-            (self.omega, p)
-        }
+        resolve_parameter(&self.params, self.parameter, self.omega, lambda)
     }
 
     /// Fills `self.gram` (G, without the linear part) and `self.proj` (p) for `a`.

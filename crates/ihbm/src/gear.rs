@@ -186,6 +186,8 @@ pub struct GearHb {
     proj: Vec<f64>,
     cw: Vec<f64>,
     sw: Vec<f64>,
+    gram_save: Vec<f64>,
+    proj_save: Vec<f64>,
     aft_basis: Vec<f64>,
 }
 
@@ -216,6 +218,8 @@ impl GearHb {
             proj: vec![0.0; dim],
             cw: vec![0.0; dim],
             sw: vec![0.0; dim],
+            gram_save: vec![0.0; dim * dim],
+            proj_save: vec![0.0; dim],
             aft_basis: Vec::new(),
         })
     }
@@ -247,11 +251,6 @@ impl GearHb {
     /// The contact intervals found at the last evaluation.
     pub fn last_intervals(&self) -> &[ContactInterval] {
         &self.intervals
-    }
-
-    /// `(Omega, params)` for a given `lambda`.
-    fn resolve(&self, lambda: f64) -> (f64, GearParams) {
-        resolve_parameter(&self.params, self.parameter, self.omega, lambda)
     }
 
     /// Fills `self.gram` (G, without the linear part) and `self.proj` (p) for `a`.
@@ -340,34 +339,39 @@ impl HbSystem for GearHb {
         if !lambda.is_finite() || a.iter().any(|v| !v.is_finite()) {
             return Err(SystemError::NonFinite(format!("lambda = {lambda} or a coefficient")));
         }
-        let (omega, p) = self.resolve(lambda);
-        if self.parameter != Parameter::Omega {
-            p.validate()?;
-        }
+        // the continuation value is written into the parameters in place: no
+        // allocation per evaluation
+        let omega = if self.parameter == Parameter::Omega {
+            lambda
+        } else {
+            self.params.set(self.parameter, lambda);
+            self.params.validate()?;
+            self.omega
+        };
         if !(omega > 0.0) {
             return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be > 0")));
         }
         let nu = self.nu;
         let w = omega / nu as f64;
-        let c = p.damping();
-        let b = p.backlash;
+        let (eps, mu, f0, b) = (self.params.eps, self.params.mu, self.params.f0, self.params.backlash);
+        let c = 2.0 * eps * mu;
         match self.assembly {
-            Assembly::ClosedForm => self.nonlinear_closed_form(a, p.eps, b)?,
-            Assembly::Aft { samples } => self.nonlinear_aft(a, p.eps, b, samples.max(2 * dim)),
+            Assembly::ClosedForm => self.nonlinear_closed_form(a, eps, b)?,
+            Assembly::Aft { samples } => self.nonlinear_aft(a, eps, b, samples.max(2 * dim)),
         }
         // r = G a - b p + linear + forcing
         for (i, ri) in r.iter_mut().enumerate() {
             let col_dot: f64 = (0..dim).map(|j| self.gram[j * dim + i] * a[j]).sum();
             *ri = col_dot - b * self.proj[i];
         }
-        r[0] -= TWO_PI * p.f0;
+        r[0] -= TWO_PI * f0;
         for k in 1..=n {
             let kf = k as f64;
             let (ak, bk) = (a[k], a[n + k]);
             r[k] += PI * (-w * w * kf * kf * ak + c * w * kf * bk);
             r[n + k] += PI * (-w * w * kf * kf * bk - c * w * kf * ak);
         }
-        for (j, fj) in p.ste.iter().enumerate() {
+        for (j, fj) in self.params.ste.iter().enumerate() {
             let h = (j + 1) * nu;
             if h <= n {
                 let jo = (j + 1) as f64 * omega;
@@ -396,7 +400,7 @@ impl HbSystem for GearHb {
                         d[k] = PI * dw * (-2.0 * w * kf * kf * ak + c * kf * bk);
                         d[n + k] = PI * dw * (-2.0 * w * kf * kf * bk - c * kf * ak);
                     }
-                    for (j, fj) in p.ste.iter().enumerate() {
+                    for (j, fj) in self.params.ste.iter().enumerate() {
                         let h = (j + 1) * nu;
                         if h <= n {
                             let jj = (j + 1) as f64;
@@ -405,7 +409,7 @@ impl HbSystem for GearHb {
                     }
                 }
                 Parameter::Mu => {
-                    let dc = 2.0 * p.eps;
+                    let dc = 2.0 * eps;
                     for k in 1..=n {
                         let kf = k as f64;
                         d[k] = PI * dc * w * kf * a[n + k];
@@ -428,23 +432,25 @@ impl HbSystem for GearHb {
                 Parameter::Eps => {
                     // linear in eps: d/deps of the parametric terms = (G(1) - G(0)) a - b (p(1) - p(0)),
                     // plus the damping 2 mu.
-                    let (g_eps, p_eps) = (self.gram.clone(), self.proj.clone());
+                    self.gram_save.copy_from_slice(&self.gram);
+                    self.proj_save.copy_from_slice(&self.proj);
                     match self.assembly {
-                        Assembly::ClosedForm => self.nonlinear_closed_form(a, p.eps + 1.0, b)?,
-                        Assembly::Aft { samples } => self.nonlinear_aft(a, p.eps + 1.0, b, samples.max(2 * dim)),
+                        Assembly::ClosedForm => self.nonlinear_closed_form(a, eps + 1.0, b)?,
+                        Assembly::Aft { samples } => self.nonlinear_aft(a, eps + 1.0, b, samples.max(2 * dim)),
                     }
                     for (i, di) in d.iter_mut().enumerate() {
-                        let dot: f64 = (0..dim).map(|j| (self.gram[j * dim + i] - g_eps[j * dim + i]) * a[j]).sum();
-                        *di = dot - b * (self.proj[i] - p_eps[i]);
+                        let dot: f64 =
+                            (0..dim).map(|j| (self.gram[j * dim + i] - self.gram_save[j * dim + i]) * a[j]).sum();
+                        *di = dot - b * (self.proj[i] - self.proj_save[i]);
                     }
-                    let dc = 2.0 * p.mu;
+                    let dc = 2.0 * mu;
                     for k in 1..=n {
                         let kf = k as f64;
                         d[k] += PI * dc * w * kf * a[n + k];
                         d[n + k] -= PI * dc * w * kf * a[k];
                     }
-                    self.gram = g_eps;
-                    self.proj = p_eps;
+                    self.gram.copy_from_slice(&self.gram_save);
+                    self.proj.copy_from_slice(&self.proj_save);
                 }
             }
         }

@@ -110,7 +110,12 @@ impl NewtonSolver {
     ) -> Result<NewtonReport, NewtonError> {
         let dim = sys.dim();
         assert_eq!(dim, self.r.len(), "solver built for another dimension");
-        let mut report = NewtonReport::default();
+        // the history is reserved up front: the loop itself does not allocate
+        let mut report = NewtonReport {
+            residual_history: Vec::with_capacity(self.opts.max_iter + 1),
+            step_history: Vec::with_capacity(self.opts.max_iter),
+            ..Default::default()
+        };
         let mut last_step = f64::INFINITY;
         let mut res = 0.0;
         for it in 0..=self.opts.max_iter {

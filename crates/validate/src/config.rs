@@ -227,6 +227,18 @@ pub enum Study {
         #[serde(default = "linear_start")]
         start: String,
     },
+    /// Design map over `columns` frequencies in `[omega_from, omega_to]` and `rows`
+    /// values of `parameter` in `[from, to]` (see [`crate::map`]).
+    Map {
+        name: String,
+        parameter: String,
+        from: f64,
+        to: f64,
+        rows: usize,
+        omega_from: f64,
+        omega_to: f64,
+        columns: usize,
+    },
     /// IHBM against RK45 (shooting and transient) at listed frequencies.
     Validate {
         name: String,
@@ -248,6 +260,7 @@ impl Study {
             | Study::Frc { name, .. }
             | Study::Sweep { name, .. }
             | Study::Param { name, .. }
+            | Study::Map { name, .. }
             | Study::Validate { name, .. } => name,
         }
     }
@@ -277,6 +290,8 @@ pub fn parse_parameter(s: &str) -> Option<Parameter> {
 #[derive(Debug, Clone)]
 pub struct Validated {
     pub config: Config,
+    /// `(k, n)`: run shard k of n of every map study (1-based; `(1, 1)` = all).
+    pub shard: (usize, usize),
     pub params: GearParams,
     pub mapping: Option<Mapping>,
     pub solve: ihbm::SolveOptions,
@@ -450,6 +465,42 @@ impl Config {
                     omega_ok("omega", *omega)?;
                     range(*from, *to)?;
                 }
+                Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
+                    let par = match parse_parameter(parameter) {
+                        Some(Parameter::Omega) | None => {
+                            return Err(invalid(
+                                file,
+                                &at("parameter"),
+                                parameter,
+                                "expected mu, f0, eps, backlash or steJ",
+                            ));
+                        }
+                        Some(p) => p,
+                    };
+                    range(*from, *to)?;
+                    for (fname, v) in [("from", *from), ("to", *to)] {
+                        let mut q = params.clone();
+                        q.set(par, v);
+                        check_params(&q, file)
+                            .map_err(|_| invalid(file, &at(fname), v, &format!("not a valid value of {parameter}")))?;
+                    }
+                    omega_ok("omega_from", *omega_from)?;
+                    omega_ok("omega_to", *omega_to)?;
+                    if !(omega_from < omega_to) {
+                        return Err(invalid(
+                            file,
+                            &at("omega_from/omega_to"),
+                            format!("{omega_from} .. {omega_to}"),
+                            "need omega_from < omega_to",
+                        ));
+                    }
+                    if *rows == 0 || *rows > 1000 {
+                        return Err(invalid(file, &at("rows"), rows, "must be in 1..=1000"));
+                    }
+                    if *columns < 2 || *columns > 4000 {
+                        return Err(invalid(file, &at("columns"), columns, "must be in 2..=4000"));
+                    }
+                }
                 Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
                     if let Some(n) = harmonics {
                         if *n == 0 || *n > MAX_HARMONICS {
@@ -483,7 +534,7 @@ impl Config {
             },
             ..Default::default()
         };
-        Ok(Validated { config: self, params, mapping, solve })
+        Ok(Validated { config: self, params, mapping, solve, shard: (1, 1) })
     }
 }
 

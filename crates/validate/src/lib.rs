@@ -20,6 +20,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod map;
 pub mod output;
 pub mod plot;
 pub mod studies;

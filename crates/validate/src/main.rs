@@ -23,6 +23,20 @@ enum Cmd {
         out: PathBuf,
         #[arg(long)]
         quiet: bool,
+        /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3.
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Merge the shard CSVs of a map study written by `run --shard K/N` into the unsharded files.
+    Merge {
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// The map study's name.
+        #[arg(long)]
+        name: String,
+        /// Number of shards N.
+        #[arg(long)]
+        shards: usize,
     },
     /// One IHBM periodic solution.
     Solve {
@@ -151,8 +165,16 @@ fn pair(c: (f64, f64)) -> [f64; 2] {
 
 fn run(cli: Cli) -> Result<ExitCode, Fail> {
     match cli.cmd {
-        Cmd::Run { config, out, quiet } => {
-            let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+        Cmd::Run { config, out, quiet, shard } => {
+            let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            if let Some(sh) = shard {
+                let parsed =
+                    sh.split_once('/').and_then(|(k, n)| Some((k.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+                match parsed {
+                    Some((k, n)) if (1..=10_000).contains(&n) && (1..=n).contains(&k) => v.shard = (k, n),
+                    _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
+                }
+            }
             let ok = validate::run_config(&v, &config.display().to_string(), &out, quiet)
                 .map_err(|e| Fail::Compute(e.to_string()))?;
             eprintln!("wrote {}/report.md", out.display());
@@ -230,6 +252,26 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
                         e.kind, e.detail, e.omega, e.x_max, e.x_min
                     );
                 }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Cmd::Merge { out, name, shards } => {
+            if shards == 0 || shards > 10_000 {
+                return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
+            }
+            for kind in ["cells", "boundary"] {
+                let mut parts = Vec::new();
+                for k in 1..=shards {
+                    let path = out.join(format!("{name}_{kind}.shard{k}of{shards}.csv"));
+                    parts.push(
+                        std::fs::read_to_string(&path).map_err(|e| Fail::Input(format!("{}: {e}", path.display())))?,
+                    );
+                }
+                let merged = validate::map::merge_csv(&parts).map_err(Fail::Input)?;
+                let path = out.join(format!("{name}_{kind}.csv"));
+                validate::output::write_atomic(&path, merged.as_bytes())
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+                eprintln!("wrote {}", path.display());
             }
             Ok(ExitCode::SUCCESS)
         }

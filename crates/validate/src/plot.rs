@@ -212,3 +212,83 @@ pub fn point_svg(title: &str, sol: &ihbm::PeriodicSolution, rk: &[[f64; 3]], b: 
     }
     Ok(svg)
 }
+
+/// A design map: cells coloured by the worst stable regime, coexistence
+/// (more than one stable response) marked, boundary points drawn over.
+pub fn map_svg(title: &str, pname: &str, rows: &[crate::map::RowResult]) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 650)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let cells: Vec<&crate::map::Cell> = rows.iter().flat_map(|r| r.cells.iter()).collect();
+        if cells.is_empty() {
+            return Err("empty map".into());
+        }
+        let (wlo, whi) =
+            cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.omega), b.max(c.omega)));
+        let (plo, phi) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.p), b.max(c.p)));
+        let ncol = cells.iter().map(|c| c.col).max().unwrap_or(0) + 1;
+        let nrow = rows.len().max(1);
+        let dw = (whi - wlo) / (ncol.max(2) - 1) as f64;
+        let dp = if nrow > 1 { (phi - plo) / (nrow - 1) as f64 } else { 1.0 };
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d((wlo - dw / 2.0)..(whi + dw / 2.0), (plo - dp / 2.0)..(phi + dp / 2.0))
+            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().disable_mesh().x_desc("Omega").y_desc(pname).draw().map_err(|e| e.to_string())?;
+        let colour = |r: Option<ihbm::Regime>| match r {
+            None => RGBColor(220, 220, 220),
+            Some(ihbm::Regime::NoImpact) => RGBColor(120, 200, 120),
+            Some(ihbm::Regime::SingleSided) => RGBColor(250, 210, 90),
+            Some(ihbm::Regime::DoubleSided) => RGBColor(220, 80, 70),
+        };
+        chart
+            .draw_series(cells.iter().map(|c| {
+                Rectangle::new(
+                    [(c.omega - dw / 2.0, c.p - dp / 2.0), (c.omega + dw / 2.0, c.p + dp / 2.0)],
+                    colour(c.worst).filled(),
+                )
+            }))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                cells.iter().filter(|c| c.stable_count > 1).map(|c| Circle::new((c.omega, c.p), 2, BLACK.filled())),
+            )
+            .map_err(|e| e.to_string())?
+            .label("coexisting stable responses")
+            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+        chart
+            .draw_series(
+                rows.iter()
+                    .flat_map(|r| r.boundary.iter())
+                    .map(|b| Cross::new((b.omega, b.p), 4, BLUE.stroke_width(2))),
+            )
+            .map_err(|e| e.to_string())?
+            .label("fold / grazing (located)")
+            .legend(|(x, y)| Cross::new((x + 10, y), 4, BLUE));
+        for (r, label) in [
+            (Some(ihbm::Regime::NoImpact), "worst: no impact"),
+            (Some(ihbm::Regime::SingleSided), "worst: single-sided"),
+            (Some(ihbm::Regime::DoubleSided), "worst: double-sided"),
+        ] {
+            let c = colour(r);
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -19,6 +19,8 @@ pub enum StudyError {
     Continuation { study: String, source: ihbm::continuation::ContinuationError },
     #[error("study `{study}`: time integration failed: {source}")]
     Simulation { study: String, source: gearsim::PeriodicError },
+    #[error("study `{study}`: map failed: {message}")]
+    Map { study: String, message: String },
     #[error("study `{study}`: plot failed: {message}")]
     Plot { study: String, message: String },
 }
@@ -398,6 +400,56 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             md.push('\n');
             files.extend(curve_files(&name, &curve, &[], p.backlash, parameter, None)?);
             let _ = writeln!(md, "![{name}]({name}.svg)\n");
+        }
+        Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
+            let par = parse_parameter(parameter).expect("validated");
+            let ps: Vec<f64> = if *rows == 1 { vec![*from] } else { linspace(*from, *to, *rows) };
+            let ws = linspace(*omega_from, *omega_to, *columns);
+            let t0 = std::time::Instant::now();
+            let res = crate::map::compute(p, par, &ps, &ws, &curve_opts, v.shard)
+                .map_err(|message| StudyError::Map { study: name.clone(), message })?;
+            let (k, n) = v.shard;
+            let _ = writeln!(
+                md,
+                "## {name}: design map, Omega {omega_from} .. {omega_to} ({columns} columns) x {parameter} {from} .. {to} ({rows} rows)\n"
+            );
+            let _ = writeln!(
+                md,
+                "Shard {k} of {n}: {} rows in {:.2} s on {} threads.\n",
+                res.len(),
+                t0.elapsed().as_secs_f64(),
+                rayon::current_num_threads()
+            );
+            let suffix = if (k, n) == (1, 1) { String::new() } else { format!(".shard{k}of{n}") };
+            files.push((format!("{name}_cells{suffix}.csv"), crate::map::cells_csv(&res).into_bytes()));
+            files.push((format!("{name}_boundary{suffix}.csv"), crate::map::boundary_csv(&res).into_bytes()));
+            if (k, n) == (1, 1) {
+                // per row: where the worst stable regime changes, and how damping/load shrinks the impact band
+                md.push_str(&format!("| {parameter} | Omega range with double-sided impacts (worst stable) | with any impacts | cells with coexisting stable responses |\n|---|---|---|---|\n"));
+                for r in &res {
+                    let band = |pred: &dyn Fn(&crate::map::Cell) -> bool| {
+                        let w: Vec<f64> = r.cells.iter().filter(|c| pred(c)).map(|c| c.omega).collect();
+                        match (w.first(), w.last()) {
+                            (Some(a), Some(b)) => format!("{a:.3} .. {b:.3} ({} cells)", w.len()),
+                            _ => "none".into(),
+                        }
+                    };
+                    let p_row = r.cells.first().map(|c| c.p).unwrap_or(f64::NAN);
+                    let _ = writeln!(
+                        md,
+                        "| {:.4} | {} | {} | {} |",
+                        p_row,
+                        band(&|c| c.worst == Some(ihbm::Regime::DoubleSided)),
+                        band(&|c| c.worst.is_some_and(|w| w != ihbm::Regime::NoImpact)),
+                        r.cells.iter().filter(|c| c.stable_count > 1).count()
+                    );
+                }
+                md.push('\n');
+                let svg = crate::plot::map_svg(&name, parameter, &res)
+                    .map_err(|message| StudyError::Plot { study: name.clone(), message })?;
+                files.push((format!("{name}.svg"), svg.into_bytes()));
+                let _ = writeln!(md, "![{name}]({name}.svg)\n");
+            }
         }
         Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
             let opts = &SolveOptions { harmonics: harmonics.unwrap_or(opts.harmonics), ..opts.clone() };

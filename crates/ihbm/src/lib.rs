@@ -27,6 +27,7 @@ pub mod dense;
 pub mod floquet;
 pub mod frc;
 pub mod gear;
+pub mod grazing;
 pub mod hill;
 pub mod linear;
 pub mod newton;

@@ -15,8 +15,11 @@
 //! runs rows `i` with `i % N == K - 1`, and merging the shards' CSVs sorted by
 //! row reproduces the unsharded files byte for byte.
 //!
-//! Not yet here: boundary curves by two-parameter continuation of folds and
-//! grazings between the rows.
+//! Between the rows, the grazing boundaries (x_min = b: impacts begin;
+//! x_min = -b: back-side impacts begin) are traced as curves in the (Omega, p)
+//! plane by two-parameter continuation ([`ihbm::grazing`]), from the events
+//! of the middle row to both ends of the p range. Fold curves are not traced
+//! yet (their located points per row are in the boundary CSV).
 
 use crate::output::f;
 use ihbm::{Curve, CurveOptions, EventKind, GearParams, Parameter, Regime};
@@ -201,4 +204,56 @@ pub fn merge_csv(parts: &[String]) -> Result<String, String> {
         out.push('\n');
     }
     Ok(out)
+}
+
+/// A grazing boundary traced as a curve: `(p, Omega)` points, ordered along it.
+pub struct BoundaryCurve {
+    pub id: usize,
+    pub detail: String,
+    pub points: Vec<ihbm::grazing::GrazingPoint>,
+}
+
+/// Grazing curves through the grazing events of the row at `ps[mid]`, traced to both ends.
+pub fn grazing_curves(
+    params: &GearParams,
+    parameter: Parameter,
+    ps: &[f64],
+    omegas: &[f64],
+    opts: &CurveOptions,
+) -> Result<Vec<BoundaryCurve>, String> {
+    let mid = ps.len() / 2;
+    let mut par = params.clone();
+    par.set(parameter, ps[mid]);
+    let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
+    let curve = ihbm::frequency_response(&par, lo, hi, opts).map_err(|e| e.to_string())?;
+    let (pmin, pmax) = (ps[0].min(ps[ps.len() - 1]), ps[0].max(ps[ps.len() - 1]));
+    let mut out = Vec::new();
+    for (id, ev) in curve.events.iter().filter(|e| e.kind == EventKind::Grazing).enumerate() {
+        let mut pts = Vec::new();
+        for end in [pmin, pmax] {
+            if end == ps[mid] {
+                continue;
+            }
+            let half = ihbm::grazing::trace_grazing(params, parameter, ps[mid], ev, opts.nu, end, opts.continuation)
+                .map_err(|e| e.to_string())?;
+            if end == pmin {
+                pts.extend(half.into_iter().rev());
+            } else {
+                pts.extend(half.into_iter().skip(usize::from(!pts.is_empty())));
+            }
+        }
+        out.push(BoundaryCurve { id, detail: ev.detail.clone(), points: pts });
+    }
+    Ok(out)
+}
+
+/// Grazing-curve CSV.
+pub fn curves_csv(curves: &[BoundaryCurve]) -> String {
+    let mut s = String::from("curve,detail,p,omega\n");
+    for c in curves {
+        for p in &c.points {
+            s.push_str(&format!("{},{},{},{}\n", c.id, c.detail, f(p.p), f(p.omega)));
+        }
+    }
+    s
 }

@@ -215,7 +215,12 @@ pub fn point_svg(title: &str, sol: &ihbm::PeriodicSolution, rk: &[[f64; 3]], b: 
 
 /// A design map: cells coloured by the worst stable regime, coexistence
 /// (more than one stable response) marked, boundary points drawn over.
-pub fn map_svg(title: &str, pname: &str, rows: &[crate::map::RowResult]) -> Result<String, String> {
+pub fn map_svg(
+    title: &str,
+    pname: &str,
+    rows: &[crate::map::RowResult],
+    curves: &[crate::map::BoundaryCurve],
+) -> Result<String, String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1000, 650)).into_drawing_area();
@@ -269,6 +274,15 @@ pub fn map_svg(title: &str, pname: &str, rows: &[crate::map::RowResult]) -> Resu
             .map_err(|e| e.to_string())?
             .label("fold / grazing (located)")
             .legend(|(x, y)| Cross::new((x + 10, y), 4, BLUE));
+        for (i, c) in curves.iter().enumerate() {
+            let s = chart
+                .draw_series(LineSeries::new(c.points.iter().map(|q| (q.omega, q.p)), BLACK.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+            if i == 0 {
+                s.label("grazing curves (two-parameter continuation)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            }
+        }
         for (r, label) in [
             (Some(ihbm::Regime::NoImpact), "worst: no impact"),
             (Some(ihbm::Regime::SingleSided), "worst: single-sided"),

@@ -445,7 +445,11 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
                     );
                 }
                 md.push('\n');
-                let svg = crate::plot::map_svg(&name, parameter, &res)
+                let curves = crate::map::grazing_curves(p, par, &ps, &ws, &curve_opts)
+                    .map_err(|message| StudyError::Map { study: name.clone(), message })?;
+                let _ = writeln!(md, "{} grazing boundaries traced as curves by two-parameter continuation (`{name}_grazing_curves.csv`).\n", curves.len());
+                files.push((format!("{name}_grazing_curves.csv"), crate::map::curves_csv(&curves).into_bytes()));
+                let svg = crate::plot::map_svg(&name, parameter, &res, &curves)
                     .map_err(|message| StudyError::Plot { study: name.clone(), message })?;
                 files.push((format!("{name}.svg"), svg.into_bytes()));
                 let _ = writeln!(md, "![{name}]({name}.svg)\n");

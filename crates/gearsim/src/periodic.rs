@@ -21,7 +21,15 @@ pub enum PeriodicError {
     #[error(transparent)]
     Ode(#[from] OdeError),
     #[error("not periodic within {periods} periods (last stroboscopic change {last_change:e})")]
-    NotPeriodic { periods: usize, last_change: f64 },
+    NotPeriodic {
+        periods: usize,
+        last_change: f64,
+        /// State at the last stroboscopic time and the envelope of `x` over the
+        /// last `max_order` periods (a chaotic or quasi-periodic band).
+        y: [f64; 2],
+        x_max: f64,
+        x_min: f64,
+    },
     #[error("shooting did not converge in {iterations} iterations (residual {residual:e})")]
     ShootingNotConverged { iterations: usize, residual: f64 },
     #[error("shooting Jacobian M - I is singular (a multiplier at +1)")]
@@ -73,8 +81,15 @@ pub fn steady_state(
     let mut strobe: Vec<[f64; 2]> = vec![y0];
     let mut y = y0;
     let mut last_change = f64::INFINITY;
+    let (mut env_max, mut env_min) = (f64::NEG_INFINITY, f64::INFINITY);
     for k in 1..=opts.max_periods {
-        let r = sim.run((k - 1) as f64 * period, &y, k as f64 * period, f64::INFINITY, &[])?;
+        let t0 = (k - 1) as f64 * period;
+        let track = if k + opts.max_order > opts.max_periods { t0 } else { f64::INFINITY };
+        let r = sim.run(t0, &y, k as f64 * period, track, &[])?;
+        if track.is_finite() {
+            env_max = env_max.max(r.x_max);
+            env_min = env_min.min(r.x_min);
+        }
         y = [r.y[0], r.y[1]];
         strobe.push(y);
         let len = strobe.len();
@@ -116,7 +131,7 @@ pub fn steady_state(
             strobe.remove(0);
         }
     }
-    Err(PeriodicError::NotPeriodic { periods: opts.max_periods, last_change })
+    Err(PeriodicError::NotPeriodic { periods: opts.max_periods, last_change, y, x_max: env_max, x_min: env_min })
 }
 
 /// Options of [`shoot`].

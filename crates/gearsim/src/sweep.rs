@@ -12,7 +12,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     pub omega: f64,
-    /// `None` when no periodic orbit was found within the period limit.
+    /// `None` when no periodic orbit was found within the period limit; then
+    /// `x_max`/`x_min` are the envelope over the last periods integrated.
     pub order: Option<usize>,
     pub x_max: f64,
     pub x_min: f64,
@@ -37,8 +38,11 @@ pub fn sweep(params: &GearParams, omegas: &[f64], opts: &SteadyOptions) -> Resul
                     periods: s.periods_integrated,
                 });
             }
-            Err(PeriodicError::NotPeriodic { periods, .. }) => {
-                out.push(SweepPoint { omega, order: None, x_max: f64::NAN, x_min: f64::NAN, strobe: vec![], periods });
+            Err(PeriodicError::NotPeriodic { periods, y: end, x_max, x_min, .. }) => {
+                // no periodic orbit within the budget: record the envelope of the
+                // last periods and go on from where the integration ended
+                y = end;
+                out.push(SweepPoint { omega, order: None, x_max, x_min, strobe: vec![end], periods });
             }
             Err(e) => return Err(e),
         }

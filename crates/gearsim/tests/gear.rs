@@ -202,3 +202,19 @@ fn sweep_hysteresis_matches_ihbm_folds() {
         );
     }
 }
+
+/// A frequency without a periodic orbit inside the period budget still gives a
+/// finite envelope and the state to continue from (no NaN in sweep output).
+#[test]
+fn non_periodic_sweep_points_are_finite() {
+    let p = GearParams::baseline();
+    let so = SteadyOptions { max_periods: 5, ..Default::default() };
+    let pts = sweep(&p, &[1.0, 0.98], &so).unwrap();
+    for q in &pts {
+        assert_eq!(q.order, None);
+        assert!(q.x_max.is_finite() && q.x_min.is_finite() && q.x_max > q.x_min);
+        assert_eq!(q.strobe.len(), 1);
+    }
+    // the second frequency continued from the first one's end state
+    assert!(pts[1].strobe[0] != [p.backlash + p.f0, 0.0]);
+}

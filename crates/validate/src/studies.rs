@@ -196,7 +196,6 @@ fn run_sweeps(
                 ]);
                 (q.omega, q.x_max, q.x_min)
             })
-            .filter(|r| r.1.is_finite())
             .collect()
     };
     let u = rows("up", &up);

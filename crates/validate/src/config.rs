@@ -406,6 +406,34 @@ impl Config {
                 }
                 Ok(())
             };
+            // a model parameter to vary, with both range ends valid values of it
+            let param_range = |parameter: &str, from: f64, to: f64| -> Result<Parameter, ConfigError> {
+                let par = match parse_parameter(parameter) {
+                    Some(Parameter::Omega) | None => {
+                        return Err(invalid(
+                            file,
+                            &at("parameter"),
+                            parameter,
+                            "expected mu, f0, eps, backlash or steJ",
+                        ));
+                    }
+                    Some(p) => p,
+                };
+                range(from, to)?;
+                for (name, v) in [("from", from), ("to", to)] {
+                    let mut q = params.clone();
+                    q.set(par, v);
+                    check_params(&q, file)
+                        .map_err(|_| invalid(file, &at(name), v, &format!("not a valid value of {parameter}")))?;
+                }
+                Ok(par)
+            };
+            let harmonics_ok = |harmonics: &Option<usize>| match harmonics {
+                Some(n) if *n == 0 || *n > MAX_HARMONICS => {
+                    Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")))
+                }
+                _ => Ok(()),
+            };
             match st {
                 Study::Point { omegas, .. } => {
                     if omegas.is_empty() || omegas.len() > MAX_POINTS {
@@ -416,11 +444,7 @@ impl Config {
                     }
                 }
                 Study::Frc { from, to, sweep_points, harmonics, .. } => {
-                    if let Some(n) = harmonics {
-                        if *n == 0 || *n > MAX_HARMONICS {
-                            return Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")));
-                        }
-                    }
+                    harmonics_ok(harmonics)?;
                     range(*from, *to)?;
                     omega_ok("from", *from)?;
                     omega_ok("to", *to)?;
@@ -440,50 +464,11 @@ impl Config {
                     if start != "linear" && start != "worst_stable" {
                         return Err(invalid(file, &at("start"), start, "expected \"linear\" or \"worst_stable\""));
                     }
-                    match parse_parameter(parameter) {
-                        Some(Parameter::Omega) | None => {
-                            return Err(invalid(
-                                file,
-                                &at("parameter"),
-                                parameter,
-                                "expected mu, f0, eps, backlash or steJ",
-                            ));
-                        }
-                        Some(p) => {
-                            let mut lo = params.clone();
-                            lo.set(p, *from);
-                            check_params(&lo, file).map_err(|_| {
-                                invalid(file, &at("from"), from, &format!("not a valid value of {parameter}"))
-                            })?;
-                            let mut hi = params.clone();
-                            hi.set(p, *to);
-                            check_params(&hi, file).map_err(|_| {
-                                invalid(file, &at("to"), to, &format!("not a valid value of {parameter}"))
-                            })?;
-                        }
-                    }
+                    param_range(parameter, *from, *to)?;
                     omega_ok("omega", *omega)?;
-                    range(*from, *to)?;
                 }
                 Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
-                    let par = match parse_parameter(parameter) {
-                        Some(Parameter::Omega) | None => {
-                            return Err(invalid(
-                                file,
-                                &at("parameter"),
-                                parameter,
-                                "expected mu, f0, eps, backlash or steJ",
-                            ));
-                        }
-                        Some(p) => p,
-                    };
-                    range(*from, *to)?;
-                    for (fname, v) in [("from", *from), ("to", *to)] {
-                        let mut q = params.clone();
-                        q.set(par, v);
-                        check_params(&q, file)
-                            .map_err(|_| invalid(file, &at(fname), v, &format!("not a valid value of {parameter}")))?;
-                    }
+                    param_range(parameter, *from, *to)?;
                     omega_ok("omega_from", *omega_from)?;
                     omega_ok("omega_to", *omega_to)?;
                     if !(omega_from < omega_to) {
@@ -502,11 +487,7 @@ impl Config {
                     }
                 }
                 Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
-                    if let Some(n) = harmonics {
-                        if *n == 0 || *n > MAX_HARMONICS {
-                            return Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")));
-                        }
-                    }
+                    harmonics_ok(harmonics)?;
                     if omegas.is_empty() || omegas.len() > 1000 {
                         return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 1000 frequencies"));
                     }

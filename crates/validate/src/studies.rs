@@ -41,9 +41,8 @@ fn json<T: Serialize>(v: &T) -> Vec<u8> {
     s
 }
 
-/// Solve along a list of frequencies, each starting from the previous solution
-/// when it converges there (a cheap natural-parameter continuation), else from
-/// the linear guess.
+/// Solve at each listed frequency from the linear guess (independent points;
+/// curves through folds are the `frc` study's job).
 fn solve_list(
     study: &str,
     p: &GearParams,

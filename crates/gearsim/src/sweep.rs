@@ -23,7 +23,20 @@ pub struct SweepPoint {
 
 /// Sweep over `omegas` in the given order, starting from the static equilibrium.
 pub fn sweep(params: &GearParams, omegas: &[f64], opts: &SteadyOptions) -> Result<Vec<SweepPoint>, PeriodicError> {
-    let mut y = [params.backlash + params.f0, 0.0];
+    sweep_from(params, omegas, [params.backlash + params.f0, 0.0], opts, |_, _| {})
+}
+
+/// Sweep over `omegas` from the state `y0`; after every frequency `on_point`
+/// receives the points so far and the state the next frequency starts from
+/// (a sweep resumed from that state continues exactly as the uninterrupted one).
+pub fn sweep_from(
+    params: &GearParams,
+    omegas: &[f64],
+    y0: [f64; 2],
+    opts: &SteadyOptions,
+    mut on_point: impl FnMut(&[SweepPoint], [f64; 2]),
+) -> Result<Vec<SweepPoint>, PeriodicError> {
+    let mut y = y0;
     let mut out = Vec::with_capacity(omegas.len());
     for &omega in omegas {
         match steady_state(params, omega, y, opts) {
@@ -46,6 +59,7 @@ pub fn sweep(params: &GearParams, omegas: &[f64], opts: &SteadyOptions) -> Resul
             }
             Err(e) => return Err(e),
         }
+        on_point(&out, y);
     }
     Ok(out)
 }

@@ -280,6 +280,7 @@ impl Continuation {
         let o = self.opts;
         let n = self.n;
         let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
+        sys.accept(&y[..n], y[n]);
         let t = self.tangent(sys, &y, reference)?;
         let mut points = vec![self.make_point(mon, &y, t, 0.0, 0)];
         let mut events = Vec::new();
@@ -338,6 +339,7 @@ impl Continuation {
             }
             let done = out_of_range;
             let too_large = max_abs(&pt.a) > o.max_norm;
+            sys.accept(&pt.a, pt.lambda);
             points.push(pt);
             if done {
                 stop = StopReason::RangeEnd;

@@ -13,9 +13,10 @@
 //! regime boundary (an impact-regime edge of a design map) as a curve to
 //! solver accuracy, through turning points in `p`.
 
-use crate::continuation::{BranchMonitor, Continuation, ContinuationError, ContinuationOptions};
+use crate::continuation::{ContinuationError, ContinuationOptions};
 use crate::frc::CurveEvent;
 use crate::gear::{GearHb, GearParams, Parameter};
+use crate::plane::{self, PlanePoint};
 use crate::system::{HbSystem, SystemError};
 use fourier::SeriesView;
 
@@ -118,19 +119,31 @@ impl HbSystem for GrazingSystem {
     }
 }
 
-struct NoEvents;
-impl BranchMonitor for NoEvents {
-    fn count(&self) -> usize {
-        0
-    }
-    fn tests(&mut self, _: &[f64], _: f64, _: &[f64], _: &mut [f64]) {}
-}
-
-/// One point of a grazing curve.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GrazingPoint {
-    pub p: f64,
-    pub omega: f64,
+/// The grazing system and its start point `(a, tau*, Omega)` at a grazing
+/// event of an `Omega`-curve computed at parameter value `p0`.
+pub fn start(
+    params: &GearParams,
+    parameter: Parameter,
+    p0: f64,
+    event: &CurveEvent,
+    nu: usize,
+) -> Result<(GrazingSystem, Vec<f64>), ContinuationError> {
+    let n = (event.coeffs.len() - 1) / 2;
+    let x = SeriesView::new(&event.coeffs).map_err(|e| ContinuationError::Options(e.to_string()))?;
+    let e = x.extrema();
+    let (tau, side) = match event.detail.as_str() {
+        "x_min = b" => (e.tau_min, 1.0),
+        "x_min = -b" => (e.tau_min, -1.0),
+        "x_max = b" => (e.tau_max, 1.0),
+        other => return Err(ContinuationError::Options(format!("not a grazing event: {other}"))),
+    };
+    let mut base = params.clone();
+    base.set(parameter, p0);
+    let sys = GrazingSystem::new(base, n, nu, parameter, side)?;
+    let mut y = event.coeffs.clone();
+    y.push(tau);
+    y.push(event.omega);
+    Ok((sys, y))
 }
 
 /// Trace the grazing curve through `event` (a grazing event of an `Omega`-curve
@@ -144,28 +157,7 @@ pub fn trace_grazing(
     nu: usize,
     p_to: f64,
     opts: ContinuationOptions,
-) -> Result<Vec<GrazingPoint>, ContinuationError> {
-    let n = (event.coeffs.len() - 1) / 2;
-    let x = SeriesView::new(&event.coeffs).map_err(|e| ContinuationError::Options(e.to_string()))?;
-    let e = x.extrema();
-    let (tau, side) = match event.detail.as_str() {
-        "x_min = b" => (e.tau_min, 1.0),
-        "x_min = -b" => (e.tau_min, -1.0),
-        "x_max = b" => (e.tau_max, 1.0),
-        other => return Err(ContinuationError::Options(format!("not a grazing event: {other}"))),
-    };
-    let mut base = params.clone();
-    base.set(parameter, p0);
-    let mut sys = GrazingSystem::new(base, n, nu, parameter, side)?;
-    let mut y = event.coeffs.clone();
-    y.push(tau);
-    y.push(event.omega);
-    let mut co = opts;
-    co.lambda_min = p0.min(p_to);
-    co.lambda_max = p0.max(p_to);
-    co.max_norm = f64::INFINITY;
-    let mut cont = Continuation::new(sys.dim(), co);
-    let branch = cont.run(&mut sys, &mut NoEvents, &y, p0, (p_to - p0).signum())?;
-    let dim = 2 * n + 1;
-    Ok(branch.points.iter().map(|bp| GrazingPoint { p: bp.lambda, omega: bp.a[dim + 1] }).collect())
+) -> Result<Vec<PlanePoint>, ContinuationError> {
+    let (mut sys, y) = start(params, parameter, p0, event, nu)?;
+    Ok(plane::trace(&mut sys, &y, p0, p_to, (p0.min(p_to), p0.max(p_to)), &[], opts)?.0)
 }

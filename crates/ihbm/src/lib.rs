@@ -10,6 +10,8 @@
 //! * [`solve_point`]: one periodic solution from the linear initial guess.
 //! * [`continuation`] and [`frc`]: pseudo-arclength continuation with folds,
 //!   period doubling and grazing events; frequency-response curves.
+//! * [`plane`], [`grazing`], [`fold`]: grazing and fold boundaries traced as
+//!   curves in the (Omega, p) plane by two-parameter continuation.
 //!
 //! # Example
 //!
@@ -25,12 +27,14 @@
 pub mod continuation;
 pub mod dense;
 pub mod floquet;
+pub mod fold;
 pub mod frc;
 pub mod gear;
 pub mod grazing;
 pub mod hill;
 pub mod linear;
 pub mod newton;
+pub mod plane;
 pub mod solution;
 pub mod system;
 

@@ -32,4 +32,10 @@ pub trait HbSystem {
         jac: Option<&mut [f64]>,
         dr_dl: Option<&mut [f64]>,
     ) -> Result<(), SystemError>;
+
+    /// Called by the continuation driver at the start point and at every
+    /// accepted branch point `(a, lambda)`. Systems with internal state that
+    /// should follow the branch (the borders of a fold system) update it here;
+    /// the default does nothing.
+    fn accept(&mut self, _a: &[f64], _lambda: f64) {}
 }

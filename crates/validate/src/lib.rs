@@ -19,6 +19,7 @@
 //! ```
 
 pub mod bench;
+pub mod checkpoint;
 pub mod config;
 pub mod map;
 pub mod output;
@@ -34,6 +35,20 @@ pub fn run_config(
     source: &str,
     out_dir: &Path,
     quiet: bool,
+) -> Result<bool, Box<dyn std::error::Error>> {
+    run_config_with(v, source, out_dir, quiet, false)
+}
+
+/// [`run_config`], keeping checkpoints of the long studies (frc, sweep, map) in
+/// `out_dir/.checkpoint` while they run; with `resume`, the checkpoints of an
+/// interrupted run with the same config are reused, so the run finishes with
+/// the same data files as an uninterrupted one.
+pub fn run_config_with(
+    v: &config::Validated,
+    source: &str,
+    out_dir: &Path,
+    quiet: bool,
+    resume: bool,
 ) -> Result<bool, Box<dyn std::error::Error>> {
     let mut report = String::new();
     report.push_str(&format!("# spurgear report: {source}\n\n"));
@@ -58,24 +73,29 @@ pub fn run_config(
     }
     let mut all_pass = true;
     // drawn on stderr only when it is a terminal (indicatif hides it otherwise)
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
+    let progress = if quiet {
+        indicatif::MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::hidden())
     } else {
-        indicatif::ProgressBar::new(v.config.studies.len() as u64)
+        indicatif::MultiProgress::new()
     };
+    let bar = progress.add(indicatif::ProgressBar::new(v.config.studies.len() as u64));
+    let ctx = studies::RunContext { out: Some(out_dir.to_path_buf()), resume, progress };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} studies  {msg}  [{elapsed}]")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     for st in &v.config.studies {
         bar.set_message(format!("running `{}`", st.name()));
-        let out = studies::run_study(v, st)?;
+        let out = studies::run_study_in(v, st, &ctx)?;
         bar.inc(1);
         if !quiet {
-            bar.suspend(|| println!("{}", out.markdown));
+            ctx.progress.suspend(|| println!("{}", out.markdown));
         }
         for (name, bytes) in &out.files {
             output::write_atomic(&out_dir.join(name), bytes)?;
+        }
+        if let Some(ck) = out.checkpoint {
+            ck.remove()?;
         }
         if out.passed == Some(false) {
             all_pass = false;

@@ -26,14 +26,21 @@ enum Cmd {
         /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3.
         #[arg(long)]
         shard: Option<String>,
+        /// Continue an interrupted run from the checkpoints it left in OUT/.checkpoint
+        /// (frc, sweep and map studies); the data files come out as from an uninterrupted run.
+        #[arg(long)]
+        resume: bool,
     },
-    /// Merge the shard CSVs of a map study written by `run --shard K/N` into the unsharded files.
+    /// Merge the shard files of the map studies written by `run --shard K/N`
+    /// into the files of an unsharded run (cells, boundary, curves, plot).
     Merge {
+        /// The config the shards were run with.
+        config: PathBuf,
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// The map study's name.
+        /// Only this map study (default: every map study of the config).
         #[arg(long)]
-        name: String,
+        name: Option<String>,
         /// Number of shards N.
         #[arg(long)]
         shards: usize,
@@ -165,7 +172,7 @@ fn pair(c: (f64, f64)) -> [f64; 2] {
 
 fn run(cli: Cli) -> Result<ExitCode, Fail> {
     match cli.cmd {
-        Cmd::Run { config, out, quiet, shard } => {
+        Cmd::Run { config, out, quiet, shard, resume } => {
             let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
             if let Some(sh) = shard {
                 let parsed =
@@ -175,8 +182,22 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
                     _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
                 }
             }
-            let ok = validate::run_config(&v, &config.display().to_string(), &out, quiet)
-                .map_err(|e| Fail::Compute(e.to_string()))?;
+            let ok =
+                validate::run_config_with(&v, &config.display().to_string(), &out, quiet, resume).map_err(|e| {
+                    // a checkpoint of another config is the user's input, not a failed computation
+                    let mismatch = matches!(
+                        e.downcast_ref::<validate::studies::StudyError>(),
+                        Some(validate::studies::StudyError::Checkpoint {
+                            source: validate::checkpoint::CheckpointError::Mismatch { .. },
+                            ..
+                        })
+                    );
+                    if mismatch {
+                        Fail::Input(e.to_string())
+                    } else {
+                        Fail::Compute(e.to_string())
+                    }
+                })?;
             eprintln!("wrote {}/report.md", out.display());
             Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
@@ -255,23 +276,43 @@ fn run(cli: Cli) -> Result<ExitCode, Fail> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Cmd::Merge { out, name, shards } => {
+        Cmd::Merge { config, out, name, shards } => {
             if shards == 0 || shards > 10_000 {
                 return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
             }
-            for kind in ["cells", "boundary"] {
-                let mut parts = Vec::new();
-                for k in 1..=shards {
-                    let path = out.join(format!("{name}_{kind}.shard{k}of{shards}.csv"));
-                    parts.push(
-                        std::fs::read_to_string(&path).map_err(|e| Fail::Input(format!("{}: {e}", path.display())))?,
-                    );
+            let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            let maps: Vec<_> = v
+                .config
+                .studies
+                .iter()
+                .filter(|s| matches!(s, validate::config::Study::Map { .. }))
+                .filter(|s| name.as_deref().is_none_or(|n| n == s.name()))
+                .collect();
+            if maps.is_empty() {
+                return Err(Fail::Input(match name {
+                    Some(n) => format!("{}: no map study named `{n}`", config.display()),
+                    None => format!("{}: no map study", config.display()),
+                }));
+            }
+            for st in maps {
+                let read = |kind: &str| -> Result<Vec<String>, Fail> {
+                    (1..=shards)
+                        .map(|k| {
+                            let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
+                            std::fs::read_to_string(&path).map_err(|e| Fail::Input(format!("{}: {e}", path.display())))
+                        })
+                        .collect()
+                };
+                let (cells, boundary) = (read("cells")?, read("boundary")?);
+                let (md, files) = validate::studies::merge_map(&v, st, &cells, &boundary)
+                    .map_err(|e| Fail::Compute(e.to_string()))?;
+                let report = format!("{}_merged.md", st.name());
+                for (file, bytes) in files.iter().chain(std::iter::once(&(report, md.into_bytes()))) {
+                    let path = out.join(file);
+                    validate::output::write_atomic(&path, bytes)
+                        .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+                    eprintln!("wrote {}", path.display());
                 }
-                let merged = validate::map::merge_csv(&parts).map_err(Fail::Input)?;
-                let path = out.join(format!("{name}_{kind}.csv"));
-                validate::output::write_atomic(&path, merged.as_bytes())
-                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
-                eprintln!("wrote {}", path.display());
             }
             Ok(ExitCode::SUCCESS)
         }

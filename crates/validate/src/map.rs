@@ -16,17 +16,23 @@
 //! row reproduces the unsharded files byte for byte.
 //!
 //! Between the rows, the grazing boundaries (x_min = b: impacts begin;
-//! x_min = -b: back-side impacts begin) are traced as curves in the (Omega, p)
-//! plane by two-parameter continuation ([`ihbm::grazing`]), from the events
-//! of the middle row to both ends of the p range. Fold curves are not traced
-//! yet (their located points per row are in the boundary CSV).
+//! x_min = -b: back-side impacts begin) and the folds (jumps) are traced as
+//! curves in the (Omega, p) plane by two-parameter continuation
+//! ([`ihbm::grazing`], [`ihbm::fold`]) over the whole p range, each with a
+//! point corrected exactly onto every row, so a curve can be checked against
+//! the row's located events ([`curve_agreement`]).
 
+use crate::checkpoint::Checkpoint;
 use crate::output::f;
+use ihbm::continuation::StopReason;
+use ihbm::plane::{self, PlanePoint};
 use ihbm::{Curve, CurveOptions, EventKind, GearParams, Parameter, Regime};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// One cell of the map.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
     pub row: usize,
     pub col: usize,
@@ -40,16 +46,18 @@ pub struct Cell {
 }
 
 /// A boundary point: a located event of a row.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoundaryPoint {
     pub row: usize,
     pub p: f64,
-    pub kind: &'static str,
+    /// `fold` or `grazing`.
+    pub kind: String,
     pub detail: String,
     pub omega: f64,
 }
 
 /// The rows' results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RowResult {
     pub cells: Vec<Cell>,
     pub boundary: Vec<BoundaryPoint>,
@@ -121,7 +129,7 @@ pub fn row(
         .map(|e| BoundaryPoint {
             row,
             p,
-            kind: if e.kind == EventKind::Fold { "fold" } else { "grazing" },
+            kind: if e.kind == EventKind::Fold { "fold".into() } else { "grazing".into() },
             detail: e.detail.clone(),
             omega: e.omega,
         })
@@ -138,8 +146,95 @@ pub fn compute(
     opts: &CurveOptions,
     shard: (usize, usize),
 ) -> Result<Vec<RowResult>, String> {
+    compute_with(params, parameter, ps, omegas, opts, shard, None, &ProgressBar::hidden())
+}
+
+/// [`compute`] with a checkpoint (each finished row is stored as `row<i>`, and
+/// rows already stored are loaded instead of computed) and a row progress bar.
+pub fn compute_with(
+    params: &GearParams,
+    parameter: Parameter,
+    ps: &[f64],
+    omegas: &[f64],
+    opts: &CurveOptions,
+    shard: (usize, usize),
+    checkpoint: Option<&Checkpoint>,
+    progress: &ProgressBar,
+) -> Result<Vec<RowResult>, String> {
     let rows: Vec<usize> = (0..ps.len()).filter(|i| i % shard.1 == shard.0 - 1).collect();
-    rows.par_iter().map(|&i| row(params, parameter, ps[i], i, omegas, opts)).collect()
+    progress.set_length(rows.len() as u64);
+    rows.par_iter()
+        .map(|&i| {
+            let unit = format!("row{i}");
+            if let Some(r) = checkpoint.and_then(|c| c.load::<RowResult>(&unit)) {
+                progress.inc(1);
+                return Ok(r);
+            }
+            let r = row(params, parameter, ps[i], i, omegas, opts)?;
+            if let Some(c) = checkpoint {
+                c.store(&unit, &r).map_err(|e| e.to_string())?;
+            }
+            progress.inc(1);
+            Ok(r)
+        })
+        .collect()
+}
+
+fn parse_regime(s: &str) -> Result<Option<Regime>, String> {
+    match s {
+        "none" => Ok(None),
+        "no_impact" => Ok(Some(Regime::NoImpact)),
+        "single_sided" => Ok(Some(Regime::SingleSided)),
+        "double_sided" => Ok(Some(Regime::DoubleSided)),
+        other => Err(format!("unknown regime {other:?}")),
+    }
+}
+
+/// Read the cells and boundary CSVs (as written by [`cells_csv`] and
+/// [`boundary_csv`], floats lossless) back into rows.
+pub fn parse_rows(cells: &str, boundary: &str) -> Result<Vec<RowResult>, String> {
+    let mut rows: Vec<RowResult> = Vec::new();
+    let bad = |what: &str, l: &str| format!("bad {what} line {l:?}");
+    for l in cells.lines().skip(1) {
+        let v: Vec<&str> = l.split(',').collect();
+        if v.len() != 9 {
+            return Err(bad("cells", l));
+        }
+        let num = |k: usize| v[k].parse::<f64>().map_err(|_| bad("cells", l));
+        let int = |k: usize| v[k].parse::<usize>().map_err(|_| bad("cells", l));
+        let cell = Cell {
+            row: int(0)?,
+            col: int(1)?,
+            p: num(2)?,
+            omega: num(3)?,
+            stable_count: int(4)?,
+            worst: parse_regime(v[5])?,
+            best: parse_regime(v[6])?,
+            max_peak_to_peak: num(7)?,
+            stable_period2: v[8].parse().map_err(|_| bad("cells", l))?,
+        };
+        match rows.last_mut() {
+            Some(r) if r.cells[0].row == cell.row => r.cells.push(cell),
+            _ => rows.push(RowResult { cells: vec![cell], boundary: Vec::new() }),
+        }
+    }
+    for l in boundary.lines().skip(1) {
+        let v: Vec<&str> = l.split(',').collect();
+        if v.len() != 5 {
+            return Err(bad("boundary", l));
+        }
+        let b = BoundaryPoint {
+            row: v[0].parse().map_err(|_| bad("boundary", l))?,
+            p: v[1].parse().map_err(|_| bad("boundary", l))?,
+            kind: v[2].to_string(),
+            detail: v[3].to_string(),
+            omega: v[4].parse().map_err(|_| bad("boundary", l))?,
+        };
+        let r =
+            rows.iter_mut().find(|r| r.cells[0].row == b.row).ok_or_else(|| bad("boundary (row without cells)", l))?;
+        r.boundary.push(b);
+    }
+    Ok(rows)
 }
 
 fn regime_name(r: Option<Regime>) -> &'static str {
@@ -206,54 +301,233 @@ pub fn merge_csv(parts: &[String]) -> Result<String, String> {
     Ok(out)
 }
 
-/// A grazing boundary traced as a curve: `(p, Omega)` points, ordered along it.
+/// A fold or grazing boundary traced as a curve in the (Omega, p) plane.
+#[derive(Debug, Clone, PartialEq)]
 pub struct BoundaryCurve {
     pub id: usize,
+    /// `fold` or `grazing`.
+    pub kind: &'static str,
+    /// The seed event's detail (`x_min = b`, `jump_up`, ...).
     pub detail: String,
-    pub points: Vec<ihbm::grazing::GrazingPoint>,
+    /// The row whose one-parameter event the curve was started from.
+    pub seed_row: usize,
+    /// Ordered along the curve; points with `station = Some(i)` lie exactly on row `i`.
+    pub points: Vec<PlanePoint>,
+    pub stops: [StopReason; 2],
 }
 
-/// Grazing curves through the grazing events of the row at `ps[mid]`, traced to both ends.
-pub fn grazing_curves(
+/// Row events farther than this from every curve of their kind seed a new curve;
+/// distinct boundaries of one kind are much farther apart in the maps shipped.
+const SAME_BOUNDARY: f64 = 1e-3;
+/// At most this many rows are re-traced to seed curves, and at most this many curves.
+const MAX_SEED_ROWS: usize = 12;
+const MAX_CURVES: usize = 64;
+
+fn kind_of(e: &ihbm::CurveEvent) -> Option<&'static str> {
+    match e.kind {
+        EventKind::Fold => Some("fold"),
+        EventKind::Grazing => Some("grazing"),
+        EventKind::PeriodDoubling => None,
+    }
+}
+
+/// Same boundary family: folds match folds (a fold curve through a cusp turns
+/// `jump_up` into `jump_down`), grazing matches grazing on the same surface.
+fn same_family(kind: &str, detail: &str, curve: &BoundaryCurve) -> bool {
+    kind == curve.kind && (kind == "fold" || detail == curve.detail)
+}
+
+/// `|Omega_curve - Omega_event|` for the nearest exact row point of a curve of
+/// the same family, if one is within [`SAME_BOUNDARY`].
+pub fn nearest_on_curves(curves: &[BoundaryCurve], b: &BoundaryPoint) -> Option<f64> {
+    curves
+        .iter()
+        .filter(|c| same_family(&b.kind, &b.detail, c))
+        .flat_map(|c| c.points.iter().filter(|q| q.station == Some(b.row)).map(|q| (q.omega - b.omega).abs()))
+        .filter(|d| *d < SAME_BOUNDARY)
+        .min_by(|a, b| a.total_cmp(b))
+}
+
+/// Fold and grazing curves through the map: seeded from the events of the
+/// middle, first and last rows, then from every row event (in row order) that
+/// no traced curve passes through; each traced over the whole p range, with a
+/// point corrected exactly onto every row. `boundary` holds the rows' located
+/// events (all rows), so the result does not depend on sharding.
+pub fn boundary_curves(
     params: &GearParams,
     parameter: Parameter,
     ps: &[f64],
     omegas: &[f64],
     opts: &CurveOptions,
+    boundary: &[BoundaryPoint],
 ) -> Result<Vec<BoundaryCurve>, String> {
-    let mid = ps.len() / 2;
-    let mut par = params.clone();
-    par.set(parameter, ps[mid]);
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
-    let curve = ihbm::frequency_response(&par, lo, hi, opts).map_err(|e| e.to_string())?;
-    let (pmin, pmax) = (ps[0].min(ps[ps.len() - 1]), ps[0].max(ps[ps.len() - 1]));
-    let mut out = Vec::new();
-    for (id, ev) in curve.events.iter().filter(|e| e.kind == EventKind::Grazing).enumerate() {
-        let mut pts = Vec::new();
-        for end in [pmin, pmax] {
-            if end == ps[mid] {
+    let within = (ps[0].min(ps[ps.len() - 1]), ps[0].max(ps[ps.len() - 1]));
+    let mut seed_rows = vec![ps.len() / 2, 0, ps.len() - 1];
+    seed_rows.dedup();
+    let first_seeds = seed_rows.len();
+    let mut curves: Vec<BoundaryCurve> = Vec::new();
+    let mut traced_rows = 0;
+    let mut k = 0;
+    while k < seed_rows.len() && traced_rows < MAX_SEED_ROWS && curves.len() < MAX_CURVES {
+        let i = seed_rows[k];
+        k += 1;
+        let covered = |curves: &[BoundaryCurve]| {
+            boundary.iter().filter(|b| b.row == i).all(|b| nearest_on_curves(curves, b).is_some())
+        };
+        if k > first_seeds && covered(&curves) {
+            continue;
+        }
+        traced_rows += 1;
+        let mut par = params.clone();
+        par.set(parameter, ps[i]);
+        let curve = ihbm::frequency_response(&par, lo, hi, opts).map_err(|e| format!("seed row {i}: {e}"))?;
+        for ev in &curve.events {
+            let Some(kind) = kind_of(ev) else { continue };
+            let here =
+                BoundaryPoint { row: i, p: ps[i], kind: kind.into(), detail: ev.detail.clone(), omega: ev.omega };
+            if nearest_on_curves(&curves, &here).is_some() || curves.len() >= MAX_CURVES {
                 continue;
             }
-            let half = ihbm::grazing::trace_grazing(params, parameter, ps[mid], ev, opts.nu, end, opts.continuation)
-                .map_err(|e| e.to_string())?;
-            if end == pmin {
-                pts.extend(half.into_iter().rev());
+            let traced = if kind == "fold" {
+                ihbm::fold::start(params, parameter, ps[i], ev, opts.nu)
+                    .and_then(|(mut s, y)| plane::trace_through(&mut s, &y, ps[i], within, ps, opts.continuation))
             } else {
-                pts.extend(half.into_iter().skip(usize::from(!pts.is_empty())));
+                ihbm::grazing::start(params, parameter, ps[i], ev, opts.nu)
+                    .and_then(|(mut s, y)| plane::trace_through(&mut s, &y, ps[i], within, ps, opts.continuation))
+            };
+            // a boundary that cannot be followed is left as its located row points
+            if let Ok(c) = traced {
+                curves.push(BoundaryCurve {
+                    id: curves.len(),
+                    kind,
+                    detail: ev.detail.clone(),
+                    seed_row: i,
+                    points: c.points,
+                    stops: c.stops,
+                });
             }
         }
-        out.push(BoundaryCurve { id, detail: ev.detail.clone(), points: pts });
+        if k == first_seeds {
+            // then every row with an event off the curves, in row order
+            for b in boundary {
+                if !seed_rows.contains(&b.row) && nearest_on_curves(&curves, b).is_none() {
+                    seed_rows.push(b.row);
+                }
+            }
+        }
     }
-    Ok(out)
+    Ok(curves)
 }
 
-/// Grazing-curve CSV.
+/// How well the curves reproduce the rows' events: `(events on a curve, all
+/// fold/grazing events, max |Omega_curve - Omega_event|)`.
+pub fn curve_agreement(curves: &[BoundaryCurve], boundary: &[BoundaryPoint]) -> (usize, usize, f64) {
+    let d: Vec<f64> = boundary.iter().filter_map(|b| nearest_on_curves(curves, b)).collect();
+    (d.len(), boundary.len(), d.iter().fold(0.0, |m: f64, v| m.max(*v)))
+}
+
+fn stop_name(s: StopReason) -> &'static str {
+    match s {
+        StopReason::RangeEnd => "range_end",
+        StopReason::StepBelowMinimum => "step_below_minimum",
+        StopReason::PointLimit => "point_limit",
+        StopReason::NormLimit => "norm_limit",
+    }
+}
+
+/// Boundary-curve CSV: one line per point; `row` is the map row a point lies
+/// exactly on (empty between rows).
 pub fn curves_csv(curves: &[BoundaryCurve]) -> String {
-    let mut s = String::from("curve,detail,p,omega\n");
+    let mut s = String::from("curve,kind,detail,seed_row,start_stop,end_stop,row,p,omega\n");
     for c in curves {
-        for p in &c.points {
-            s.push_str(&format!("{},{},{},{}\n", c.id, c.detail, f(p.p), f(p.omega)));
+        for q in &c.points {
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{}\n",
+                c.id,
+                c.kind,
+                c.detail,
+                c.seed_row,
+                stop_name(c.stops[0]),
+                stop_name(c.stops[1]),
+                q.station.map(|r| r.to_string()).unwrap_or_default(),
+                f(q.p),
+                f(q.omega)
+            ));
         }
     }
     s
+}
+
+/// Everything an unsharded (or merged) map writes besides the header: the band
+/// table and curve agreement (markdown), and the files cells CSV, boundary CSV,
+/// boundary-curve CSV and the map SVG.
+pub fn full_outputs(
+    name: &str,
+    params: &GearParams,
+    parameter: Parameter,
+    pname: &str,
+    ps: &[f64],
+    omegas: &[f64],
+    opts: &CurveOptions,
+    rows: &[RowResult],
+) -> Result<(String, Vec<(String, Vec<u8>)>), String> {
+    use std::fmt::Write as _;
+    let mut md = String::new();
+    // per row: where the worst stable regime changes, and how the parameter shrinks the impact band
+    let _ = writeln!(md, "| {pname} | Omega range with double-sided impacts (worst stable) | with any impacts | cells with coexisting stable responses |\n|---|---|---|---|");
+    for r in rows {
+        let band = |pred: &dyn Fn(&Cell) -> bool| {
+            let w: Vec<f64> = r.cells.iter().filter(|c| pred(c)).map(|c| c.omega).collect();
+            match (w.first(), w.last()) {
+                (Some(a), Some(b)) => format!("{a:.3} .. {b:.3} ({} cells)", w.len()),
+                _ => "none".into(),
+            }
+        };
+        let p_row = r.cells.first().map(|c| c.p).unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "| {:.4} | {} | {} | {} |",
+            p_row,
+            band(&|c| c.worst == Some(Regime::DoubleSided)),
+            band(&|c| c.worst.is_some_and(|w| w != Regime::NoImpact)),
+            r.cells.iter().filter(|c| c.stable_count > 1).count()
+        );
+    }
+    md.push('\n');
+    let boundary: Vec<BoundaryPoint> = rows.iter().flat_map(|r| r.boundary.iter().cloned()).collect();
+    let curves = boundary_curves(params, parameter, ps, omegas, opts, &boundary)?;
+    let (on, all, worst) = curve_agreement(&curves, &boundary);
+    let count = |k: &str| curves.iter().filter(|c| c.kind == k).count();
+    let _ = writeln!(
+        md,
+        "{} fold and {} grazing boundaries traced as curves by two-parameter continuation (`{name}_curves.csv`); \
+         {on} of the {all} fold/grazing events located on the rows lie on a curve, max |Omega_curve - Omega_row| = {worst:.1e}.\n",
+        count("fold"),
+        count("grazing"),
+    );
+    for c in &curves {
+        let (pmin, pmax) =
+            c.points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.p), b.max(q.p)));
+        let _ = writeln!(
+            md,
+            "- curve {}: {} `{}` from row {}, {pname} {pmin:.4} .. {pmax:.4}, ends: {} / {}",
+            c.id,
+            c.kind,
+            c.detail,
+            c.seed_row,
+            stop_name(c.stops[0]),
+            stop_name(c.stops[1])
+        );
+    }
+    md.push('\n');
+    let svg = crate::plot::map_svg(name, pname, rows, &curves)?;
+    let files = vec![
+        (format!("{name}_cells.csv"), cells_csv(rows).into_bytes()),
+        (format!("{name}_boundary.csv"), boundary_csv(rows).into_bytes()),
+        (format!("{name}_curves.csv"), curves_csv(&curves).into_bytes()),
+        (format!("{name}.svg"), svg.into_bytes()),
+    ];
+    let _ = writeln!(md, "![{name}]({name}.svg)\n");
+    Ok((md, files))
 }

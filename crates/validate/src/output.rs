@@ -41,7 +41,8 @@ impl Csv {
     }
 }
 
-/// Full-precision float for CSV/JSON tables.
+/// Float for CSV tables: the shortest decimal that parses back to the same
+/// `f64` (so a table read back, e.g. to merge shards or resume, is lossless).
 pub fn f(v: f64) -> String {
-    format!("{v:.15e}")
+    format!("{v:e}")
 }

@@ -274,13 +274,26 @@ pub fn map_svg(
             .map_err(|e| e.to_string())?
             .label("fold / grazing (located)")
             .legend(|(x, y)| Cross::new((x + 10, y), 4, BLUE));
-        for (i, c) in curves.iter().enumerate() {
-            let s = chart
-                .draw_series(LineSeries::new(c.points.iter().map(|q| (q.omega, q.p)), BLACK.stroke_width(2)))
-                .map_err(|e| e.to_string())?;
-            if i == 0 {
-                s.label("grazing curves (two-parameter continuation)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        let fold_colour = RGBColor(120, 0, 160);
+        let (mut fold_labelled, mut grazing_labelled) = (false, false);
+        for c in curves {
+            let pts = c.points.iter().map(|q| (q.omega, q.p));
+            if c.kind == "fold" {
+                let s = chart
+                    .draw_series(DashedLineSeries::new(pts, 7, 4, fold_colour.stroke_width(2)))
+                    .map_err(|e| e.to_string())?;
+                if !fold_labelled {
+                    fold_labelled = true;
+                    s.label("fold (jump) curves")
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], fold_colour.stroke_width(2)));
+                }
+            } else {
+                let s = chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                if !grazing_labelled {
+                    grazing_labelled = true;
+                    s.label("grazing curves (x_min = +-b)")
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                }
             }
         }
         for (r, label) in [

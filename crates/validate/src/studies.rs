@@ -1,13 +1,15 @@
 //! Running the studies of a config: each produces a report section, files and
 //! (for validation studies) a pass/fail verdict.
 
+use crate::checkpoint::Checkpoint;
 use crate::config::{parse_parameter, Study, Validated};
 use crate::output::{f, Csv};
 use crate::plot::{curve_svg, SweepOverlay};
 use gearsim::periodic::{shoot, steady_state, ShootingOptions, SteadyOptions};
-use gearsim::sweep::sweep;
+use gearsim::sweep::sweep_from;
 use ihbm::{trace, Curve, CurveOptions, GearParams, Parameter, PointResult, SolveOptions};
-use serde::Serialize;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use thiserror::Error;
 
@@ -23,6 +25,8 @@ pub enum StudyError {
     Map { study: String, message: String },
     #[error("study `{study}`: plot failed: {message}")]
     Plot { study: String, message: String },
+    #[error("study `{study}`: {source}")]
+    Checkpoint { study: String, source: crate::checkpoint::CheckpointError },
 }
 
 /// What one study produced.
@@ -33,6 +37,44 @@ pub struct StudyOutput {
     pub files: Vec<(String, Vec<u8>)>,
     /// `Some(false)` when a validation bound failed.
     pub passed: Option<bool>,
+    /// The study's checkpoint, to be removed once `files` are written.
+    pub checkpoint: Option<Checkpoint>,
+}
+
+/// Where studies keep checkpoints and draw progress.
+pub struct RunContext {
+    /// Output directory (checkpoints go to `<out>/.checkpoint/<study>`); `None`: no checkpoints.
+    pub out: Option<std::path::PathBuf>,
+    /// Reuse the checkpoints of an interrupted run.
+    pub resume: bool,
+    pub progress: indicatif::MultiProgress,
+}
+
+impl Default for RunContext {
+    fn default() -> Self {
+        RunContext {
+            out: None,
+            resume: false,
+            progress: indicatif::MultiProgress::with_draw_target(indicatif::ProgressDrawTarget::hidden()),
+        }
+    }
+}
+
+/// `f()`, or its result stored as `unit` in the checkpoint by an interrupted run.
+fn cached<T: Serialize + DeserializeOwned>(
+    ck: Option<&Checkpoint>,
+    study: &str,
+    unit: &str,
+    f: impl FnOnce() -> Result<T, StudyError>,
+) -> Result<T, StudyError> {
+    if let Some(v) = ck.and_then(|c| c.load(unit)) {
+        return Ok(v);
+    }
+    let v = f()?;
+    if let Some(c) = ck {
+        c.store(unit, &v).map_err(|source| StudyError::Checkpoint { study: study.into(), source })?;
+    }
+    Ok(v)
 }
 
 fn json<T: Serialize>(v: &T) -> Vec<u8> {
@@ -162,12 +204,54 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 
 type SweepRows = Vec<(f64, f64, f64)>;
 
+/// A sweep direction's points so far and the state it ended in (a checkpoint unit).
+#[derive(Serialize, Deserialize)]
+struct SweepProgress {
+    points: Vec<gearsim::sweep::SweepPoint>,
+    y: [f64; 2],
+}
+
+/// One sweep direction, continued from its checkpoint (stored after every point).
+fn sweep_direction(
+    study: &str,
+    p: &GearParams,
+    omegas: &[f64],
+    so: &SteadyOptions,
+    ck: Option<&Checkpoint>,
+    unit: &str,
+) -> Result<Vec<gearsim::sweep::SweepPoint>, StudyError> {
+    let done = ck
+        .and_then(|c| c.load::<SweepProgress>(unit))
+        .filter(|d| d.points.len() <= omegas.len() && d.points.iter().zip(omegas).all(|(q, w)| q.omega == *w));
+    let (mut points, y0) = match done {
+        Some(d) => (d.points, d.y),
+        None => (Vec::new(), [p.backlash + p.f0, 0.0]),
+    };
+    let first = points.len();
+    let mut store_err = None;
+    let rest = sweep_from(p, &omegas[first..], y0, so, |new, y| {
+        if let (Some(c), None) = (ck, &store_err) {
+            let all: Vec<_> = points.iter().chain(new).cloned().collect();
+            if let Err(e) = c.store(unit, &SweepProgress { points: all, y }) {
+                store_err = Some(e);
+            }
+        }
+    })
+    .map_err(|source| StudyError::Simulation { study: study.into(), source })?;
+    if let Some(source) = store_err {
+        return Err(StudyError::Checkpoint { study: study.into(), source });
+    }
+    points.extend(rest);
+    Ok(points)
+}
+
 fn run_sweeps(
     study: &str,
     p: &GearParams,
     from: f64,
     to: f64,
     n: usize,
+    ck: Option<&Checkpoint>,
 ) -> Result<(SweepRows, SweepRows, Vec<u8>), StudyError> {
     let (lo, hi) = (from.min(to), from.max(to));
     let up_w = linspace(lo, hi, n);
@@ -177,10 +261,12 @@ fn run_sweeps(
         tol: 1e-7,
         ..Default::default()
     };
-    let err = |source| StudyError::Simulation { study: study.into(), source };
     // the two directions are independent: one thread each (faer stays sequential inside)
-    let (up, down) = rayon::join(|| sweep(p, &up_w, &so), || sweep(p, &down_w, &so));
-    let (up, down) = (up.map_err(err)?, down.map_err(err)?);
+    let (up, down) = rayon::join(
+        || sweep_direction(study, p, &up_w, &so, ck, "sweep_up"),
+        || sweep_direction(study, p, &down_w, &so, ck, "sweep_down"),
+    );
+    let (up, down) = (up?, down?);
     let mut csv = Csv::new(&["direction", "omega", "order", "x_max", "x_min", "periods"]);
     let mut rows = |dir: &str, pts: &[gearsim::sweep::SweepPoint]| -> SweepRows {
         pts.iter()
@@ -230,7 +316,24 @@ fn worst_stable(
 
 /// Run one study.
 pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError> {
+    run_study_in(v, study, &RunContext::default())
+}
+
+/// Run one study with checkpoints and progress bars from `ctx`.
+pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<StudyOutput, StudyError> {
     let p = &v.params;
+    let resumable = matches!(study, Study::Frc { .. } | Study::Sweep { .. } | Study::Map { .. });
+    let checkpoint = match (&ctx.out, resumable) {
+        (Some(out), true) => {
+            let key = crate::checkpoint::key(&(study, &v.config.model, &v.config.solver, v.shard));
+            Some(
+                Checkpoint::open(out, study.name(), &key, ctx.resume)
+                    .map_err(|source| StudyError::Checkpoint { study: study.name().into(), source })?,
+            )
+        }
+        _ => None,
+    };
+    let ck = checkpoint.as_ref();
     let opts = &v.solve;
     let name = study.name().to_string();
     let mut md = String::new();
@@ -276,8 +379,10 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             let curve_opts = CurveOptions { harmonics: harmonics.unwrap_or(opts.harmonics), ..curve_opts };
             let opts = &SolveOptions { harmonics: curve_opts.harmonics, ..opts.clone() };
             let t0 = std::time::Instant::now();
-            let curve = trace(p, Parameter::Omega, f64::NAN, *from, *to, None, &curve_opts)
-                .map_err(|source| StudyError::Continuation { study: name.clone(), source })?;
+            let curve = cached(ck, &name, "curve", || {
+                trace(p, Parameter::Omega, f64::NAN, *from, *to, None, &curve_opts)
+                    .map_err(|source| StudyError::Continuation { study: name.clone(), source })
+            })?;
             let dt = t0.elapsed().as_secs_f64();
             let _ =
                 writeln!(md, "## {name}: frequency-response curve, Omega {from} .. {to} (N = {})\n", opts.harmonics);
@@ -301,7 +406,7 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             }
             let overlay_data = if *sweep_points >= 2 {
                 let t1 = std::time::Instant::now();
-                let (u, d, csv) = run_sweeps(&name, p, *from, *to, *sweep_points)?;
+                let (u, d, csv) = run_sweeps(&name, p, *from, *to, *sweep_points, ck)?;
                 let _ = writeln!(
                     md,
                     "RK45 brute-force sweep up and down, {} frequencies each: {:.3} s ({:.0}x the continuation).\n",
@@ -317,7 +422,11 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             // period-2 branch from the first period doubling, if any
             let mut extra = Vec::new();
             if let Some(pd) = curve.events.iter().find(|e| e.kind == ihbm::EventKind::PeriodDoubling) {
-                match ihbm::switch_at_period_doubling(p, pd, opts.nu, from.min(*to), from.max(*to), &curve_opts) {
+                let branch: Result<Curve, String> = cached(ck, &name, "period2", || {
+                    Ok(ihbm::switch_at_period_doubling(p, pd, opts.nu, from.min(*to), from.max(*to), &curve_opts)
+                        .map_err(|e| e.to_string()))
+                })?;
+                match branch {
                     Ok(b2) => {
                         let _ = writeln!(
                             md,
@@ -354,7 +463,7 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             let _ = writeln!(md, "![{name}]({name}.svg)\n");
         }
         Study::Sweep { from, to, points, .. } => {
-            let (u, d, csv) = run_sweeps(&name, p, *from, *to, *points)?;
+            let (u, d, csv) = run_sweeps(&name, p, *from, *to, *points, ck)?;
             let _ = writeln!(md, "## {name}: RK45 sweep up and down, Omega {from} .. {to}\n");
             md.push_str("| Omega | x_max up | x_min up | x_max down | x_min down |\n|---|---|---|---|---|\n");
             for (a, b) in u.iter().zip(d.iter().rev()) {
@@ -404,53 +513,44 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             let ps: Vec<f64> = if *rows == 1 { vec![*from] } else { linspace(*from, *to, *rows) };
             let ws = linspace(*omega_from, *omega_to, *columns);
             let t0 = std::time::Instant::now();
-            let res = crate::map::compute(p, par, &ps, &ws, &curve_opts, v.shard)
-                .map_err(|message| StudyError::Map { study: name.clone(), message })?;
+            let bar = ctx.progress.add(indicatif::ProgressBar::new(0));
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} map rows  {msg}  [{elapsed}, eta {eta}]")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar.set_message(name.clone());
+            let res = crate::map::compute_with(p, par, &ps, &ws, &curve_opts, v.shard, ck, &bar)
+                .map_err(|message| StudyError::Map { study: name.clone(), message });
+            bar.finish_and_clear();
+            ctx.progress.remove(&bar);
+            let res = res?;
             let (k, n) = v.shard;
             let _ = writeln!(
                 md,
                 "## {name}: design map, Omega {omega_from} .. {omega_to} ({columns} columns) x {parameter} {from} .. {to} ({rows} rows)\n"
             );
+            let resumed = ck.map(|c| c.loaded()).unwrap_or(0);
             let _ = writeln!(
                 md,
-                "Shard {k} of {n}: {} rows in {:.2} s on {} threads.\n",
+                "Shard {k} of {n}: {} rows in {:.2} s on {} threads{}.\n",
                 res.len(),
                 t0.elapsed().as_secs_f64(),
-                rayon::current_num_threads()
-            );
-            let suffix = if (k, n) == (1, 1) { String::new() } else { format!(".shard{k}of{n}") };
-            files.push((format!("{name}_cells{suffix}.csv"), crate::map::cells_csv(&res).into_bytes()));
-            files.push((format!("{name}_boundary{suffix}.csv"), crate::map::boundary_csv(&res).into_bytes()));
-            if (k, n) == (1, 1) {
-                // per row: where the worst stable regime changes, and how damping/load shrinks the impact band
-                md.push_str(&format!("| {parameter} | Omega range with double-sided impacts (worst stable) | with any impacts | cells with coexisting stable responses |\n|---|---|---|---|\n"));
-                for r in &res {
-                    let band = |pred: &dyn Fn(&crate::map::Cell) -> bool| {
-                        let w: Vec<f64> = r.cells.iter().filter(|c| pred(c)).map(|c| c.omega).collect();
-                        match (w.first(), w.last()) {
-                            (Some(a), Some(b)) => format!("{a:.3} .. {b:.3} ({} cells)", w.len()),
-                            _ => "none".into(),
-                        }
-                    };
-                    let p_row = r.cells.first().map(|c| c.p).unwrap_or(f64::NAN);
-                    let _ = writeln!(
-                        md,
-                        "| {:.4} | {} | {} | {} |",
-                        p_row,
-                        band(&|c| c.worst == Some(ihbm::Regime::DoubleSided)),
-                        band(&|c| c.worst.is_some_and(|w| w != ihbm::Regime::NoImpact)),
-                        r.cells.iter().filter(|c| c.stable_count > 1).count()
-                    );
+                rayon::current_num_threads(),
+                if resumed > 0 {
+                    format!(" ({resumed} rows from the checkpoint of an interrupted run)")
+                } else {
+                    String::new()
                 }
-                md.push('\n');
-                let curves = crate::map::grazing_curves(p, par, &ps, &ws, &curve_opts)
+            );
+            if (k, n) == (1, 1) {
+                let (text, map_files) = crate::map::full_outputs(&name, p, par, parameter, &ps, &ws, &curve_opts, &res)
                     .map_err(|message| StudyError::Map { study: name.clone(), message })?;
-                let _ = writeln!(md, "{} grazing boundaries traced as curves by two-parameter continuation (`{name}_grazing_curves.csv`).\n", curves.len());
-                files.push((format!("{name}_grazing_curves.csv"), crate::map::curves_csv(&curves).into_bytes()));
-                let svg = crate::plot::map_svg(&name, parameter, &res, &curves)
-                    .map_err(|message| StudyError::Plot { study: name.clone(), message })?;
-                files.push((format!("{name}.svg"), svg.into_bytes()));
-                let _ = writeln!(md, "![{name}]({name}.svg)\n");
+                md.push_str(&text);
+                files.extend(map_files);
+            } else {
+                let suffix = format!(".shard{k}of{n}");
+                files.push((format!("{name}_cells{suffix}.csv"), crate::map::cells_csv(&res).into_bytes()));
+                files.push((format!("{name}_boundary{suffix}.csv"), crate::map::boundary_csv(&res).into_bytes()));
             }
         }
         Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
@@ -548,5 +648,57 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
             files.push((format!("{name}.csv"), csv.into_bytes()));
         }
     }
-    Ok(StudyOutput { name, markdown: md, files, passed })
+    Ok(StudyOutput { name, markdown: md, files, passed, checkpoint })
+}
+
+/// Stitch the shards of map study `study` (their cells and boundary CSV texts,
+/// shard 1 first) into the files an unsharded run writes: cells, boundary,
+/// boundary curves, SVG and a markdown section. The merged CSVs are checked
+/// against the rows re-serialised, so a damaged shard is an error.
+pub fn merge_map(
+    v: &Validated,
+    study: &Study,
+    cells: &[String],
+    boundary: &[String],
+) -> Result<(String, Vec<(String, Vec<u8>)>), StudyError> {
+    let Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } = study else {
+        return Err(StudyError::Map { study: study.name().into(), message: "not a map study".into() });
+    };
+    let err = |message: String| StudyError::Map { study: name.clone(), message };
+    let par = parse_parameter(parameter).expect("validated");
+    let ps: Vec<f64> = if *rows == 1 { vec![*from] } else { linspace(*from, *to, *rows) };
+    let ws = linspace(*omega_from, *omega_to, *columns);
+    let opts = &v.solve;
+    let curve_opts =
+        CurveOptions { harmonics: opts.harmonics, nu: opts.nu, monodromy: opts.monodromy, ..Default::default() };
+    let merged_cells = crate::map::merge_csv(cells).map_err(err)?;
+    let merged_boundary = crate::map::merge_csv(boundary).map_err(err)?;
+    let res = crate::map::parse_rows(&merged_cells, &merged_boundary).map_err(err)?;
+    if res.len() != ps.len() || res.iter().enumerate().any(|(i, r)| r.cells[0].row != i || r.cells.len() != ws.len()) {
+        return Err(err(format!(
+            "the shards hold {} rows, the study has {} rows of {} columns (missing or extra shards?)",
+            res.len(),
+            ps.len(),
+            ws.len()
+        )));
+    }
+    let (text, files) =
+        crate::map::full_outputs(name, &v.params, par, parameter, &ps, &ws, &curve_opts, &res).map_err(err)?;
+    for (file, bytes) in &files {
+        let expect = if file.ends_with("_cells.csv") {
+            Some(&merged_cells)
+        } else if file.ends_with("_boundary.csv") {
+            Some(&merged_boundary)
+        } else {
+            None
+        };
+        if expect.is_some_and(|e| e.as_bytes() != bytes.as_slice()) {
+            return Err(err(format!("{file}: the shards do not read back to the same table")));
+        }
+    }
+    let md = format!(
+        "## {name}: design map merged from {} shards, Omega {omega_from} .. {omega_to} ({columns} columns) x {parameter} {from} .. {to} ({rows} rows)\n\n{text}",
+        cells.len()
+    );
+    Ok((md, files))
 }

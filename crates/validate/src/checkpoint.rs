@@ -11,7 +11,7 @@
 //! a checkpoint are bit-identical to recomputed ones. A study's checkpoint is
 //! removed once its output files are written.
 
-use crate::output::write_atomic;
+use crate::output::{remove_stale_temporaries, write_atomic};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -48,12 +48,15 @@ impl Checkpoint {
         let dir = out.join(".checkpoint").join(study);
         let key_path = dir.join("key.json");
         if dir.exists() {
-            let same = std::fs::read_to_string(&key_path).map(|k| k == key).unwrap_or(false);
-            if resume && !same {
+            // a run killed before its key was in place left nothing usable
+            let stored = std::fs::read_to_string(&key_path).ok();
+            if resume && stored.as_ref().is_some_and(|k| k != key) {
                 return Err(CheckpointError::Mismatch { path: dir.display().to_string() });
             }
-            if !resume {
+            if !resume || stored.is_none() {
                 std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
+            } else {
+                remove_stale_temporaries(&dir);
             }
         }
         if !key_path.exists() {

@@ -50,6 +50,7 @@ pub fn run_config_with(
     quiet: bool,
     resume: bool,
 ) -> Result<bool, Box<dyn std::error::Error>> {
+    output::remove_stale_temporaries(out_dir);
     let mut report = String::new();
     report.push_str(&format!("# spurgear report: {source}\n\n"));
     let p = &v.params;

@@ -648,6 +648,12 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             files.push((format!("{name}.csv"), csv.into_bytes()));
         }
     }
+    if let Some(n) = ck.map(|c| c.loaded()).filter(|&n| n > 0) {
+        let _ = writeln!(
+            md,
+            "_Resumed: {n} finished parts of `{name}` loaded from the checkpoint of an interrupted run._\n"
+        );
+    }
     Ok(StudyOutput { name, markdown: md, files, passed, checkpoint })
 }
 

@@ -155,3 +155,44 @@ fn frc_json_has_points_and_events() {
     assert!(ev.iter().any(|e| e["kind"] == "fold"));
     assert!(ev.iter().any(|e| e["kind"] == "grazing"));
 }
+
+#[test]
+fn sharded_run_and_merge_match_the_unsharded_run() {
+    let d = tmpdir("merge");
+    let cfg = write(
+        &d,
+        "m.toml",
+        "[model]\nmu = 0.2\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.45\nrows = 4\nomega_from = 0.7\nomega_to = 1.1\ncolumns = 11\n",
+    );
+    let (whole, parts) = (d.join("whole"), d.join("parts"));
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let st = bin()
+            .args(["run", cfg.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    };
+    run(&whole, &[]);
+    for k in ["1/2", "2/2"] {
+        run(&parts, &["--shard", k]);
+    }
+    // merging before every shard is there names the missing file
+    std::fs::rename(parts.join("m_cells.shard2of2.csv"), d.join("aside.csv")).unwrap();
+    let st = bin()
+        .args(["merge", cfg.to_str().unwrap(), "--out", parts.to_str().unwrap(), "--shards", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("m_cells.shard2of2.csv"));
+    std::fs::rename(d.join("aside.csv"), parts.join("m_cells.shard2of2.csv")).unwrap();
+    let st = bin()
+        .args(["merge", cfg.to_str().unwrap(), "--out", parts.to_str().unwrap(), "--shards", "2"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    for f in ["m_cells.csv", "m_boundary.csv", "m_curves.csv", "m.svg"] {
+        assert_eq!(std::fs::read(whole.join(f)).unwrap(), std::fs::read(parts.join(f)).unwrap(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -87,3 +87,59 @@ fn rk45_spot_check_of_a_double_sided_cell() {
         hb.solution.x_max()
     );
 }
+
+/// The fold and grazing curves traced between the rows pass through every
+/// located event of every row (including rows that did not seed a curve) to 1e-6.
+#[test]
+fn boundary_curves_pass_through_every_row_event() {
+    let (ps, ws) = grid();
+    let rows = compute(&GearParams::baseline(), Parameter::Mu, &ps, &ws, &CurveOptions::default(), (1, 1)).unwrap();
+    let boundary: Vec<_> = rows.iter().flat_map(|r| r.boundary.iter().cloned()).collect();
+    let curves = validate::map::boundary_curves(
+        &GearParams::baseline(),
+        Parameter::Mu,
+        &ps,
+        &ws,
+        &CurveOptions::default(),
+        &boundary,
+    )
+    .unwrap();
+    assert!(curves.iter().any(|c| c.kind == "fold") && curves.iter().any(|c| c.kind == "grazing"));
+    let (on, all, worst) = validate::map::curve_agreement(&curves, &boundary);
+    assert!(all >= 20, "the test grid has many boundary events ({all})");
+    assert_eq!(on, all, "every row event lies on a traced curve");
+    assert!(worst < 1e-6, "curve vs row events: {worst:e}");
+    // row 1 seeded nothing (seeds: middle, first, last), so its events test the curves between seeds
+    assert!(curves.iter().all(|c| c.seed_row != 1));
+    assert!(boundary.iter().any(|b| b.row == 1));
+}
+
+/// `run --shard K/3` three times and `merge_map` give the files of the unsharded run, byte for byte.
+#[test]
+fn merged_shards_give_the_unsharded_files() {
+    let text = "[model]\nmu = 0.2\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.45\nrows = 5\nomega_from = 0.7\nomega_to = 1.1\ncolumns = 21\n";
+    let v = validate::config::Config::parse(text, "inline.toml").unwrap();
+    let st = &v.config.studies[0];
+    let whole = validate::studies::run_study(&v, st).unwrap();
+    let (mut cells, mut boundary) = (Vec::new(), Vec::new());
+    for k in 1..=3 {
+        let mut vk = v.clone();
+        vk.shard = (k, 3);
+        let out = validate::studies::run_study(&vk, st).unwrap();
+        let get = |suffix: &str| {
+            let f = out.files.iter().find(|f| f.0 == format!("m_{suffix}.shard{k}of3.csv")).unwrap();
+            String::from_utf8(f.1.clone()).unwrap()
+        };
+        cells.push(get("cells"));
+        boundary.push(get("boundary"));
+    }
+    let (_, merged) = validate::studies::merge_map(&v, st, &cells, &boundary).unwrap();
+    let names: Vec<&str> = merged.iter().map(|f| f.0.as_str()).collect();
+    assert_eq!(names, ["m_cells.csv", "m_boundary.csv", "m_curves.csv", "m.svg"]);
+    for (name, bytes) in &merged {
+        let w = whole.files.iter().find(|f| &f.0 == name).unwrap_or_else(|| panic!("{name} missing"));
+        assert!(&w.1 == bytes, "{name} differs between the unsharded run and the merged shards");
+    }
+    // a missing shard is an error, not a smaller map
+    assert!(validate::studies::merge_map(&v, st, &cells[..2], &boundary[..2]).is_err());
+}

@@ -34,6 +34,12 @@ pub const MAX_NU: usize = 16;
 pub const MAX_STE: usize = 64;
 pub const MAX_AFT_SAMPLES: usize = 1 << 20;
 pub const MAX_POINTS: usize = 100_000;
+/// Accepted frequencies `Omega` (mesh frequency / natural frequency): below,
+/// one forcing period spans thousands of natural periods (quasi-static, and the
+/// time integration of a single period gets long); above, the mesh is far
+/// beyond every resonance. The bound also keeps a continuation range finite.
+pub const OMEGA_MIN: f64 = 1e-2;
+pub const OMEGA_MAX: f64 = 100.0;
 
 /// A configuration error: always names where.
 #[derive(Debug, Error)]
@@ -391,10 +397,10 @@ impl Config {
                 return Err(invalid(file, &at("name"), name, "study names must be unique"));
             }
             let omega_ok = |f: &str, v: f64| {
-                if v.is_finite() && v > 0.0 {
+                if (OMEGA_MIN..=OMEGA_MAX).contains(&v) {
                     Ok(())
                 } else {
-                    Err(invalid(file, &at(f), v, "must be finite and > 0"))
+                    Err(invalid(file, &at(f), v, &format!("frequency must be in {OMEGA_MIN}..={OMEGA_MAX}")))
                 }
             };
             let range = |from: f64, to: f64| -> Result<(), ConfigError> {

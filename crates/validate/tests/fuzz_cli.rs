@@ -1,11 +1,17 @@
 //! Random argument vectors: the program always ends with a defined exit code
-//! (0, 1, 2 or 3), never panics and never hangs.
+//! (0, 1, 2 or 3), never panics and never hangs. Many thousand vectors run
+//! in-process through `validate::cli` (panics caught); a smaller sample runs
+//! the real binary with a hang guard.
 
 use proptest::prelude::*;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn token() -> impl Strategy<Value = String> {
+    token_with_harmonics(0..70)
+}
+
+fn token_with_harmonics(n: std::ops::Range<usize>) -> impl Strategy<Value = String> {
     prop_oneof![
         Just("solve".to_string()),
         Just("frc".to_string()),
@@ -30,7 +36,7 @@ fn token() -> impl Strategy<Value = String> {
         Just("/nonexistent.toml".to_string()),
         (0.0f64..3.0).prop_map(|v| format!("{v:.3}")),
         (-2.0f64..0.0).prop_map(|v| format!("{v:.3}")),
-        (0usize..70).prop_map(|v| v.to_string()),
+        n.prop_map(|v| v.to_string()),
         "[a-z=-]{1,8}",
     ]
 }
@@ -62,5 +68,101 @@ proptest! {
         child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
         prop_assert!(!err.contains("panicked"), "panic on {:?}: {}", args, err);
         prop_assert!(matches!(status.code(), Some(0..=3)), "exit {:?} on {:?}", status.code(), args);
+    }
+}
+
+proptest! {
+    // in-process: small numbers only, so that the vectors that do compute stay cheap
+    #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn many_random_argv_in_process(args in prop::collection::vec(token_with_harmonics(0..12), 0..8)) {
+        let argv: Vec<String> = std::iter::once("spurgear".to_string()).chain(args.iter().cloned()).collect();
+        let code = std::panic::catch_unwind(|| match validate::cli::parse(&argv) {
+            Ok(cli) => validate::cli::execute(cli),
+            Err(e) => validate::cli::parse_error_code(&e),
+        });
+        prop_assert!(code.is_ok(), "panic on {:?}", args);
+        prop_assert!(matches!(code.unwrap(), 0..=3), "exit code on {:?}", args);
+    }
+}
+
+/// A value for `flag`: mostly in its physical range, sometimes bad.
+fn value_for(flag: &'static str) -> BoxedStrategy<String> {
+    let good: BoxedStrategy<String> = match flag {
+        "--omega" | "--from" | "--to" => (0.05f64..3.0).prop_map(|v| format!("{v:.4}")).boxed(),
+        "--mu" => (0.0f64..1.0).prop_map(|v| format!("{v:.3}")).boxed(),
+        "--eps" => (0.0f64..0.3).prop_map(|v| format!("{v:.3}")).boxed(),
+        "--f0" => (0.0f64..3.0).prop_map(|v| format!("{v:.3}")).boxed(),
+        "--backlash" => (0.1f64..5.0).prop_map(|v| format!("{v:.3}")).boxed(),
+        "--ste" => prop::collection::vec(0.0f64..0.2, 1..4)
+            .prop_map(|v| v.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(","))
+            .boxed(),
+        "--harmonics" => (1usize..12).prop_map(|v| v.to_string()).boxed(),
+        "--nu" => (1usize..3).prop_map(|v| v.to_string()).boxed(),
+        _ => (1usize..200).prop_map(|v| v.to_string()).boxed(),
+    };
+    let bad = prop_oneof![
+        (-3.0f64..0.0).prop_map(|v| format!("{v:.3}")),
+        Just("0".to_string()),
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("1e308".to_string()),
+        Just("1e-300".to_string()),
+        Just("0.1,nan".to_string()),
+        Just("".to_string()),
+        Just("100000".to_string()),
+    ];
+    prop_oneof![6 => good, 1 => bad].boxed()
+}
+
+/// Well-formed commands (required flags first) with random values, mostly in
+/// range: these get past the parser, so the numerics and every value check run.
+fn structured() -> impl Strategy<Value = Vec<String>> {
+    let flag = prop_oneof![
+        Just("--mu"),
+        Just("--f0"),
+        Just("--eps"),
+        Just("--ste"),
+        Just("--backlash"),
+        Just("--harmonics"),
+        Just("--nu"),
+        Just("--periods"),
+    ];
+    let opt = flag.prop_flat_map(|f| value_for(f).prop_map(move |v| (f, v)));
+    let cmd = prop_oneof![Just("solve"), Just("frc"), Just("simulate")];
+    (cmd, value_for("--omega"), value_for("--to"), prop::collection::vec(opt, 0..4), any::<bool>()).prop_map(
+        |(c, v1, v2, pairs, json)| {
+            let mut v = vec![c.to_string()];
+            match c {
+                "frc" => v.extend(["--from".to_string(), v1, "--to".to_string(), v2]),
+                _ => v.extend(["--omega".to_string(), v1]),
+            }
+            for (f, x) in pairs {
+                v.push(f.to_string());
+                v.push(x);
+            }
+            if json {
+                v.push("--json".into());
+            }
+            v
+        },
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1500, ..ProptestConfig::default() })]
+
+    #[test]
+    fn well_formed_commands_with_random_values_in_process(args in structured()) {
+        if std::env::var("FUZZ_TRACE").is_ok() { eprintln!("{:?}", args); }
+        let argv: Vec<String> = std::iter::once("spurgear".to_string()).chain(args.iter().cloned()).collect();
+        let code = std::panic::catch_unwind(|| match validate::cli::parse(&argv) {
+            Ok(cli) => validate::cli::execute(cli),
+            Err(e) => validate::cli::parse_error_code(&e),
+        });
+        prop_assert!(code.is_ok(), "panic on {:?}", args);
+        let code = code.unwrap();
+        prop_assert!(matches!(code, 0..=3), "exit code {} on {:?}", code, args);
     }
 }

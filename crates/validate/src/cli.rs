@@ -1,0 +1,426 @@
+//! The `spurgear` command line (clap). Exit codes: 0 success (every validation
+//! bound holds), 1 a validation bound failed, 2 bad input, 3 a computation failed.
+//! [`main_with`] is the whole program minus the process exit, so it can be
+//! driven in-process (the argv fuzz test does).
+
+use crate::config::{check_params, Config, MAX_HARMONICS, MAX_NU, OMEGA_MAX, OMEGA_MIN};
+use clap::{Args, Parser, Subcommand};
+use ihbm::{GearParams, SolveOptions};
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+/// The `spurgear` command line.
+#[derive(Parser)]
+#[command(name = "spurgear", version, about = "Nonlinear dynamics of spur gears: exact IHBM and RK45")]
+pub struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+pub enum Cmd {
+    /// Run every study of a TOML config; writes report.md, CSV, JSON and SVG into --out.
+    Run {
+        config: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+        /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Continue an interrupted run from the checkpoints it left in OUT/.checkpoint
+        /// (frc, sweep and map studies); the data files come out as from an uninterrupted run.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Merge the shard files of the map studies written by `run --shard K/N`
+    /// into the files of an unsharded run (cells, boundary, curves, plot).
+    Merge {
+        /// The config the shards were run with.
+        config: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Only this map study (default: every map study of the config).
+        #[arg(long)]
+        name: Option<String>,
+        /// Number of shards N.
+        #[arg(long)]
+        shards: usize,
+    },
+    /// One IHBM periodic solution.
+    Solve {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        omega: f64,
+        #[arg(long)]
+        json: bool,
+    },
+    /// A frequency-response curve by continuation.
+    Frc {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        from: f64,
+        #[arg(long)]
+        to: f64,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Speed, measured side by side in this run: IHBM curve vs RK45 sweep, closed form vs AFT, cost vs N.
+    Bench {
+        #[arg(long)]
+        json: bool,
+        /// Fewer repetitions and a coarser sweep.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// RK45 time history and steady state from the static equilibrium.
+    Simulate {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        omega: f64,
+        /// Longest transient integrated while looking for a periodic orbit (forcing periods).
+        #[arg(long, default_value_t = 2000)]
+        periods: usize,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Model and solver flags shared by `solve`, `frc` and `simulate`.
+#[derive(Args)]
+pub struct ModelArgs {
+    /// Take the model (and solver N, nu) from a config; flags override.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    #[arg(long, allow_negative_numbers = true)]
+    eps: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    mu: Option<f64>,
+    #[arg(long, allow_negative_numbers = true)]
+    f0: Option<f64>,
+    /// STE amplitudes, comma separated.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    ste: Option<Vec<f64>>,
+    #[arg(long, allow_negative_numbers = true)]
+    backlash: Option<f64>,
+    #[arg(long)]
+    harmonics: Option<usize>,
+    #[arg(long)]
+    nu: Option<usize>,
+}
+
+enum Fail {
+    Input(String),
+    Compute(String),
+}
+
+impl ModelArgs {
+    fn resolve(&self) -> Result<(GearParams, SolveOptions), Fail> {
+        let (mut p, mut o) = match &self.config {
+            Some(path) => {
+                let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
+                (v.params, v.solve)
+            }
+            None => (GearParams::baseline(), SolveOptions::default()),
+        };
+        if let Some(v) = self.eps {
+            p.eps = v;
+        }
+        if let Some(v) = self.mu {
+            p.mu = v;
+        }
+        if let Some(v) = self.f0 {
+            p.f0 = v;
+        }
+        if let Some(v) = &self.ste {
+            p.ste = v.clone();
+        }
+        if let Some(v) = self.backlash {
+            p.backlash = v;
+        }
+        check_params(&p, "command line").map_err(|e| Fail::Input(e.to_string()))?;
+        if let Some(n) = self.harmonics {
+            if n == 0 || n > MAX_HARMONICS {
+                return Err(Fail::Input(format!("--harmonics {n}: must be in 1..={MAX_HARMONICS}")));
+            }
+            o.harmonics = n;
+        }
+        if let Some(nu) = self.nu {
+            if nu == 0 || nu > MAX_NU {
+                return Err(Fail::Input(format!("--nu {nu}: must be in 1..={MAX_NU}")));
+            }
+            o.nu = nu;
+        }
+        Ok((p, o))
+    }
+}
+
+fn frequency(name: &str, v: f64) -> Result<(), Fail> {
+    if (OMEGA_MIN..=OMEGA_MAX).contains(&v) {
+        Ok(())
+    } else {
+        Err(Fail::Input(format!("--{name} {v}: frequency must be in {OMEGA_MIN}..={OMEGA_MAX}")))
+    }
+}
+
+fn pair(c: (f64, f64)) -> [f64; 2] {
+    [c.0, c.1]
+}
+
+fn run(cli: Cli) -> Result<u8, Fail> {
+    match cli.cmd {
+        Cmd::Run { config, out, quiet, shard, resume } => {
+            let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            if let Some(sh) = shard {
+                let parsed =
+                    sh.split_once('/').and_then(|(k, n)| Some((k.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+                match parsed {
+                    Some((k, n)) if (1..=10_000).contains(&n) && (1..=n).contains(&k) => v.shard = (k, n),
+                    _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
+                }
+            }
+            let ok = crate::run_config_with(&v, &config.display().to_string(), &out, quiet, resume).map_err(|e| {
+                // a checkpoint of another config is the user's input, not a failed computation
+                let mismatch = matches!(
+                    e.downcast_ref::<crate::studies::StudyError>(),
+                    Some(crate::studies::StudyError::Checkpoint {
+                        source: crate::checkpoint::CheckpointError::Mismatch { .. },
+                        ..
+                    })
+                );
+                if mismatch {
+                    Fail::Input(e.to_string())
+                } else {
+                    Fail::Compute(e.to_string())
+                }
+            })?;
+            eprintln!("wrote {}/report.md", out.display());
+            Ok(if ok { 0 } else { 1 })
+        }
+        Cmd::Solve { model, omega, json } => {
+            let (p, o) = model.resolve()?;
+            frequency("omega", omega)?;
+            let r = ihbm::solve_point(&p, omega, &o).map_err(|e| Fail::Compute(e.to_string()))?;
+            let s = &r.solution;
+            let n = s.harmonics;
+            if json {
+                let v = serde_json::json!({
+                    "omega": omega, "nu": s.nu, "harmonics": n, "a0": s.coeffs[0],
+                    "a": &s.coeffs[1..=n], "b": &s.coeffs[n + 1..],
+                    "x_max": s.x_max(), "x_min": s.x_min(), "mean": s.summary.mean,
+                    "half_peak_to_peak": s.summary.half_peak_to_peak,
+                    "harmonic_amplitudes": &s.summary.harmonic_amplitudes,
+                    "response_type": s.summary.response_type(s.nu),
+                    "stable": r.floquet.stable,
+                    "floquet_multipliers": [pair(r.floquet.multipliers[0]), pair(r.floquet.multipliers[1])],
+                    "regime": s.regime().as_str(), "iterations": s.report.iterations, "residual": s.report.final_residual,
+                });
+                println!("{v}");
+            } else {
+                println!(
+                    "Omega = {omega}: x_max = {:.10}, x_min = {:.10}, mean = {:.10}, half p-p = {:.10}\nregime {}, {}, stable {}, multipliers {:?}\n{} iterations, residual {:.2e}",
+                    s.x_max(),
+                    s.x_min(),
+                    s.summary.mean,
+                    s.summary.half_peak_to_peak,
+                    s.regime().as_str(),
+                    s.summary.response_type(s.nu),
+                    r.floquet.stable,
+                    r.floquet.multipliers,
+                    s.report.iterations,
+                    s.report.final_residual
+                );
+            }
+            Ok(0)
+        }
+        Cmd::Frc { model, from, to, csv, json } => {
+            let (p, o) = model.resolve()?;
+            frequency("from", from)?;
+            frequency("to", to)?;
+            if from == to {
+                return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
+            }
+            let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+            let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
+            if let Some(path) = csv {
+                let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
+                for q in &c.points {
+                    t.row(&[
+                        q.omega.to_string(),
+                        q.x_max.to_string(),
+                        q.x_min.to_string(),
+                        q.a0.to_string(),
+                        q.stable.to_string(),
+                        q.regime.as_str().into(),
+                    ]);
+                }
+                crate::output::write_atomic(&path, &t.into_bytes())
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+            }
+            if json {
+                let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
+                let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
+                println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+            } else {
+                println!("{} points, stop {:?}", c.points.len(), c.stop);
+                for e in &c.events {
+                    println!(
+                        "{:?} {} at Omega = {:.10}: x_max {:.6}, x_min {:.6}",
+                        e.kind, e.detail, e.omega, e.x_max, e.x_min
+                    );
+                }
+            }
+            Ok(0)
+        }
+        Cmd::Merge { config, out, name, shards } => {
+            if shards == 0 || shards > 10_000 {
+                return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
+            }
+            let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            let maps: Vec<_> = v
+                .config
+                .studies
+                .iter()
+                .filter(|s| matches!(s, crate::config::Study::Map { .. }))
+                .filter(|s| name.as_deref().is_none_or(|n| n == s.name()))
+                .collect();
+            if maps.is_empty() {
+                return Err(Fail::Input(match name {
+                    Some(n) => format!("{}: no map study named `{n}`", config.display()),
+                    None => format!("{}: no map study", config.display()),
+                }));
+            }
+            for st in maps {
+                let read = |kind: &str| -> Result<Vec<String>, Fail> {
+                    (1..=shards)
+                        .map(|k| {
+                            let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
+                            std::fs::read_to_string(&path).map_err(|e| Fail::Input(format!("{}: {e}", path.display())))
+                        })
+                        .collect()
+                };
+                let (cells, boundary) = (read("cells")?, read("boundary")?);
+                let (md, files) =
+                    crate::studies::merge_map(&v, st, &cells, &boundary).map_err(|e| Fail::Compute(e.to_string()))?;
+                let report = format!("{}_merged.md", st.name());
+                for (file, bytes) in files.iter().chain(std::iter::once(&(report, md.into_bytes()))) {
+                    let path = out.join(file);
+                    crate::output::write_atomic(&path, bytes)
+                        .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+                    eprintln!("wrote {}", path.display());
+                }
+            }
+            Ok(0)
+        }
+        Cmd::Bench { json, quick } => {
+            let r = crate::bench::run(quick);
+            if json {
+                println!("{}", serde_json::to_string(&r).map_err(|e| Fail::Compute(e.to_string()))?);
+            } else {
+                print!("{}", crate::bench::table(&r));
+            }
+            Ok(0)
+        }
+        Cmd::Simulate { model, omega, periods, csv, json } => {
+            let (p, _) = model.resolve()?;
+            frequency("omega", omega)?;
+            if periods == 0 || periods > 100_000 {
+                return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
+            }
+            let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
+            let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so).map_err(|e| match e {
+                gearsim::PeriodicError::NotPeriodic { .. } => {
+                    Fail::Compute(format!("{e}; a lightly damped transient may need more --periods (now {periods})"))
+                }
+                e => Fail::Compute(e.to_string()),
+            })?;
+            let regime = ihbm::Regime::classify(st.x_min, p.backlash);
+            if let Some(path) = csv {
+                let mut sim =
+                    gearsim::GearSim::new(gearsim::GearOde::new(p.clone(), omega), gearsim::SimOptions::default())
+                        .map_err(|e| Fail::Compute(e.to_string()))?;
+                let t = std::f64::consts::TAU / omega * st.order as f64;
+                let times: Vec<f64> = (0..=400).map(|i| t * i as f64 / 400.0).collect();
+                let r = sim.run(0.0, &st.y, t, 0.0, &times).map_err(|e| Fail::Compute(e.to_string()))?;
+                let mut c = crate::output::Csv::new(&["t", "x", "v"]);
+                for s in &r.samples {
+                    c.row(&[s[0].to_string(), s[1].to_string(), s[2].to_string()]);
+                }
+                crate::output::write_atomic(&path, &c.into_bytes())
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe})
+                );
+            } else {
+                println!(
+                    "period-{} orbit after {} periods: x_max = {:.10}, x_min = {:.10}, regime {}",
+                    st.order,
+                    st.periods_integrated,
+                    st.x_max,
+                    st.x_min,
+                    regime.as_str()
+                );
+            }
+            Ok(0)
+        }
+    }
+}
+
+/// Parse `args` (the first is the program name) and run the command; returns the exit code.
+pub fn main_with<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    match parse(args) {
+        Ok(cli) => execute(cli),
+        Err(e) => {
+            let _ = e.print();
+            parse_error_code(&e)
+        }
+    }
+}
+
+/// The command line, parsed.
+pub fn parse<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    Cli::try_parse_from(args)
+}
+
+/// Exit code of a parse failure: 0 for `--help` / `--version`, else 2.
+pub fn parse_error_code(e: &clap::Error) -> u8 {
+    if e.use_stderr() {
+        2
+    } else {
+        0
+    }
+}
+
+/// Run a parsed command line; returns the exit code (messages go to stdout / stderr).
+pub fn execute(cli: Cli) -> u8 {
+    match run(cli) {
+        Ok(c) => c,
+        Err(Fail::Input(m)) => {
+            eprintln!("error: {m}");
+            2
+        }
+        Err(Fail::Compute(m)) => {
+            eprintln!("error: {m}");
+            3
+        }
+    }
+}

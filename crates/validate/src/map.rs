@@ -471,7 +471,7 @@ pub fn full_outputs(
     omegas: &[f64],
     opts: &CurveOptions,
     rows: &[RowResult],
-) -> Result<(String, Vec<(String, Vec<u8>)>), String> {
+) -> Result<(String, crate::output::OutputFiles), String> {
     use std::fmt::Write as _;
     let mut md = String::new();
     // per row: where the worst stable regime changes, and how the parameter shrinks the impact band

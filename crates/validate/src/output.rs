@@ -29,6 +29,9 @@ pub fn remove_stale_temporaries(dir: &Path) {
     }
 }
 
+/// Files a study produced: `(file name relative to the output directory, contents)`.
+pub type OutputFiles = Vec<(String, Vec<u8>)>;
+
 /// A CSV table built in memory.
 #[derive(Debug, Default)]
 pub struct Csv {

@@ -666,7 +666,7 @@ pub fn merge_map(
     study: &Study,
     cells: &[String],
     boundary: &[String],
-) -> Result<(String, Vec<(String, Vec<u8>)>), StudyError> {
+) -> Result<(String, crate::output::OutputFiles), StudyError> {
     let Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } = study else {
         return Err(StudyError::Map { study: study.name().into(), message: "not a map study".into() });
     };

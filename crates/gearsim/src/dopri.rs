@@ -463,6 +463,7 @@ impl Dopri5 {
         let m = events.count();
         let (mut ga, mut gb) = (vec![0.0; m], vec![0.0; m]);
         let mut yb = vec![0.0; self.n];
+        let mut g_trial = vec![0.0; m];
         let mut hits: Vec<EventHit> = Vec::new();
         self.stats = Stats::default();
         self.init(sys, t0, y0, t_end, 0.0)?;
@@ -480,9 +481,8 @@ impl Dopri5 {
                 if ga[k] * gb[k] < 0.0 || (gb[k] == 0.0 && ga[k] != 0.0) {
                     let mut g = |t: f64| {
                         self.interpolate(t, &mut yb);
-                        let mut out = vec![0.0; m];
-                        events.eval(t, &yb, &mut out);
-                        out[k]
+                        events.eval(t, &yb, &mut g_trial);
+                        g_trial[k]
                     };
                     let te = locate_root(&mut g, ta, tb, 1e-15 * tb.abs().max(1.0));
                     let repeat = last.is_some_and(|(tl, kl)| kl == k && te - tl <= 1e-10 * tl.abs().max(1.0));

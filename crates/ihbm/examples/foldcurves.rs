@@ -1,22 +1,15 @@
 //! Fold and grazing curves of the baseline over mu in [0.05, 0.6] from the folds at mu = 0.2.
-use ihbm::{
-    fold, frequency_response, grazing, plane, ContinuationOptions, CurveOptions, EventKind, GearParams, Parameter,
-};
+use ihbm::{frequency_response, plane, CurveOptions, EventKind, GearParams, Parameter};
 
 fn main() {
     let base = GearParams::baseline();
     let c = frequency_response(&base, 0.2, 2.0, &CurveOptions::default()).unwrap();
     for ev in &c.events {
         let t0 = std::time::Instant::now();
-        let res = match ev.kind {
-            EventKind::Fold => fold::start(&base, Parameter::Mu, 0.2, ev, 1).and_then(|(mut s, y)| {
-                plane::trace_through(&mut s, &y, 0.2, (0.05, 0.6), &[], ContinuationOptions::default())
-            }),
-            EventKind::Grazing => grazing::start(&base, Parameter::Mu, 0.2, ev, 1).and_then(|(mut s, y)| {
-                plane::trace_through(&mut s, &y, 0.2, (0.05, 0.6), &[], ContinuationOptions::default())
-            }),
-            _ => continue,
-        };
+        if ev.kind == EventKind::PeriodDoubling {
+            continue;
+        }
+        let res = plane::trace_event_through(&base, Parameter::Mu, 0.2, ev, 1, (0.05, 0.6), &[], Default::default());
         match res {
             Ok(cv) => {
                 let (f, l) = (cv.points[0], cv.points[cv.points.len() - 1]);

@@ -25,11 +25,10 @@
 //! differentiable (a contact interval is born); the trace stops there
 //! (`StepBelowMinimum`).
 
-use crate::continuation::{ContinuationError, ContinuationOptions};
+use crate::continuation::ContinuationError;
 use crate::dense::DenseLu;
 use crate::frc::{CurveEvent, EventKind};
 use crate::gear::{GearHb, GearParams, Parameter};
-use crate::plane::{self, PlanePoint};
 use crate::system::{HbSystem, SystemError};
 
 /// Relative step of the difference quotient of `J` along the null vector.
@@ -259,19 +258,4 @@ pub fn start(
     let mut y = event.coeffs.clone();
     y.push(event.omega);
     Ok((sys, y))
-}
-
-/// Trace the fold curve through `event` (a fold of an `Omega`-curve at
-/// parameter value `p0`) from `p0` towards `p_to`, within `[min(p0, p_to), max(p0, p_to)]`.
-pub fn trace_fold(
-    params: &GearParams,
-    parameter: Parameter,
-    p0: f64,
-    event: &CurveEvent,
-    nu: usize,
-    p_to: f64,
-    opts: ContinuationOptions,
-) -> Result<Vec<PlanePoint>, ContinuationError> {
-    let (mut sys, y) = start(params, parameter, p0, event, nu)?;
-    Ok(plane::trace(&mut sys, &y, p0, p_to, (p0.min(p_to), p0.max(p_to)), &[], opts)?.0)
 }

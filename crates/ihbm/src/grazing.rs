@@ -13,10 +13,9 @@
 //! regime boundary (an impact-regime edge of a design map) as a curve to
 //! solver accuracy, through turning points in `p`.
 
-use crate::continuation::{ContinuationError, ContinuationOptions};
+use crate::continuation::ContinuationError;
 use crate::frc::CurveEvent;
 use crate::gear::{GearHb, GearParams, Parameter};
-use crate::plane::{self, PlanePoint};
 use crate::system::{HbSystem, SystemError};
 use fourier::SeriesView;
 
@@ -144,20 +143,4 @@ pub fn start(
     y.push(tau);
     y.push(event.omega);
     Ok((sys, y))
-}
-
-/// Trace the grazing curve through `event` (a grazing event of an `Omega`-curve
-/// at parameter value `p0`) in `parameter` from `p0` towards `p_to`, within
-/// `[min(p0, p_to), max(p0, p_to)]`.
-pub fn trace_grazing(
-    params: &GearParams,
-    parameter: Parameter,
-    p0: f64,
-    event: &CurveEvent,
-    nu: usize,
-    p_to: f64,
-    opts: ContinuationOptions,
-) -> Result<Vec<PlanePoint>, ContinuationError> {
-    let (mut sys, y) = start(params, parameter, p0, event, nu)?;
-    Ok(plane::trace(&mut sys, &y, p0, p_to, (p0.min(p_to), p0.max(p_to)), &[], opts)?.0)
 }

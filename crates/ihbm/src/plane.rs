@@ -10,6 +10,8 @@
 //! `Omega` as its last unknown.
 
 use crate::continuation::{BranchMonitor, Continuation, ContinuationError, ContinuationOptions, StopReason};
+use crate::frc::{CurveEvent, EventKind};
+use crate::gear::{GearParams, Parameter};
 use crate::newton::{NewtonOptions, NewtonSolver};
 use crate::system::HbSystem;
 use serde::{Deserialize, Serialize};
@@ -124,4 +126,97 @@ pub fn crossings_at(points: &[PlanePoint], p: f64) -> Vec<f64> {
         .filter(|w| (w[0].p - p) * (w[1].p - p) < 0.0)
         .map(|w| w[0].omega + (p - w[0].p) / (w[1].p - w[0].p) * (w[1].omega - w[0].omega));
     exact.chain(crossing).collect()
+}
+
+/// The extended system of a fold or grazing boundary.
+pub enum BoundarySystem {
+    Fold(crate::fold::FoldSystem),
+    Grazing(crate::grazing::GrazingSystem),
+}
+
+impl BoundarySystem {
+    /// The system for the boundary through `event` (a fold or grazing event of
+    /// an `Omega`-curve computed at parameter value `p0`) and its start point.
+    pub fn start(
+        params: &GearParams,
+        parameter: Parameter,
+        p0: f64,
+        event: &CurveEvent,
+        nu: usize,
+    ) -> Result<(Self, Vec<f64>), ContinuationError> {
+        match event.kind {
+            EventKind::Fold => {
+                crate::fold::start(params, parameter, p0, event, nu).map(|(s, y)| (BoundarySystem::Fold(s), y))
+            }
+            EventKind::Grazing => {
+                crate::grazing::start(params, parameter, p0, event, nu).map(|(s, y)| (BoundarySystem::Grazing(s), y))
+            }
+            EventKind::PeriodDoubling => {
+                Err(ContinuationError::Options("period-doubling curves are not traced in the plane".into()))
+            }
+        }
+    }
+
+    fn inner(&mut self) -> &mut dyn HbSystem {
+        match self {
+            BoundarySystem::Fold(s) => s,
+            BoundarySystem::Grazing(s) => s,
+        }
+    }
+}
+
+impl HbSystem for BoundarySystem {
+    fn dim(&self) -> usize {
+        match self {
+            BoundarySystem::Fold(s) => s.dim(),
+            BoundarySystem::Grazing(s) => s.dim(),
+        }
+    }
+
+    fn evaluate(
+        &mut self,
+        y: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), crate::system::SystemError> {
+        self.inner().evaluate(y, lambda, r, jac, dr_dl)
+    }
+
+    fn accept(&mut self, y: &[f64], lambda: f64) {
+        self.inner().accept(y, lambda)
+    }
+}
+
+/// The boundary curve (fold or grazing, by the event's kind) through `event`,
+/// an event of an `Omega`-curve computed at parameter value `p0`: traced over
+/// `within` in both directions, with a point exactly on every station.
+pub fn trace_event_through(
+    params: &GearParams,
+    parameter: Parameter,
+    p0: f64,
+    event: &CurveEvent,
+    nu: usize,
+    within: (f64, f64),
+    stations: &[f64],
+    opts: ContinuationOptions,
+) -> Result<PlaneCurve, ContinuationError> {
+    let (mut sys, y) = BoundarySystem::start(params, parameter, p0, event, nu)?;
+    trace_through(&mut sys, &y, p0, within, stations, opts)
+}
+
+/// The boundary through `event` from `p0` towards `p_to` only (within the
+/// interval between them), starting at `p0`.
+pub fn trace_event(
+    params: &GearParams,
+    parameter: Parameter,
+    p0: f64,
+    event: &CurveEvent,
+    nu: usize,
+    p_to: f64,
+    opts: ContinuationOptions,
+) -> Result<Vec<PlanePoint>, ContinuationError> {
+    let (mut sys, y) = BoundarySystem::start(params, parameter, p0, event, nu)?;
+    Ok(trace(&mut sys, &y, p0, p_to, (p0.min(p_to), p0.max(p_to)), &[], opts)?.0)
 }

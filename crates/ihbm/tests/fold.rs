@@ -1,6 +1,9 @@
 //! Fold curves by two-parameter continuation against one-parameter folds.
 
-use ihbm::fold::{self, trace_fold};
+mod common;
+
+use ihbm::fold;
+use ihbm::plane::trace_event;
 use ihbm::{frequency_response, ContinuationOptions, CurveOptions, EventKind, GearParams, HbSystem, Parameter};
 
 fn curve(mu: f64) -> ihbm::Curve {
@@ -19,7 +22,7 @@ fn fold_curve_meets_the_row_folds() {
         let c1 = curve(target);
         for ev in folds(&c0) {
             let pts =
-                trace_fold(&GearParams::baseline(), Parameter::Mu, 0.2, ev, 1, target, ContinuationOptions::default())
+                trace_event(&GearParams::baseline(), Parameter::Mu, 0.2, ev, 1, target, ContinuationOptions::default())
                     .unwrap();
             let last = pts.last().unwrap();
             if (last.p - target).abs() > 1e-12 {
@@ -53,7 +56,7 @@ fn fold_test_function_vanishes_on_the_row_fold_and_jacobian_matches_differences(
     let ev = folds(&c)[0];
     let (mut sys, y) = fold::start(&GearParams::baseline(), Parameter::Mu, 0.2, ev, 1).unwrap();
     let m = sys.dim();
-    let (mut r, mut jac, mut dl) = (vec![0.0; m], vec![0.0; m * m], vec![0.0; m]);
+    let mut r = vec![0.0; m];
     sys.evaluate(&y, 0.2, &mut r, None, None).unwrap();
     // the located one-parameter fold is singular to the event tolerance: g is small there
     // and of order one a little away from it
@@ -67,24 +70,5 @@ fn fold_test_function_vanishes_on_the_row_fold_and_jacobian_matches_differences(
     let mut y1 = y.clone();
     y1[0] += 0.003;
     y1[m - 1] += 0.002;
-    sys.evaluate(&y1, 0.2, &mut r, Some(&mut jac), Some(&mut dl)).unwrap();
-    let h = 1e-6;
-    let (mut rp, mut rm) = (vec![0.0; m], vec![0.0; m]);
-    for j in 0..m {
-        let (mut yp, mut ym) = (y1.clone(), y1.clone());
-        yp[j] += h;
-        ym[j] -= h;
-        sys.evaluate(&yp, 0.2, &mut rp, None, None).unwrap();
-        sys.evaluate(&ym, 0.2, &mut rm, None, None).unwrap();
-        for i in 0..m {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            assert!((fd - jac[j * m + i]).abs() < 1e-5 * (1.0 + fd.abs()), "J[{i},{j}] {} vs {fd}", jac[j * m + i]);
-        }
-    }
-    sys.evaluate(&y1, 0.2 + h, &mut rp, None, None).unwrap();
-    sys.evaluate(&y1, 0.2 - h, &mut rm, None, None).unwrap();
-    for i in 0..m {
-        let fd = (rp[i] - rm[i]) / (2.0 * h);
-        assert!((fd - dl[i]).abs() < 1e-5 * (1.0 + fd.abs()), "dR/dmu[{i}] {} vs {fd}", dl[i]);
-    }
+    common::assert_derivatives_match_differences(&mut sys, &y1, 0.2, 1e-6, 1e-5);
 }

@@ -389,13 +389,8 @@ pub fn boundary_curves(
             if nearest_on_curves(&curves, &here).is_some() || curves.len() >= MAX_CURVES {
                 continue;
             }
-            let traced = if kind == "fold" {
-                ihbm::fold::start(params, parameter, ps[i], ev, opts.nu)
-                    .and_then(|(mut s, y)| plane::trace_through(&mut s, &y, ps[i], within, ps, opts.continuation))
-            } else {
-                ihbm::grazing::start(params, parameter, ps[i], ev, opts.nu)
-                    .and_then(|(mut s, y)| plane::trace_through(&mut s, &y, ps[i], within, ps, opts.continuation))
-            };
+            let traced =
+                plane::trace_event_through(params, parameter, ps[i], ev, opts.nu, within, ps, opts.continuation);
             // a boundary that cannot be followed is left as its located row points
             if let Ok(c) = traced {
                 curves.push(BoundaryCurve {

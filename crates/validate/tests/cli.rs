@@ -146,6 +146,9 @@ fn solve_json_matches_the_library() {
         vec!["solve", "--omega", "1", "--harmonics", "0"],
         vec!["frc", "--from", "1", "--to", "1"],
         vec!["solve"],
+        // found by the argv fuzz: an unbounded continuation range
+        vec!["frc", "--from", "1e-300", "--to", "1e308"],
+        vec!["simulate", "--omega", "1", "--periods", "0"],
     ] {
         let o = bin().args(&args).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}");

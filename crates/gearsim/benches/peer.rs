@@ -1,23 +1,12 @@
 //! Our Dormand-Prince against the `ode_solvers` crate on the same ODE and
 //! tolerances, measured side by side in one run: steps, evaluations, time.
 //!
-//! `cargo bench -p gearsim --bench peer`
+//! `cargo bench -p gearsim --features peer-bench --bench peer`
 
 use gearsim::dopri::{Dopri5, Dopri5Options, OdeSystem};
+use gearsim::reference::{arenstorf_rhs, ARENSTORF_PERIOD, ARENSTORF_Y0};
 use ode_solvers::{System, Vector4};
 use std::time::Instant;
-
-const MU: f64 = 0.012277471;
-
-fn arenstorf(y: &[f64], dy: &mut [f64]) {
-    let mp = 1.0 - MU;
-    let d1 = ((y[0] + MU).powi(2) + y[1].powi(2)).powf(1.5);
-    let d2 = ((y[0] - mp).powi(2) + y[1].powi(2)).powf(1.5);
-    dy[0] = y[2];
-    dy[1] = y[3];
-    dy[2] = y[0] + 2.0 * y[3] - mp * (y[0] + MU) / d1 - MU * (y[0] - mp) / d2;
-    dy[3] = y[1] - 2.0 * y[2] - mp * y[1] / d1 - MU * y[1] / d2;
-}
 
 struct Ours;
 impl OdeSystem for Ours {
@@ -25,7 +14,7 @@ impl OdeSystem for Ours {
         4
     }
     fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        arenstorf(y, dy);
+        arenstorf_rhs(y, dy);
     }
 }
 
@@ -33,15 +22,14 @@ struct Peer;
 impl System<f64, Vector4<f64>> for Peer {
     fn system(&self, _x: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
         let mut d = [0.0; 4];
-        arenstorf(y.as_slice(), &mut d);
+        arenstorf_rhs(y.as_slice(), &mut d);
         dy.copy_from_slice(&d);
     }
 }
 
-#[allow(clippy::excessive_precision)]
 fn main() {
-    let y0 = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
-    let t_end = 17.0652165601579625588917206249;
+    let y0 = ARENSTORF_Y0;
+    let t_end = ARENSTORF_PERIOD;
     println!("Arenstorf orbit, one period, h0 = 1e-4; time per solve (best of 20)");
     println!(
         "{:>8} | {:>7} {:>7} {:>8} {:>10} | {:>7} {:>7} {:>8} {:>10} | time ratio peer/ours",

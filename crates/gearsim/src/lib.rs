@@ -8,6 +8,7 @@
 //! * [`periodic`]: steady state by transient integration (period-`k` detection),
 //!   and shooting for stable and unstable orbits with Floquet multipliers.
 //! * [`sweep`]: brute-force frequency sweeps up and down (bifurcation diagrams).
+//! * [`reference`]: reference problems with published solutions (Arenstorf orbit).
 //!
 //! # Example
 //!
@@ -23,6 +24,7 @@
 pub mod dopri;
 pub mod model;
 pub mod periodic;
+pub mod reference;
 pub mod sim;
 pub mod sweep;
 

@@ -1,32 +1,15 @@
 //! The integrator against Hairer's reference run and against exact solutions.
 
 use gearsim::dopri::{Dopri5, Dopri5Options, OdeSystem};
-
-struct Arenstorf;
-
-impl OdeSystem for Arenstorf {
-    fn dim(&self) -> usize {
-        4
-    }
-    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        let mu = 0.012277471;
-        let mp = 1.0 - mu;
-        let d1 = ((y[0] + mu).powi(2) + y[1].powi(2)).powf(1.5);
-        let d2 = ((y[0] - mp).powi(2) + y[1].powi(2)).powf(1.5);
-        dy[0] = y[2];
-        dy[1] = y[3];
-        dy[2] = y[0] + 2.0 * y[3] - mp * (y[0] + mu) / d1 - mu * (y[0] - mp) / d2;
-        dy[3] = y[1] - 2.0 * y[2] - mp * y[1] / d1 - mu * y[1] / d2;
-    }
-}
+use gearsim::reference::{Arenstorf, ARENSTORF_PERIOD, ARENSTORF_Y0};
 
 #[allow(clippy::excessive_precision)] // the literals as printed in dopri5.f
 /// Hairer's dopri5.f on the Arenstorf orbit, rtol = atol = 1e-7, h0 = 1e-4
 /// (reference values as recorded by russell's test of the Fortran code).
 #[test]
 fn arenstorf_matches_hairer_dopri5() {
-    let mut y = [0.994, 0.0, 0.0, -2.00158510637908252240537862224];
-    let t_end = 17.0652165601579625588917206249;
+    let mut y = ARENSTORF_Y0;
+    let t_end = ARENSTORF_PERIOD;
     let mut o = Dopri5Options::new(4, 1e-7, 1e-7);
     o.h_init = 1e-4;
     let mut s = Dopri5::new(o);

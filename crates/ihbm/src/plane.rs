@@ -130,8 +130,8 @@ pub fn crossings_at(points: &[PlanePoint], p: f64) -> Vec<f64> {
 
 /// The extended system of a fold or grazing boundary.
 pub enum BoundarySystem {
-    Fold(crate::fold::FoldSystem),
-    Grazing(crate::grazing::GrazingSystem),
+    Fold(Box<crate::fold::FoldSystem>),
+    Grazing(Box<crate::grazing::GrazingSystem>),
 }
 
 impl BoundarySystem {
@@ -145,12 +145,10 @@ impl BoundarySystem {
         nu: usize,
     ) -> Result<(Self, Vec<f64>), ContinuationError> {
         match event.kind {
-            EventKind::Fold => {
-                crate::fold::start(params, parameter, p0, event, nu).map(|(s, y)| (BoundarySystem::Fold(s), y))
-            }
-            EventKind::Grazing => {
-                crate::grazing::start(params, parameter, p0, event, nu).map(|(s, y)| (BoundarySystem::Grazing(s), y))
-            }
+            EventKind::Fold => crate::fold::start(params, parameter, p0, event, nu)
+                .map(|(s, y)| (BoundarySystem::Fold(Box::new(s)), y)),
+            EventKind::Grazing => crate::grazing::start(params, parameter, p0, event, nu)
+                .map(|(s, y)| (BoundarySystem::Grazing(Box::new(s)), y)),
             EventKind::PeriodDoubling => {
                 Err(ContinuationError::Options("period-doubling curves are not traced in the plane".into()))
             }
@@ -159,8 +157,8 @@ impl BoundarySystem {
 
     fn inner(&mut self) -> &mut dyn HbSystem {
         match self {
-            BoundarySystem::Fold(s) => s,
-            BoundarySystem::Grazing(s) => s,
+            BoundarySystem::Fold(s) => s.as_mut(),
+            BoundarySystem::Grazing(s) => s.as_mut(),
         }
     }
 }

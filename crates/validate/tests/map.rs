@@ -54,38 +54,42 @@ fn boundary_points_are_the_one_parameter_events() {
     }
 }
 
-/// Spot check: at a stable cell, RK45 from the IHBM state stays on the orbit
-/// and shows the same regime.
+/// Spot checks: at a stable cell of each regime, RK45 from the IHBM state of
+/// the worst stable response stays on the orbit and shows the same regime.
 #[test]
-fn rk45_spot_check_of_a_double_sided_cell() {
+fn rk45_spot_checks_of_cells_in_every_regime() {
     let (ps, ws) = grid();
     let rows = compute(&GearParams::baseline(), Parameter::Mu, &ps, &ws, &CurveOptions::default(), (1, 1)).unwrap();
-    let cell = rows[1]
-        .cells
-        .iter()
-        .find(|c| c.worst == Some(ihbm::Regime::DoubleSided))
-        .expect("a double-sided cell at mu = 0.2");
-    let p = GearParams { mu: cell.p, ..GearParams::baseline() };
-    // the worst stable response at this Omega, found on the curve and re-solved there
-    let c = ihbm::frequency_response(&p, ws[0], ws[ws.len() - 1], &CurveOptions::default()).unwrap();
-    let seg = c
-        .points
-        .windows(2)
-        .filter(|w| (w[0].omega - cell.omega) * (w[1].omega - cell.omega) <= 0.0 && w[0].stable && w[1].stable)
-        .max_by(|a, b| a[0].x_max.total_cmp(&b[0].x_max))
-        .unwrap();
-    let hb = ihbm::solve_from(&p, cell.omega, Some(&seg[0].coeffs), &ihbm::SolveOptions::default()).unwrap();
-    assert!(hb.floquet.stable && hb.solution.regime() == ihbm::Regime::DoubleSided);
-    let st =
-        gearsim::steady_state(&p, cell.omega, hb.solution.state_at(0.0), &gearsim::SteadyOptions::default()).unwrap();
-    assert_eq!(st.order, 1);
-    assert_eq!(ihbm::Regime::classify(st.x_min, p.backlash), ihbm::Regime::DoubleSided);
-    assert!(
-        (st.x_max - hb.solution.x_max()).abs() < 1e-3 * hb.solution.x_max().abs(),
-        "{} vs {}",
-        st.x_max,
-        hb.solution.x_max()
-    );
+    for regime in [ihbm::Regime::DoubleSided, ihbm::Regime::SingleSided, ihbm::Regime::NoImpact] {
+        let cell = rows[1]
+            .cells
+            .iter()
+            .find(|c| c.worst == Some(regime) && c.stable_count == 1)
+            .or_else(|| rows[1].cells.iter().find(|c| c.worst == Some(regime)))
+            .unwrap_or_else(|| panic!("a {regime:?} cell at mu = 0.2"));
+        let p = GearParams { mu: cell.p, ..GearParams::baseline() };
+        // the worst stable response at this Omega, found on the curve and re-solved there
+        let c = ihbm::frequency_response(&p, ws[0], ws[ws.len() - 1], &CurveOptions::default()).unwrap();
+        let seg = c
+            .points
+            .windows(2)
+            .filter(|w| (w[0].omega - cell.omega) * (w[1].omega - cell.omega) <= 0.0 && w[0].stable && w[1].stable)
+            .max_by(|a, b| a[0].x_max.total_cmp(&b[0].x_max))
+            .unwrap();
+        let hb = ihbm::solve_from(&p, cell.omega, Some(&seg[0].coeffs), &ihbm::SolveOptions::default()).unwrap();
+        assert!(hb.floquet.stable && hb.solution.regime() == regime, "{regime:?} at Omega {}", cell.omega);
+        let st = gearsim::steady_state(&p, cell.omega, hb.solution.state_at(0.0), &gearsim::SteadyOptions::default())
+            .unwrap();
+        assert_eq!(st.order, 1);
+        assert_eq!(ihbm::Regime::classify(st.x_min, p.backlash), regime);
+        // the map runs at N = 11: a double-sided orbit's truncation error is ~2e-5 there
+        assert!(
+            (st.x_max - hb.solution.x_max()).abs() < 1e-4 * hb.solution.x_max().abs(),
+            "{regime:?}: {} vs {}",
+            st.x_max,
+            hb.solution.x_max()
+        );
+    }
 }
 
 /// The fold and grazing curves traced between the rows pass through every

@@ -187,6 +187,13 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
                 }
             }
+            let left = out.join(".checkpoint");
+            if !resume && left.exists() {
+                eprintln!(
+                    "note: {} holds the checkpoints of an interrupted run; starting over (pass --resume to continue it)",
+                    left.display()
+                );
+            }
             let ok = crate::run_config_with(&v, &config.display().to_string(), &out, quiet, resume).map_err(|e| {
                 // a checkpoint of another config is the user's input, not a failed computation
                 let mismatch = matches!(

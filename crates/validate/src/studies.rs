@@ -325,7 +325,9 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
     let resumable = matches!(study, Study::Frc { .. } | Study::Sweep { .. } | Study::Map { .. });
     let checkpoint = match (&ctx.out, resumable) {
         (Some(out), true) => {
-            let key = crate::checkpoint::key(&(study, &v.config.model, &v.config.solver, v.shard));
+            // what the results depend on, including the program version
+            let key =
+                crate::checkpoint::key(&(env!("CARGO_PKG_VERSION"), study, &v.config.model, &v.config.solver, v.shard));
             Some(
                 Checkpoint::open(out, study.name(), &key, ctx.resume)
                     .map_err(|source| StudyError::Checkpoint { study: study.name().into(), source })?,

@@ -117,17 +117,6 @@ pub fn trace_through<S: HbSystem>(
     Ok(PlaneCurve { points, stops })
 }
 
-/// `Omega` where the curve through `points` meets `p`: its points exactly at
-/// `p`, and linear interpolation across every segment that strictly crosses it.
-pub fn crossings_at(points: &[PlanePoint], p: f64) -> Vec<f64> {
-    let exact = points.iter().filter(|q| q.p == p).map(|q| q.omega);
-    let crossing = points
-        .windows(2)
-        .filter(|w| (w[0].p - p) * (w[1].p - p) < 0.0)
-        .map(|w| w[0].omega + (p - w[0].p) / (w[1].p - w[0].p) * (w[1].omega - w[0].omega));
-    exact.chain(crossing).collect()
-}
-
 /// The extended system of a fold or grazing boundary.
 pub enum BoundarySystem {
     Fold(Box<crate::fold::FoldSystem>),

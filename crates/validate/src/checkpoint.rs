@@ -4,7 +4,7 @@
 //!
 //! Layout: `<out>/.checkpoint/<study>/key.json` records what is being computed
 //! (the study, the model, the solver and the shard, as JSON); each finished
-//! unit of work (a map row, a sweep's progress, a traced curve) is one JSON
+//! unit of work (a map row, a sweep frequency, a traced curve) is one JSON
 //! file beside it, written atomically. Floats are stored in the shortest form
 //! that parses back to the same `f64` (serde_json with `float_roundtrip`), and
 //! every unit is a deterministic function of the key, so results loaded from

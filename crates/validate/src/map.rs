@@ -363,8 +363,12 @@ pub fn boundary_curves(
 ) -> Result<Vec<BoundaryCurve>, String> {
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
     let within = (ps[0].min(ps[ps.len() - 1]), ps[0].max(ps[ps.len() - 1]));
-    let mut seed_rows = vec![ps.len() / 2, 0, ps.len() - 1];
-    seed_rows.dedup();
+    let mut seed_rows: Vec<usize> = Vec::new();
+    for i in [ps.len() / 2, 0, ps.len() - 1] {
+        if !seed_rows.contains(&i) {
+            seed_rows.push(i);
+        }
+    }
     let first_seeds = seed_rows.len();
     let mut curves: Vec<BoundaryCurve> = Vec::new();
     let mut traced_rows = 0;

@@ -204,14 +204,15 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 
 type SweepRows = Vec<(f64, f64, f64)>;
 
-/// A sweep direction's points so far and the state it ended in (a checkpoint unit).
+/// One finished sweep frequency and the state the next one starts from (a checkpoint unit).
 #[derive(Serialize, Deserialize)]
-struct SweepProgress {
-    points: Vec<gearsim::sweep::SweepPoint>,
+struct SweepStep {
+    point: gearsim::sweep::SweepPoint,
     y: [f64; 2],
 }
 
-/// One sweep direction, continued from its checkpoint (stored after every point).
+/// One sweep direction, continued from its checkpoint (unit `<unit>_<k>` for
+/// frequency `k`, stored as soon as it is done).
 fn sweep_direction(
     study: &str,
     p: &GearParams,
@@ -220,19 +221,23 @@ fn sweep_direction(
     ck: Option<&Checkpoint>,
     unit: &str,
 ) -> Result<Vec<gearsim::sweep::SweepPoint>, StudyError> {
-    let done = ck
-        .and_then(|c| c.load::<SweepProgress>(unit))
-        .filter(|d| d.points.len() <= omegas.len() && d.points.iter().zip(omegas).all(|(q, w)| q.omega == *w));
-    let (mut points, y0) = match done {
-        Some(d) => (d.points, d.y),
-        None => (Vec::new(), [p.backlash + p.f0, 0.0]),
-    };
+    let mut points = Vec::new();
+    let mut y0 = [p.backlash + p.f0, 0.0];
+    if let Some(c) = ck {
+        while let Some(step) = omegas
+            .get(points.len())
+            .and_then(|w| c.load::<SweepStep>(&format!("{unit}_{}", points.len())).filter(|s| s.point.omega == *w))
+        {
+            y0 = step.y;
+            points.push(step.point);
+        }
+    }
     let first = points.len();
     let mut store_err = None;
     let rest = sweep_from(p, &omegas[first..], y0, so, |new, y| {
-        if let (Some(c), None) = (ck, &store_err) {
-            let all: Vec<_> = points.iter().chain(new).cloned().collect();
-            if let Err(e) = c.store(unit, &SweepProgress { points: all, y }) {
+        if let (Some(c), None, Some(point)) = (ck, &store_err, new.last()) {
+            let name = format!("{unit}_{}", first + new.len() - 1);
+            if let Err(e) = c.store(&name, &SweepStep { point: point.clone(), y }) {
                 store_err = Some(e);
             }
         }

@@ -80,7 +80,7 @@ pub enum StopReason {
 }
 
 /// One point on a branch.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BranchPoint {
     pub a: Vec<f64>,
     pub lambda: f64,
@@ -94,7 +94,7 @@ pub struct BranchPoint {
 }
 
 /// A located sign change of test function `index`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LocatedEvent {
     pub index: usize,
     pub point: BranchPoint,
@@ -125,6 +125,17 @@ pub struct Continuation {
     big: Vec<f64>,
     rhs: Vec<f64>,
     lu: DenseLu,
+}
+
+/// Where a continuation run stands: everything its next step depends on, so a
+/// run continued from a saved progress ([`Continuation::resume`]) takes exactly
+/// the steps the uninterrupted run takes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BranchProgress {
+    pub points: Vec<BranchPoint>,
+    pub events: Vec<LocatedEvent>,
+    /// Arclength step for the next point.
+    pub ds: f64,
 }
 
 /// Result of [`Continuation::run`].
@@ -237,6 +248,20 @@ impl Continuation {
         lambda0: f64,
         direction: f64,
     ) -> Result<Branch, ContinuationError> {
+        self.run_observed(sys, mon, a0, lambda0, direction, |_| {})
+    }
+
+    /// [`Continuation::run`], passing the progress after every accepted point to
+    /// `on_point` (e.g. to checkpoint it for [`Continuation::resume`]).
+    pub fn run_observed<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        a0: &[f64],
+        lambda0: f64,
+        direction: f64,
+        on_point: impl FnMut(&BranchProgress),
+    ) -> Result<Branch, ContinuationError> {
         let o = self.opts;
         if !(o.ds_min > 0.0 && o.ds_min <= o.ds_initial && o.ds_initial <= o.ds_max) {
             return Err(ContinuationError::Options(format!(
@@ -259,7 +284,8 @@ impl Continuation {
         y.push(lambda0);
         let mut reference = vec![0.0; n + 1];
         reference[n] = direction.signum();
-        self.run_from(sys, mon, y, &reference)
+        let start = self.start_progress(sys, mon, y, &reference)?;
+        self.resume(sys, mon, start, on_point)
     }
 
     /// Correct `y` onto the branch within the hyperplane through `y` normal to
@@ -277,14 +303,48 @@ impl Continuation {
         y: Vec<f64>,
         reference: &[f64],
     ) -> Result<Branch, ContinuationError> {
+        let start = self.start_progress(sys, mon, y, reference)?;
+        self.resume(sys, mon, start, |_| {})
+    }
+
+    /// The progress of a run that has only its corrected start point `y`
+    /// (leaving along the tangent with a positive product with `reference`).
+    pub fn start_progress<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        y: Vec<f64>,
+        reference: &[f64],
+    ) -> Result<BranchProgress, ContinuationError> {
+        let n = self.n;
+        sys.accept(&y[..n], y[n]);
+        let t = self.tangent(sys, &y, reference)?;
+        Ok(BranchProgress {
+            points: vec![self.make_point(mon, &y, t, 0.0, 0)],
+            events: Vec::new(),
+            ds: self.opts.ds_initial,
+        })
+    }
+
+    /// Continue a run from `progress` (the start, or what `on_point` was given by
+    /// an interrupted run); `on_point` sees the progress after every accepted point.
+    pub fn resume<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        progress: BranchProgress,
+        mut on_point: impl FnMut(&BranchProgress),
+    ) -> Result<Branch, ContinuationError> {
         let o = self.opts;
         let n = self.n;
         let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
-        sys.accept(&y[..n], y[n]);
-        let t = self.tangent(sys, &y, reference)?;
-        let mut points = vec![self.make_point(mon, &y, t, 0.0, 0)];
-        let mut events = Vec::new();
-        let mut ds = o.ds_initial;
+        let BranchProgress { mut points, mut events, mut ds } = progress;
+        if points.is_empty() || points.iter().any(|p| p.a.len() != n || p.tangent.len() != n + 1) {
+            return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
+        }
+        if let Some(last) = points.last() {
+            sys.accept(&last.a, last.lambda);
+        }
         let stop;
         loop {
             if points.len() >= o.max_points {
@@ -355,6 +415,9 @@ impl Continuation {
                 ds *= 0.7;
             }
             ds = ds.max(o.ds_min);
+            let progress = BranchProgress { points, events, ds };
+            on_point(&progress);
+            BranchProgress { points, events, ds } = progress;
         }
         events.sort_by(|a, b| a.point.s.total_cmp(&b.point.s));
         Ok(Branch { points, events, stop })

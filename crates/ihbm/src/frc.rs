@@ -11,7 +11,8 @@
 //! | `x_min - b`, `x_min + b`, `x_max - b` | grazing: impact-regime boundaries |
 
 use crate::continuation::{
-    Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, ContinuationOptions, StopReason,
+    Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError, ContinuationOptions,
+    StopReason,
 };
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
@@ -183,6 +184,24 @@ pub fn trace(
     guess: Option<&[f64]>,
     opts: &CurveOptions,
 ) -> Result<Curve, ContinuationError> {
+    trace_resumable(params, parameter, omega, from, to, guess, opts, None, |_| {})
+}
+
+/// [`trace`] that can be interrupted and continued: `on_point` receives the
+/// continuation's progress after every accepted point; passing a saved
+/// progress as `progress` continues from it, with the same result as the
+/// uninterrupted trace.
+pub fn trace_resumable(
+    params: &GearParams,
+    parameter: Parameter,
+    omega: f64,
+    from: f64,
+    to: f64,
+    guess: Option<&[f64]>,
+    opts: &CurveOptions,
+    progress: Option<BranchProgress>,
+    on_point: impl FnMut(&BranchProgress),
+) -> Result<Curve, ContinuationError> {
     if !(from.is_finite() && to.is_finite()) || from == to {
         return Err(ContinuationError::Options(format!("range {from} .. {to} is empty or not finite")));
     }
@@ -214,7 +233,10 @@ pub fn trace(
     };
     let dim = sys.dim();
     let mut cont = Continuation::new(dim, co);
-    let branch: Branch = cont.run(&mut sys, &mut mon, &a0, from, (to - from).signum())?;
+    let branch: Branch = match progress {
+        Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
+        None => cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?,
+    };
     Ok(build_curve(params, parameter, omega, opts, &branch))
 }
 

@@ -41,7 +41,8 @@ pub mod system;
 pub use continuation::{ContinuationOptions, StopReason};
 pub use floquet::{floquet_multipliers, FloquetResult, MonodromyOptions};
 pub use frc::{
-    frequency_response, switch_at_period_doubling, trace, Curve, CurveEvent, CurveOptions, CurvePoint, EventKind,
+    frequency_response, switch_at_period_doubling, trace, trace_resumable, Curve, CurveEvent, CurveOptions, CurvePoint,
+    EventKind,
 };
 pub use gear::{Assembly, GearHb, GearParams, Parameter};
 pub use newton::{NewtonError, NewtonOptions, NewtonReport, NewtonSolver};

@@ -133,3 +133,26 @@ fn branch_switching_at_period_doubling() {
     assert!(b.events.iter().any(|e| e.kind == EventKind::Grazing && e.detail == "x_min = -b"));
     assert!(matches!(b.stop, StopReason::RangeEnd | StopReason::NormLimit));
 }
+
+/// A trace continued from the progress saved at any point gives exactly the
+/// uninterrupted curve (points, stability, events).
+#[test]
+fn resumed_trace_is_identical() {
+    use ihbm::trace_resumable;
+    let p = GearParams::baseline();
+    let opts = CurveOptions::default();
+    let mut saved = Vec::new();
+    let whole = trace_resumable(&p, Parameter::Omega, f64::NAN, 0.6, 1.2, None, &opts, None, |pr| {
+        if [5, 40, 90].contains(&pr.points.len()) {
+            saved.push(pr.clone());
+        }
+    })
+    .unwrap();
+    assert_eq!(saved.len(), 3, "the curve has more than 90 points");
+    assert!(whole.events.len() >= 6);
+    for pr in saved {
+        let k = pr.points.len();
+        let resumed = trace_resumable(&p, Parameter::Omega, f64::NAN, 0.6, 1.2, None, &opts, Some(pr), |_| {}).unwrap();
+        assert!(resumed == whole, "resumed from point {k} differs");
+    }
+}

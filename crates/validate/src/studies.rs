@@ -60,6 +60,9 @@ impl Default for RunContext {
     }
 }
 
+/// Points between two checkpoints of a frequency-response continuation.
+const CURVE_PROGRESS_EVERY: usize = 20;
+
 /// `f()`, or its result stored as `unit` in the checkpoint by an interrupted run.
 fn cached<T: Serialize + DeserializeOwned>(
     ck: Option<&Checkpoint>,
@@ -387,8 +390,25 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             let opts = &SolveOptions { harmonics: curve_opts.harmonics, ..opts.clone() };
             let t0 = std::time::Instant::now();
             let curve = cached(ck, &name, "curve", || {
-                trace(p, Parameter::Omega, f64::NAN, *from, *to, None, &curve_opts)
-                    .map_err(|source| StudyError::Continuation { study: name.clone(), source })
+                // the continuation itself is checkpointed every few points, so a long
+                // curve (large N) resumes where it was interrupted
+                let saved = ck.and_then(|c| c.load::<ihbm::continuation::BranchProgress>("curve_progress"));
+                let mut store_err = None;
+                let c =
+                    ihbm::trace_resumable(p, Parameter::Omega, f64::NAN, *from, *to, None, &curve_opts, saved, |pr| {
+                        if let (Some(c), None) = (ck, &store_err) {
+                            if pr.points.len() % CURVE_PROGRESS_EVERY == 0 {
+                                if let Err(e) = c.store("curve_progress", pr) {
+                                    store_err = Some(e);
+                                }
+                            }
+                        }
+                    })
+                    .map_err(|source| StudyError::Continuation { study: name.clone(), source })?;
+                match store_err {
+                    Some(source) => Err(StudyError::Checkpoint { study: name.clone(), source }),
+                    None => Ok(c),
+                }
             })?;
             let dt = t0.elapsed().as_secs_f64();
             let _ =

@@ -1,5 +1,5 @@
-//! Interrupted runs: `spurgear run` killed in the middle of a map and of a
-//! sweep, then `--resume`d, ends with the same data files as an uninterrupted
+//! Interrupted runs: `spurgear run` killed in the middle of a map, of a
+//! sweep and of a frequency-response continuation, then `--resume`d, ends with the same data files as an uninterrupted
 //! run; a checkpoint of another config is refused.
 
 use std::path::{Path, PathBuf};
@@ -23,6 +23,10 @@ fn tmpdir(tag: &str) -> PathBuf {
 const MODEL: &str = "[model]\neps = 0.05\nmu = 0.2\nf0 = 0.9\nste = [0.05, 0.02, 0.01]\nbacklash = 1.0\n";
 
 const MAP: &str = "[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.05\nto = 0.6\nrows = 48\nomega_from = 0.6\nomega_to = 1.2\ncolumns = 61\n";
+
+/// A frequency-response curve at large N, slow enough to be killed inside the continuation.
+const FRC: &str =
+    "[solver]\nharmonics = 192\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.6\nto = 1.2\nsweep_points = 0\n";
 
 const SWEEP: &str = "[[study]]\nkind = \"sweep\"\nname = \"s\"\nfrom = 0.7\nto = 1.1\npoints = 40\n";
 
@@ -122,4 +126,10 @@ fn killed_map_resumes_to_identical_files() {
 fn killed_sweep_resumes_to_identical_files() {
     // the sweep stores its progress after every frequency: kill once one direction has started
     resume_case("sweep", &format!("{MODEL}{SWEEP}"), "s", 1);
+}
+
+#[test]
+fn killed_continuation_resumes_to_identical_files() {
+    // the continuation stores its progress every 20 points: kill after the first
+    resume_case("frc", &format!("{MODEL}{FRC}"), "c", 1);
 }

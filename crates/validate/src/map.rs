@@ -23,7 +23,7 @@
 //! the row's located events ([`curve_agreement`]).
 
 use crate::checkpoint::Checkpoint;
-use crate::output::f;
+use crate::output::{f, Csv};
 use ihbm::continuation::StopReason;
 use ihbm::plane::{self, PlanePoint};
 use ihbm::{Curve, CurveOptions, EventKind, GearParams, Parameter, Regime};
@@ -243,35 +243,40 @@ fn regime_name(r: Option<Regime>) -> &'static str {
 
 /// Cells CSV (header + rows in row/column order).
 pub fn cells_csv(rows: &[RowResult]) -> String {
-    let mut s = String::from("row,col,p,omega,stable_count,worst_regime,best_regime,max_peak_to_peak,stable_period2\n");
-    for r in rows {
-        for c in &r.cells {
-            s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{}\n",
-                c.row,
-                c.col,
-                f(c.p),
-                f(c.omega),
-                c.stable_count,
-                regime_name(c.worst),
-                regime_name(c.best),
-                f(c.max_peak_to_peak),
-                c.stable_period2
-            ));
-        }
+    let mut csv = Csv::new(&[
+        "row",
+        "col",
+        "p",
+        "omega",
+        "stable_count",
+        "worst_regime",
+        "best_regime",
+        "max_peak_to_peak",
+        "stable_period2",
+    ]);
+    for c in rows.iter().flat_map(|r| r.cells.iter()) {
+        csv.row(&[
+            c.row.to_string(),
+            c.col.to_string(),
+            f(c.p),
+            f(c.omega),
+            c.stable_count.to_string(),
+            regime_name(c.worst).into(),
+            regime_name(c.best).into(),
+            f(c.max_peak_to_peak),
+            c.stable_period2.to_string(),
+        ]);
     }
-    s
+    csv.into_string()
 }
 
 /// Boundary-point CSV.
 pub fn boundary_csv(rows: &[RowResult]) -> String {
-    let mut s = String::from("row,p,kind,detail,omega\n");
-    for r in rows {
-        for b in &r.boundary {
-            s.push_str(&format!("{},{},{},{},{}\n", b.row, f(b.p), b.kind, b.detail, f(b.omega)));
-        }
+    let mut csv = Csv::new(&["row", "p", "kind", "detail", "omega"]);
+    for b in rows.iter().flat_map(|r| r.boundary.iter()) {
+        csv.row(&[b.row.to_string(), f(b.p), b.kind.clone(), b.detail.clone(), f(b.omega)]);
     }
-    s
+    csv.into_string()
 }
 
 /// Merge shard CSVs (same header) into the unsharded file: data lines sorted
@@ -438,24 +443,23 @@ fn stop_name(s: StopReason) -> &'static str {
 /// Boundary-curve CSV: one line per point; `row` is the map row a point lies
 /// exactly on (empty between rows).
 pub fn curves_csv(curves: &[BoundaryCurve]) -> String {
-    let mut s = String::from("curve,kind,detail,seed_row,start_stop,end_stop,row,p,omega\n");
+    let mut csv = Csv::new(&["curve", "kind", "detail", "seed_row", "start_stop", "end_stop", "row", "p", "omega"]);
     for c in curves {
         for q in &c.points {
-            s.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{}\n",
-                c.id,
-                c.kind,
-                c.detail,
-                c.seed_row,
-                stop_name(c.stops[0]),
-                stop_name(c.stops[1]),
+            csv.row(&[
+                c.id.to_string(),
+                c.kind.into(),
+                c.detail.clone(),
+                c.seed_row.to_string(),
+                stop_name(c.stops[0]).into(),
+                stop_name(c.stops[1]).into(),
                 q.station.map(|r| r.to_string()).unwrap_or_default(),
                 f(q.p),
-                f(q.omega)
-            ));
+                f(q.omega),
+            ]);
         }
     }
-    s
+    csv.into_string()
 }
 
 /// Everything an unsharded (or merged) map writes besides the header: the band

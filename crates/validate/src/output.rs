@@ -54,6 +54,10 @@ impl Csv {
     pub fn into_bytes(self) -> Vec<u8> {
         self.buf.into_bytes()
     }
+
+    pub fn into_string(self) -> String {
+        self.buf
+    }
 }
 
 /// Float for CSV tables: the shortest decimal that parses back to the same

@@ -285,7 +285,7 @@ impl Continuation {
         let mut reference = vec![0.0; n + 1];
         reference[n] = direction.signum();
         let start = self.start_progress(sys, mon, y, &reference)?;
-        self.resume(sys, mon, start, on_point)
+        self.advance(sys, mon, start, on_point)
     }
 
     /// Correct `y` onto the branch within the hyperplane through `y` normal to
@@ -304,7 +304,7 @@ impl Continuation {
         reference: &[f64],
     ) -> Result<Branch, ContinuationError> {
         let start = self.start_progress(sys, mon, y, reference)?;
-        self.resume(sys, mon, start, |_| {})
+        self.advance(sys, mon, start, |_| {})
     }
 
     /// The progress of a run that has only its corrected start point `y`
@@ -333,18 +333,30 @@ impl Continuation {
         sys: &mut S,
         mon: &mut M,
         progress: BranchProgress,
+        on_point: impl FnMut(&BranchProgress),
+    ) -> Result<Branch, ContinuationError> {
+        let n = self.n;
+        let valid = |p: &BranchPoint| p.a.len() == n && p.tangent.len() == n + 1;
+        let Some(last) = progress.points.last().filter(|_| progress.points.iter().all(valid)) else {
+            return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
+        };
+        // a system fresh from its constructor takes its per-point state from the last point
+        sys.accept(&last.a, last.lambda);
+        self.advance(sys, mon, progress, on_point)
+    }
+
+    /// The stepping loop from `progress`, whose last point the system has accepted.
+    fn advance<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        progress: BranchProgress,
         mut on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
         let o = self.opts;
         let n = self.n;
         let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
         let BranchProgress { mut points, mut events, mut ds } = progress;
-        if points.is_empty() || points.iter().any(|p| p.a.len() != n || p.tangent.len() != n + 1) {
-            return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
-        }
-        if let Some(last) = points.last() {
-            sys.accept(&last.a, last.lambda);
-        }
         let stop;
         loop {
             if points.len() >= o.max_points {

@@ -201,6 +201,17 @@ fn md_events(md: &mut String, curve: &Curve, pname: &str) {
     md.push('\n');
 }
 
+/// Continuation options carrying the solver's N, nu and monodromy settings.
+fn curve_options(opts: &SolveOptions) -> CurveOptions {
+    CurveOptions { harmonics: opts.harmonics, nu: opts.nu, monodromy: opts.monodromy, ..Default::default() }
+}
+
+/// The p values of a map's rows and the Omega values of its columns.
+fn map_grid(p: (f64, f64, usize), omega: (f64, f64, usize)) -> (Vec<f64>, Vec<f64>) {
+    let ps = if p.2 == 1 { vec![p.0] } else { linspace(p.0, p.1, p.2) };
+    (ps, linspace(omega.0, omega.1, omega.2))
+}
+
 fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()
 }
@@ -349,8 +360,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
     let mut md = String::new();
     let mut files = Vec::new();
     let mut passed = None;
-    let curve_opts =
-        CurveOptions { harmonics: opts.harmonics, nu: opts.nu, monodromy: opts.monodromy, ..Default::default() };
+    let curve_opts = curve_options(opts);
     match study {
         Study::Point { omegas, .. } => {
             let rows = solve_list(&name, p, omegas, opts)?;
@@ -537,8 +547,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
         }
         Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
             let par = parse_parameter(parameter).expect("validated");
-            let ps: Vec<f64> = if *rows == 1 { vec![*from] } else { linspace(*from, *to, *rows) };
-            let ws = linspace(*omega_from, *omega_to, *columns);
+            let (ps, ws) = map_grid((*from, *to, *rows), (*omega_from, *omega_to, *columns));
             let t0 = std::time::Instant::now();
             let bar = ctx.progress.add(indicatif::ProgressBar::new(0));
             bar.set_style(
@@ -699,11 +708,9 @@ pub fn merge_map(
     };
     let err = |message: String| StudyError::Map { study: name.clone(), message };
     let par = parse_parameter(parameter).expect("validated");
-    let ps: Vec<f64> = if *rows == 1 { vec![*from] } else { linspace(*from, *to, *rows) };
-    let ws = linspace(*omega_from, *omega_to, *columns);
+    let (ps, ws) = map_grid((*from, *to, *rows), (*omega_from, *omega_to, *columns));
     let opts = &v.solve;
-    let curve_opts =
-        CurveOptions { harmonics: opts.harmonics, nu: opts.nu, monodromy: opts.monodromy, ..Default::default() };
+    let curve_opts = curve_options(opts);
     let merged_cells = crate::map::merge_csv(cells).map_err(err)?;
     let merged_boundary = crate::map::merge_csv(boundary).map_err(err)?;
     let res = crate::map::parse_rows(&merged_cells, &merged_boundary).map_err(err)?;

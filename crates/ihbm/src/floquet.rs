@@ -1,6 +1,6 @@
 //! Floquet stability of an IHBM orbit from the monodromy matrix.
 //!
-//! The variational equation along the periodic orbit `x0(t)` (DESIGN.md section 4):
+//! The variational equation along the periodic orbit `x0(t)` (docs/theory.md section 4.2):
 //!
 //! ```text
 //! y' = A(t) y,   A(t) = [[0, 1], [-(1 + 2 eps cos(Omega t)) H(|x0(t)| - b), -c]],   c = 2 eps mu

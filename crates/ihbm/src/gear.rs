@@ -1,6 +1,6 @@
 //! The spur-gear pair in harmonic balance.
 //!
-//! Dimensionless equation (DESIGN.md section 1), period `T = 2 pi nu / Omega`,
+//! Dimensionless equation (docs/theory.md sections 1.1 and 3.1), period `T = 2 pi nu / Omega`,
 //! slow time `tau = w t` with `w = Omega / nu`:
 //!
 //! ```text

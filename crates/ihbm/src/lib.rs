@@ -19,7 +19,7 @@
 //! use ihbm::{solve_point, GearParams, SolveOptions};
 //! let sol = solve_point(&GearParams::baseline(), 1.0, &SolveOptions::default()).unwrap();
 //! assert!(sol.solution.report.final_residual < 1e-10);
-//! // the mean-load identity of DESIGN.md section 1 bounds the maximum from below
+//! // the mean-load identity of docs/theory.md section 1.3 bounds the maximum from below
 //! assert!(sol.solution.x_max() >= 1.0 + 0.9 / 1.1);
 //! println!("x_max = {}, x_min = {}, regime = {:?}", sol.solution.x_max(), sol.solution.x_min(), sol.solution.regime());
 //! ```

@@ -36,7 +36,7 @@ pub fn linear_response_eps0(params: &GearParams, omega: f64, nu: usize, harmonic
     FourierSeries::from_coeffs(c).expect("finite parameters")
 }
 
-/// The dimensionless per-harmonic amplitude of the linear response (DESIGN.md section 6):
+/// The dimensionless per-harmonic amplitude of the linear response (docs/theory.md section 1.4):
 /// `(j Omega)^2 f_j / sqrt((1 - (j Omega)^2)^2 + (c j Omega)^2)`.
 pub fn linear_harmonic_amplitude(params: &GearParams, omega: f64, j: usize) -> f64 {
     let fj = params.ste.get(j - 1).copied().unwrap_or(0.0);

@@ -6,7 +6,7 @@ use backlash::{ContactInterval, ContactState};
 use fourier::SeriesView;
 use serde::{Deserialize, Serialize};
 
-/// Impact regime of one periodic response (DESIGN.md section 2).
+/// Impact regime of one periodic response (docs/theory.md section 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Regime {

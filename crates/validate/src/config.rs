@@ -1,7 +1,7 @@
 //! The TOML configuration: model, solver and studies, with full validation.
 //!
 //! ```toml
-//! [model]                     # dimensionless (DESIGN.md section 1) ...
+//! [model]                     # dimensionless (docs/theory.md section 1) ...
 //! eps = 0.05
 //! mu = 0.2
 //! f0 = 0.9

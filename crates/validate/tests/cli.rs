@@ -208,3 +208,43 @@ fn sharded_run_and_merge_match_the_unsharded_run() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Printing into a pipe whose reader has gone (`spurgear ... | head -c 10`)
+/// ends quietly for every subcommand that writes to stdout: killed by SIGPIPE
+/// (the conventional exit of a filter) or exit 0, never a panic.
+#[cfg(unix)]
+#[test]
+fn closed_stdout_pipe_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let d = tmpdir("pipe");
+    let cfg = write(&d, "p.toml", "[model]\n[[study]]\nkind = \"point\"\nname = \"p\"\nomegas = [0.5]\n");
+    let out = d.join("out");
+    let (cfg, out) = (cfg.to_str().unwrap(), out.to_str().unwrap());
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["solve", "--omega", "1.0"],
+        vec!["solve", "--omega", "1.0", "--json"],
+        vec!["frc", "--from", "0.8", "--to", "1.2"],
+        vec!["frc", "--from", "0.8", "--to", "1.2", "--json"],
+        vec!["simulate", "--omega", "0.5"],
+        vec!["simulate", "--omega", "0.5", "--json"],
+        // `run` prints each study's section to stdout unless --quiet
+        vec!["run", cfg, "--out", out],
+        vec!["--help"],
+        vec!["frc", "--help"],
+    ];
+    for args in &cases {
+        let mut child =
+            bin().args(args).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        drop(child.stdout.take()); // the reader goes away before the first write
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{args:?}: {err}");
+        assert!(
+            o.status.success() || o.status.signal() == Some(libc::SIGPIPE),
+            "{args:?}: {:?}, stderr {err}",
+            o.status
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

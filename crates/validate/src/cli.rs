@@ -171,6 +171,14 @@ fn frequency(name: &str, v: f64) -> Result<(), Fail> {
     }
 }
 
+/// A `--csv FILE` that cannot be written is bad input, found before the computation.
+fn csv_target(path: Option<&std::path::Path>) -> Result<(), Fail> {
+    match path {
+        Some(p) => crate::output::prepare_out_file(p).map_err(|e| Fail::Input(format!("--csv {e}"))),
+        None => Ok(()),
+    }
+}
+
 fn pair(c: (f64, f64)) -> [f64; 2] {
     [c.0, c.1]
 }
@@ -187,6 +195,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
                 }
             }
+            crate::output::prepare_out_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
             let left = out.join(".checkpoint");
             if !resume && left.exists() {
                 eprintln!(
@@ -255,6 +264,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             if from == to {
                 return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
             }
+            csv_target(csv.as_deref())?;
             let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
             let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
             if let Some(path) = csv {
@@ -292,6 +302,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
             }
             let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            crate::output::check_writable_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
             let maps: Vec<_> = v
                 .config
                 .studies
@@ -342,6 +353,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             if periods == 0 || periods > 100_000 {
                 return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
             }
+            csv_target(csv.as_deref())?;
             let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
             let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so).map_err(|e| match e {
                 gearsim::PeriodicError::NotPeriodic { .. } => {

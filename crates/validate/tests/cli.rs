@@ -248,3 +248,36 @@ fn closed_stdout_pipe_ends_quietly() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// An unusable output location is bad input, found before any study runs:
+/// exit 2, the message names the path and the reason, nothing was computed.
+#[test]
+fn unusable_output_location_exits_two_before_computing() {
+    let d = tmpdir("outfile");
+    let cfg = write(&d, "good.toml", GOOD);
+    let file = write(&d, "taken", "a regular file\n");
+    let below_file = file.join("sub");
+    let cases = [
+        (vec!["run", cfg.to_str().unwrap(), "--out", file.to_str().unwrap()], &file, "not a directory"),
+        (vec!["run", cfg.to_str().unwrap(), "--out", below_file.to_str().unwrap()], &below_file, "cannot be created"),
+        (
+            vec!["merge", cfg.to_str().unwrap(), "--out", file.to_str().unwrap(), "--shards", "2"],
+            &file,
+            "not a directory",
+        ),
+        (vec!["frc", "--from", "0.8", "--to", "1.2", "--csv", d.to_str().unwrap()], &d, "is a directory"),
+        (vec!["simulate", "--omega", "0.5", "--csv", below_file.to_str().unwrap()], &file, "not a directory"),
+    ];
+    for (args, path, reason) in &cases {
+        let t0 = std::time::Instant::now();
+        let o = bin().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(&*path.to_string_lossy()) && err.contains(reason), "{args:?}: {err}");
+        // no study section printed, no report: the check came first
+        assert!(o.stdout.is_empty(), "{args:?} computed: {}", String::from_utf8_lossy(&o.stdout));
+        assert!(t0.elapsed() < std::time::Duration::from_secs(5), "{args:?} took {:?}", t0.elapsed());
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "a regular file\n");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -9,9 +9,29 @@ use ihbm::{GearParams, SolveOptions};
 use std::ffi::OsString;
 use std::path::PathBuf;
 
+const OVERVIEW: &str = "Nonlinear dynamics of a spur-gear pair with backlash: exact IHBM (harmonic balance with \
+closed-form contact integrals, continuation, Floquet stability) checked against RK45 time integration.
+
+All quantities are dimensionless: Omega = mesh frequency / natural frequency, x = dynamic transmission \
+error in the model's length unit (the half-backlash for a [model.physical] config). Model flags default to the paper's baseline (eps 0.05, mu 0.2, f0 0.9, \
+ste 0.05,0.02,0.01, backlash 1).
+
+Exit codes: 0 success, 1 a validation bound failed, 2 bad input, 3 a computation failed.";
+
+const EXAMPLES: &str = "Examples:
+  spurgear solve --omega 1.0 --mu 0.1
+  spurgear frc --from 0.2 --to 2.0 --csv curve.csv
+  spurgear run configs/paper.toml --out out/paper";
+
 /// The `spurgear` command line.
 #[derive(Parser)]
-#[command(name = "spurgear", version, about = "Nonlinear dynamics of spur gears: exact IHBM and RK45")]
+#[command(
+    name = "spurgear",
+    version,
+    about = "Nonlinear dynamics of spur gears with backlash: exact IHBM and RK45",
+    long_about = OVERVIEW,
+    after_help = EXAMPLES
+)]
 pub struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -21,16 +41,18 @@ pub struct Cli {
 pub enum Cmd {
     /// Run every study of a TOML config; writes report.md, CSV, JSON and SVG into --out.
     Run {
+        /// The TOML config (model, solver and studies), e.g. configs/paper.toml.
         config: PathBuf,
+        /// Output directory, created if missing; must be a writable directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// Print neither the study sections nor the progress bars (default: print them).
         #[arg(long)]
         quiet: bool,
-        /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3.
+        /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3 (default: all rows).
         #[arg(long)]
         shard: Option<String>,
-        /// Continue an interrupted run from the checkpoints it left in OUT/.checkpoint
-        /// (frc, sweep and map studies); the data files come out as from an uninterrupted run.
+        /// Continue an interrupted run from the checkpoints in OUT/.checkpoint (default: start over).
         #[arg(long)]
         resume: bool,
     },
@@ -39,12 +61,13 @@ pub enum Cmd {
     Merge {
         /// The config the shards were run with.
         config: PathBuf,
+        /// Directory holding the shard files; the merged files are written there too.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Only this map study (default: every map study of the config).
+        /// Only the map study of this name (default: every map study of the config).
         #[arg(long)]
         name: Option<String>,
-        /// Number of shards N.
+        /// Number of shards N the map was run in, 1..=10000 (required).
         #[arg(long)]
         shards: usize,
     },
@@ -52,8 +75,10 @@ pub enum Cmd {
     Solve {
         #[command(flatten)]
         model: ModelArgs,
+        /// Forcing (mesh) frequency Omega, dimensionless, 0.01..=100 (required).
         #[arg(long)]
         omega: f64,
+        /// Print one JSON object instead of text (default: text).
         #[arg(long)]
         json: bool,
     },
@@ -61,20 +86,25 @@ pub enum Cmd {
     Frc {
         #[command(flatten)]
         model: ModelArgs,
+        /// First frequency Omega of the curve, dimensionless, 0.01..=100 (required).
         #[arg(long)]
         from: f64,
+        /// Last frequency Omega of the curve, dimensionless, 0.01..=100 (required).
         #[arg(long)]
         to: f64,
+        /// Also write the curve points to this CSV file (default: none).
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Print points and events as one JSON object instead of text (default: text).
         #[arg(long)]
         json: bool,
     },
     /// Speed, measured side by side in this run: IHBM curve vs RK45 sweep, closed form vs AFT, cost vs N.
     Bench {
+        /// Print the measurements as JSON instead of a table (default: table).
         #[arg(long)]
         json: bool,
-        /// Fewer repetitions and a coarser sweep.
+        /// Fewer repetitions and a coarser sweep (default: full measurement).
         #[arg(long)]
         quick: bool,
     },
@@ -82,13 +112,16 @@ pub enum Cmd {
     Simulate {
         #[command(flatten)]
         model: ModelArgs,
+        /// Forcing (mesh) frequency Omega, dimensionless, 0.01..=100 (required).
         #[arg(long)]
         omega: f64,
-        /// Longest transient integrated while looking for a periodic orbit (forcing periods).
+        /// Longest transient integrated while looking for a periodic orbit, in forcing periods, 1..=100000.
         #[arg(long, default_value_t = 2000)]
         periods: usize,
+        /// Also write one period of the steady orbit (t, x, v; 401 samples) to this CSV file (default: none).
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Print one JSON object instead of text (default: text).
         #[arg(long)]
         json: bool,
     },
@@ -97,22 +130,28 @@ pub enum Cmd {
 /// Model and solver flags shared by `solve`, `frc` and `simulate`.
 #[derive(Args)]
 pub struct ModelArgs {
-    /// Take the model (and solver N, nu) from a config; flags override.
+    /// Take the model (and solver N, nu) from this TOML config; the flags below override it (default: baseline).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Mesh stiffness variation eps, dimensionless, |eps| < 1/2 (default: 0.05).
     #[arg(long, allow_negative_numbers = true)]
     eps: Option<f64>,
+    /// Damping ratio mu, dimensionless, >= 0; the damping term is 2 eps mu x' (default: 0.2).
     #[arg(long, allow_negative_numbers = true)]
     mu: Option<f64>,
+    /// Mean load f0, the static mesh deflection, dimensionless (default: 0.9).
     #[arg(long, allow_negative_numbers = true)]
     f0: Option<f64>,
-    /// STE amplitudes, comma separated.
+    /// STE harmonic amplitudes f_1,f_2,..., comma separated, dimensionless, at most 64 (default: 0.05,0.02,0.01).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     ste: Option<Vec<f64>>,
+    /// Half-backlash b, dimensionless, > 0 (default: 1).
     #[arg(long, allow_negative_numbers = true)]
     backlash: Option<f64>,
+    /// Number of harmonics N of the IHBM series, 1..=512 (default: 11).
     #[arg(long)]
     harmonics: Option<usize>,
+    /// Subharmonic order nu: look for orbits of nu forcing periods, 1..=16 (default: 1).
     #[arg(long)]
     nu: Option<usize>,
 }

@@ -281,3 +281,37 @@ fn unusable_output_location_exits_two_before_computing() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "a regular file\n");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Every flag and argument of every subcommand has a one-line help that
+/// states its default (or that it is required), and `spurgear --help` gives
+/// an overview with examples.
+#[test]
+fn every_flag_has_a_help_line_with_its_default() {
+    use clap::CommandFactory;
+    let mut root = validate::cli::Cli::command();
+    root.build();
+    let mut checked = 0;
+    for sub in root.get_subcommands() {
+        assert!(sub.get_about().is_some(), "{}: no description", sub.get_name());
+        for arg in sub.get_arguments().filter(|a| !matches!(a.get_id().as_str(), "help" | "version")) {
+            let what = format!("{} {}", sub.get_name(), arg.get_id());
+            let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+            assert!(!help.trim().is_empty(), "{what}: no help");
+            assert!(!help.contains('\n'), "{what}: help is not one line: {help:?}");
+            assert!(arg.get_long_help().is_none(), "{what}: a second paragraph hides in --help");
+            let stated = help.contains("default") || help.contains("required") || arg.is_positional();
+            // clap prints `[default: ..]` for a value flag; a bool flag's implicit `false` is not shown
+            let shown = arg.get_action().takes_values()
+                && !arg.get_default_values().is_empty()
+                && !arg.is_hide_default_value_set();
+            assert!(stated || shown, "{what}: help states no default: {help:?}");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 35, "only {checked} arguments seen");
+    let o = bin().arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(text.contains("Examples:") && text.contains("spurgear run configs/paper.toml"), "{text}");
+    assert!(text.contains("Exit codes"), "{text}");
+}

@@ -101,6 +101,12 @@ impl TrigMoments {
         self.s.resize(kmax + 1, 0.0);
     }
 
+    /// The moments of the whole period `[0, 2 pi)` exactly: `C_0 = 2 pi`, all others zero.
+    pub fn set_full_period(&mut self) {
+        self.clear();
+        self.c[0] = crate::TWO_PI;
+    }
+
     /// Zero all moments.
     pub fn clear(&mut self) {
         self.c.iter_mut().for_each(|v| *v = 0.0);
@@ -210,6 +216,97 @@ impl TrigMoments {
                 let ii = i as i64;
                 col[n + i] += h * (cwz(ii - ji) - cwz(ii + ji));
             }
+        }
+    }
+}
+
+/// One term `2 eps cos(m tau + phase)` of a general weight, with the phase
+/// stored as `(cos phase, sin phase)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WeightTerm {
+    pub m: usize,
+    pub eps: f64,
+    pub cos_phase: f64,
+    pub sin_phase: f64,
+}
+
+impl WeightTerm {
+    pub fn new(m: usize, eps: f64, phase: f64) -> Self {
+        let (sin_phase, cos_phase) = phase.sin_cos();
+        WeightTerm { m, eps, cos_phase, sin_phase }
+    }
+}
+
+impl TrigMoments {
+    /// Weighted moments for the general weight `w = scale (1 + sum_t 2 eps_t cos(m_t tau + phi_t))`:
+    ///
+    /// ```text
+    /// Cw_k = scale [C_k + sum_t eps_t (cos phi_t (C_{k-m} + C_{k+m}) - sin phi_t (S_{k+m} - S_{k-m}))]
+    /// Sw_k = scale [S_k + sum_t eps_t (cos phi_t (S_{k+m} + S_{k-m}) - sin phi_t (C_{k-m} - C_{k+m}))]
+    /// ```
+    ///
+    /// for `k = 0..len`, into `cw`, `sw`. Needs `kmax >= len - 1 + max m`.
+    /// With one term, `scale = 1` and zero phase this is [`TrigMoments::weighted_into`] bit for bit.
+    pub fn general_weighted_into(&self, scale: f64, terms: &[WeightTerm], len: usize, cw: &mut [f64], sw: &mut [f64]) {
+        let mmax = terms.iter().map(|t| t.m).max().unwrap_or(0);
+        assert!(len + mmax <= self.kmax() + 1, "moments up to {} needed, have {}", len - 1 + mmax, self.kmax());
+        for k in 0..len {
+            let ki = k as i64;
+            let (mut c, mut s) = (self.cos(ki), self.sin(ki));
+            for t in terms {
+                let m = t.m as i64;
+                let (cm, cp) = (self.cos(ki - m), self.cos(ki + m));
+                let (sm, sp) = (self.sin(ki - m), self.sin(ki + m));
+                c += t.eps * (t.cos_phase * (cm + cp) - t.sin_phase * (sp - sm));
+                s += t.eps * (t.cos_phase * (sp + sm) - t.sin_phase * (cm - cp));
+            }
+            cw[k] = scale * c;
+            sw[k] = scale * s;
+        }
+    }
+}
+
+/// `out[(i, j)] += scale * int w phi_i phi_j` for the `2N + 1` basis functions,
+/// from weighted moments `cw`, `sw` of length `>= 2N + 1` (column-major, leading dimension `ld`).
+pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize) {
+    let n = harmonics;
+    let dim = 2 * n + 1;
+    let h = 0.5 * scale;
+    let cwz = |k: i64| cw[k.unsigned_abs() as usize];
+    let swz = |k: i64| if k < 0 { -sw[(-k) as usize] } else { sw[k as usize] };
+    for j in 0..=n {
+        let col_c = &mut out[j * ld..j * ld + dim];
+        let ji = j as i64;
+        for i in 0..=n {
+            let ii = i as i64;
+            col_c[i] += h * (cwz(ii - ji) + cwz(ii + ji));
+        }
+        for i in 1..=n {
+            let ii = i as i64;
+            col_c[n + i] += h * (swz(ii + ji) + swz(ii - ji));
+        }
+    }
+    for j in 1..=n {
+        let col = &mut out[(n + j) * ld..(n + j) * ld + dim];
+        let ji = j as i64;
+        for i in 0..=n {
+            let ii = i as i64;
+            col[i] += h * (swz(ji + ii) + swz(ji - ii));
+        }
+        for i in 1..=n {
+            let ii = i as i64;
+            col[n + i] += h * (cwz(ii - ji) - cwz(ii + ji));
+        }
+    }
+}
+
+/// `out[p] += scale * int w phi_p` from weighted moments (`cw`, `sw` of length `>= N + 1`).
+pub fn add_projection_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64]) {
+    let n = harmonics;
+    for k in 0..=n {
+        out[k] += scale * cw[k];
+        if k >= 1 {
+            out[n + k] += scale * sw[k];
         }
     }
 }

@@ -155,3 +155,44 @@ fn moments_are_additive_over_intervals() {
         assert!((a.sin(k) - b.sin(k)).abs() < 1e-14);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The general weight `k (1 + sum 2 eps cos(m tau + phi))`, several terms with phases, against quadrature.
+    #[test]
+    fn general_weighted_gram_and_projection_match_quadrature(
+        t1 in 0.0f64..3.0, len in 0.01f64..3.2, k in 0.2f64..3.0,
+        e1 in -0.2f64..0.2, e2 in -0.1f64..0.1, p1 in -3.0f64..3.0, p2 in -3.0f64..3.0,
+        m1 in 1usize..4, m2 in 1usize..6,
+    ) {
+        use fourier::{add_gram_from_weighted, add_projection_from_weighted, WeightTerm};
+        let n = 4;
+        let dim = 2 * n + 1;
+        let t2 = t1 + len;
+        let terms = [WeightTerm::new(m1, e1, p1), WeightTerm::new(m2, e2, p2)];
+        let mut m = TrigMoments::new(2 * n + m1.max(m2));
+        m.add_interval(t1, t2, 1.0);
+        let (mut cw, mut sw) = (vec![0.0; dim], vec![0.0; dim]);
+        m.general_weighted_into(k, &terms, dim, &mut cw, &mut sw);
+        let mut gram = vec![0.0; dim * dim];
+        add_gram_from_weighted(&cw, &sw, n, 1.0, &mut gram, dim);
+        let mut proj = vec![0.0; dim];
+        add_projection_from_weighted(&cw, &sw, n, 1.0, &mut proj);
+        let w = |t: f64| k * (1.0 + terms.iter().map(|tt| 2.0 * tt.eps * (tt.m as f64 * t + p_of(tt)).cos()).sum::<f64>());
+        for i in 0..dim {
+            let bi = BasisFunction::at(i, n);
+            let want = quad(|t| w(t) * bi.eval(t), t1, t2);
+            prop_assert!((proj[i] - want).abs() < TOL, "proj {}: {} vs {}", i, proj[i], want);
+            for j in 0..dim {
+                let bj = BasisFunction::at(j, n);
+                let want = quad(|t| w(t) * bi.eval(t) * bj.eval(t), t1, t2);
+                prop_assert!((gram[j * dim + i] - want).abs() < TOL, "gram {},{}: {} vs {}", i, j, gram[j * dim + i], want);
+            }
+        }
+    }
+}
+
+fn p_of(t: &fourier::WeightTerm) -> f64 {
+    t.sin_phase.atan2(t.cos_phase)
+}

@@ -33,6 +33,8 @@ pub mod gear;
 pub mod grazing;
 pub mod hill;
 pub mod linear;
+pub mod mdof;
+pub mod mdof_floquet;
 pub mod newton;
 pub mod plane;
 pub mod solution;
@@ -45,6 +47,8 @@ pub use frc::{
     EventKind,
 };
 pub use gear::{Assembly, GearHb, GearParams, Parameter};
+pub use gearmodel::{Model, ModelError, ModelParam};
+pub use mdof::ModelHb;
 pub use newton::{NewtonError, NewtonOptions, NewtonReport, NewtonSolver};
 pub use solution::{PeriodicSolution, Regime, ResponseSummary};
 pub use system::{HbSystem, SystemError};
@@ -60,6 +64,8 @@ pub enum SolveError {
     Newton(#[from] NewtonError),
     #[error("initial guess has {got} harmonics, the solve uses {want}")]
     GuessSize { got: usize, want: usize },
+    #[error("initial guess has {got} coefficients, the system has {want} unknowns")]
+    GuessLength { got: usize, want: usize },
 }
 
 /// Options of [`solve_point`].

@@ -13,6 +13,16 @@ pub enum SystemError {
     InvalidParameter(String),
 }
 
+impl From<gearmodel::ModelError> for SystemError {
+    fn from(e: gearmodel::ModelError) -> Self {
+        match e {
+            gearmodel::ModelError::NonFinite(s) => SystemError::NonFinite(s),
+            gearmodel::ModelError::InvalidParameter(s) => SystemError::InvalidParameter(s),
+            other => SystemError::InvalidParameter(other.to_string()),
+        }
+    }
+}
+
 /// A Galerkin (harmonic-balance) system `r(a, lambda) = 0` in `dim` unknowns and
 /// one scalar parameter `lambda` (the frequency, or any model parameter).
 ///

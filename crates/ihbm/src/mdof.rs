@@ -1,0 +1,795 @@
+//! Harmonic balance of the generic model (docs/theory.md section 7) in `n`
+//! coordinates and any number of elements.
+//!
+//! Slow time `tau_s = w t`, `w = Omega / nu`, every coordinate a series of `N`
+//! harmonics; the unknowns are stacked coordinate by coordinate,
+//! `a = [q_0 (2N+1 coefficients), q_1, ...]`, `dim = n (2N + 1)`. The residual
+//! is the Galerkin projection of the equation error onto `phi_p` for every
+//! coordinate `i`:
+//!
+//! ```text
+//! r_i = sum_l [ M_il w^2 (q_l'')_p + C_il w (q_l')_p + K_il (q_l)_p ]           linear part
+//!     + sum_e w_{e,i} [ c_e w (u_e')_p + (G_e u_e)_p - b_e (P_e)_p ]          elements
+//!     - (F_i)_p                                                               forcing
+//! ```
+//!
+//! with `u_e = w_e^T q - s_e` (its coefficients are a linear map of `a`), the
+//! element Gram table `G_e[p, q] = sum_m int_{I_m} g_e phi_p phi_q` and
+//! projection `P_e[p] = sum_m s_m int_{I_m} g_e phi_p` over the contact
+//! intervals `I_m` of `|u_e| > b_e` (sign `s_m`), in closed form from the
+//! interval moments and the weight `g_e` with its harmonics and phases
+//! ([`fourier::TrigMoments::general_weighted_into`]). An element without a gap
+//! is in contact all period and needs no roots. The Jacobian is the linear
+//! part plus `sum_e w_e w_e^T (x) G_e`. `dr/dlambda` is analytic for `omega`,
+//! loads, forcing entries, gaps and the spur pair's `f0`, `backlash`, `f_j`;
+//! for the other parameters (matrix entries, element stiffness, damping,
+//! stiffness harmonics, STE, `mu`, `eps`) it is a central difference quotient
+//! of the residual (step `1e-6 max(1, |lambda|)`).
+
+use crate::gear::Assembly;
+use crate::system::{HbSystem, SystemError};
+use backlash::{ContactFinder, ContactInterval, ContactState};
+use fourier::{add_gram_from_weighted, add_projection_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
+use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
+use std::f64::consts::PI;
+
+/// Scratch and results of one element.
+#[derive(Debug, Clone)]
+pub struct ElementState {
+    finder: ContactFinder,
+    /// Contact intervals of `u_e` at the last evaluation (one full-period
+    /// interval for an element without a gap).
+    pub intervals: Vec<ContactInterval>,
+    m_all: TrigMoments,
+    m_sign: TrigMoments,
+    terms: Vec<WeightTerm>,
+    /// Slow-time coefficients of `s_e`.
+    ste: Vec<f64>,
+    /// Coefficients of `u_e` at the last evaluation.
+    pub deflection: Vec<f64>,
+    gram: Vec<f64>,
+    proj: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// The generic harmonic-balance system for `N` harmonics and subharmonic order `nu`.
+#[derive(Debug, Clone)]
+pub struct ModelHb {
+    model: Model,
+    harmonics: usize,
+    nu: usize,
+    pub assembly: Assembly,
+    parameter: ModelParam,
+    /// Frequency used when the continuation parameter is not `omega`.
+    pub omega: f64,
+    mass: Vec<f64>,
+    damping: Vec<f64>,
+    stiffness: Vec<f64>,
+    elements: Vec<ElementState>,
+    cw: Vec<f64>,
+    sw: Vec<f64>,
+    r_fd: Vec<f64>,
+}
+
+fn element_terms(e: &gearmodel::Element, nu: usize) -> Vec<WeightTerm> {
+    e.stiffness_harmonics.iter().map(|h| WeightTerm::new(h.harmonic * nu, h.eps, h.phase)).collect()
+}
+
+impl ModelHb {
+    /// `harmonics >= 1`, `nu >= 1`, a model that passes [`Model::validated`];
+    /// every STE harmonic `h` of an element needs `h nu <= N`.
+    pub fn new(model: Model, harmonics: usize, nu: usize) -> Result<Self, SystemError> {
+        let model = model.validated()?;
+        if harmonics == 0 {
+            return Err(SystemError::InvalidParameter("harmonics N must be >= 1".into()));
+        }
+        if nu == 0 {
+            return Err(SystemError::InvalidParameter("subharmonic order nu must be >= 1".into()));
+        }
+        let d1 = 2 * harmonics + 1;
+        let mut elements = Vec::with_capacity(model.elements.len());
+        for e in &model.elements {
+            if let Some(h) = e.ste.iter().find(|h| h.harmonic * nu > harmonics) {
+                return Err(SystemError::InvalidParameter(format!(
+                    "element {}: STE harmonic {} needs N >= {} harmonics",
+                    e.name,
+                    h.harmonic,
+                    h.harmonic * nu
+                )));
+            }
+            let terms = element_terms(e, nu);
+            let mmax = terms.iter().map(|t| t.m).max().unwrap_or(0);
+            elements.push(ElementState {
+                finder: ContactFinder::default(),
+                intervals: Vec::new(),
+                m_all: TrigMoments::new(2 * harmonics + mmax),
+                m_sign: TrigMoments::new(2 * harmonics + mmax),
+                terms,
+                ste: vec![0.0; d1],
+                deflection: vec![0.0; d1],
+                gram: vec![0.0; d1 * d1],
+                proj: vec![0.0; d1],
+                y: vec![0.0; d1],
+            });
+        }
+        let n = model.dof();
+        let mut sys = ModelHb {
+            model,
+            harmonics,
+            nu,
+            assembly: Assembly::ClosedForm,
+            parameter: ModelParam::Omega,
+            omega: f64::NAN,
+            mass: vec![0.0; n * n],
+            damping: vec![0.0; n * n],
+            stiffness: vec![0.0; n * n],
+            elements,
+            cw: vec![0.0; d1],
+            sw: vec![0.0; d1],
+            r_fd: vec![0.0; n * d1],
+        };
+        sys.refresh();
+        Ok(sys)
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    pub fn harmonics(&self) -> usize {
+        self.harmonics
+    }
+
+    pub fn nu(&self) -> usize {
+        self.nu
+    }
+
+    pub fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    pub fn parameter(&self) -> ModelParam {
+        self.parameter
+    }
+
+    /// Continue in `p` at fixed frequency `omega` (ignored for `p = omega`).
+    pub fn set_parameter(&mut self, p: ModelParam, omega: f64) {
+        self.parameter = p;
+        self.omega = omega;
+    }
+
+    pub fn with_assembly(mut self, assembly: Assembly) -> Self {
+        self.assembly = assembly;
+        self
+    }
+
+    /// Per-element results of the last evaluation.
+    pub fn element_states(&self) -> &[ElementState] {
+        &self.elements
+    }
+
+    /// Recompute the flattened matrices, weight terms and STE coefficients from the model.
+    fn refresh(&mut self) {
+        let n = self.model.dof();
+        let ct = self.model.total_damping();
+        for i in 0..n {
+            for j in 0..n {
+                self.mass[i * n + j] = self.model.mass[i][j];
+                self.stiffness[i * n + j] = self.model.stiffness[i][j];
+            }
+        }
+        self.damping.copy_from_slice(&ct);
+        let (nh, nu) = (self.harmonics, self.nu);
+        for (st, e) in self.elements.iter_mut().zip(&self.model.elements) {
+            st.terms.clear();
+            st.terms.extend(e.stiffness_harmonics.iter().map(|h| WeightTerm::new(h.harmonic * nu, h.eps, h.phase)));
+            let mmax = st.terms.iter().map(|t| t.m).max().unwrap_or(0);
+            if st.m_all.kmax() < 2 * nh + mmax {
+                st.m_all = TrigMoments::new(2 * nh + mmax);
+                st.m_sign = TrigMoments::new(2 * nh + mmax);
+            }
+            st.ste.iter_mut().for_each(|v| *v = 0.0);
+            for h in &e.ste {
+                let k = h.harmonic * nu;
+                if k <= nh {
+                    st.ste[k] += h.cos;
+                    st.ste[nh + k] += h.sin;
+                }
+            }
+        }
+    }
+
+    /// Frequency at continuation value `lambda` (writes a model parameter in place).
+    fn apply_lambda(&mut self, lambda: f64) -> Result<f64, SystemError> {
+        if self.parameter == ModelParam::Omega {
+            return Ok(lambda);
+        }
+        self.model.set(self.parameter, lambda);
+        self.model.check_value(self.parameter)?;
+        self.refresh();
+        Ok(self.omega)
+    }
+
+    /// Per element: `u_e`, contact intervals, `G_e`, `P_e`, `y_e = G_e u_e - b_e P_e`.
+    fn elements_nonlinear(&mut self, a: &[f64]) -> Result<(), SystemError> {
+        let (nh, d1) = (self.harmonics, 2 * self.harmonics + 1);
+        let n = self.model.dof();
+        for (st, e) in self.elements.iter_mut().zip(&self.model.elements) {
+            st.deflection.iter_mut().zip(&st.ste).for_each(|(u, s)| *u = -s);
+            for l in 0..n {
+                let wl = e.direction[l];
+                if wl != 0.0 {
+                    for (u, al) in st.deflection.iter_mut().zip(&a[l * d1..(l + 1) * d1]) {
+                        *u += wl * al;
+                    }
+                }
+            }
+            match self.assembly {
+                Assembly::ClosedForm => closed_form(st, e, nh, &mut self.cw, &mut self.sw)?,
+                Assembly::Aft { samples } => aft(st, e, nh, self.nu, samples.max(2 * d1)),
+            }
+            for p in 0..d1 {
+                let dot: f64 = (0..d1).map(|q| st.gram[q * d1 + p] * st.deflection[q]).sum();
+                st.y[p] = dot - e.gap * st.proj[p];
+            }
+        }
+        Ok(())
+    }
+
+    /// `r += ` the linear part, the element dampers on `s_e'` and minus the forcing.
+    fn add_linear(&self, a: &[f64], omega: f64, r: &mut [f64]) {
+        let (nh, d1, n) = (self.harmonics, 2 * self.harmonics + 1, self.model.dof());
+        let w = omega / self.nu as f64;
+        for i in 0..n {
+            let ri = &mut r[i * d1..(i + 1) * d1];
+            for l in 0..n {
+                let (m, c, k) = (self.mass[i * n + l], self.damping[i * n + l], self.stiffness[i * n + l]);
+                let al = &a[l * d1..(l + 1) * d1];
+                ri[0] += TWO_PI * k * al[0];
+                for h in 1..=nh {
+                    let hf = h as f64;
+                    let (ah, bh) = (al[h], al[nh + h]);
+                    ri[h] += PI * (-w * w * hf * hf * m * ah + c * w * hf * bh + k * ah);
+                    ri[nh + h] += PI * (-w * w * hf * hf * m * bh - c * w * hf * ah + k * bh);
+                }
+            }
+        }
+        for (st, e) in self.elements.iter().zip(&self.model.elements) {
+            if e.damping == 0.0 {
+                continue;
+            }
+            for h in 1..=nh {
+                let f = PI * e.damping * w * h as f64;
+                let (sc, ss) = (st.ste[h], st.ste[nh + h]);
+                for i in 0..n {
+                    let wi = e.direction[i];
+                    r[i * d1 + h] -= wi * f * ss;
+                    r[i * d1 + nh + h] += wi * f * sc;
+                }
+            }
+        }
+        self.add_forcing(omega, 1.0, r);
+    }
+
+    /// `r -= scale * ` the Galerkin projection of `F`.
+    fn add_forcing(&self, omega: f64, scale: f64, r: &mut [f64]) {
+        let (nh, d1) = (self.harmonics, 2 * self.harmonics + 1);
+        let o2 = omega * omega;
+        for (i, f0) in self.model.load.iter().enumerate() {
+            r[i * d1] -= scale * TWO_PI * f0;
+        }
+        for f in &self.model.forcing {
+            let h = f.harmonic * self.nu;
+            if h > nh {
+                continue;
+            }
+            for i in 0..self.model.dof() {
+                let e = |v: &[f64]| gearmodel::Forcing::entry(v, i);
+                r[i * d1 + h] -= scale * PI * (e(&f.cos) + o2 * e(&f.omega2_cos));
+                r[i * d1 + nh + h] -= scale * PI * (e(&f.sin) + o2 * e(&f.omega2_sin));
+            }
+        }
+    }
+
+    fn fill_jacobian(&self, omega: f64, jac: &mut [f64]) {
+        let (nh, d1, n) = (self.harmonics, 2 * self.harmonics + 1, self.model.dof());
+        let dim = n * d1;
+        let w = omega / self.nu as f64;
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        for (st, e) in self.elements.iter().zip(&self.model.elements) {
+            for l in 0..n {
+                for i in 0..n {
+                    let wil = e.direction[i] * e.direction[l];
+                    if wil == 0.0 {
+                        continue;
+                    }
+                    for q in 0..d1 {
+                        let col = &mut jac[(l * d1 + q) * dim + i * d1..(l * d1 + q) * dim + (i + 1) * d1];
+                        for (c, g) in col.iter_mut().zip(&st.gram[q * d1..(q + 1) * d1]) {
+                            *c += wil * g;
+                        }
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            for l in 0..n {
+                let (m, c, k) = (self.mass[i * n + l], self.damping[i * n + l], self.stiffness[i * n + l]);
+                let at = |row: usize, col: usize| (l * d1 + col) * dim + i * d1 + row;
+                jac[at(0, 0)] += TWO_PI * k;
+                for h in 1..=nh {
+                    let hf = h as f64;
+                    let (ch, sh) = (h, nh + h);
+                    jac[at(ch, ch)] += PI * (-w * w * hf * hf * m + k);
+                    jac[at(ch, sh)] += PI * c * w * hf;
+                    jac[at(sh, sh)] += PI * (-w * w * hf * hf * m + k);
+                    jac[at(sh, ch)] -= PI * c * w * hf;
+                }
+            }
+        }
+    }
+
+    fn residual_into(&mut self, a: &[f64], omega: f64, r: &mut [f64]) -> Result<(), SystemError> {
+        self.elements_nonlinear(a)?;
+        let (d1, n) = (2 * self.harmonics + 1, self.model.dof());
+        r.iter_mut().for_each(|v| *v = 0.0);
+        for (st, e) in self.elements.iter().zip(&self.model.elements) {
+            for i in 0..n {
+                let wi = e.direction[i];
+                if wi != 0.0 {
+                    for (ri, y) in r[i * d1..(i + 1) * d1].iter_mut().zip(&st.y) {
+                        *ri += wi * y;
+                    }
+                }
+            }
+        }
+        self.add_linear(a, omega, r);
+        Ok(())
+    }
+
+    /// `dr/domega` (analytic).
+    fn omega_derivative(&self, a: &[f64], omega: f64, d: &mut [f64]) {
+        let (nh, d1, n) = (self.harmonics, 2 * self.harmonics + 1, self.model.dof());
+        let nuf = self.nu as f64;
+        let w = omega / nuf;
+        for i in 0..n {
+            for l in 0..n {
+                let (m, c) = (self.mass[i * n + l], self.damping[i * n + l]);
+                let al = &a[l * d1..(l + 1) * d1];
+                for h in 1..=nh {
+                    let hf = h as f64;
+                    let (ah, bh) = (al[h], al[nh + h]);
+                    d[i * d1 + h] += PI / nuf * (-2.0 * w * hf * hf * m * ah + c * hf * bh);
+                    d[i * d1 + nh + h] += PI / nuf * (-2.0 * w * hf * hf * m * bh - c * hf * ah);
+                }
+            }
+        }
+        for (st, e) in self.elements.iter().zip(&self.model.elements) {
+            for h in 1..=nh {
+                let f = PI * e.damping * h as f64 / nuf;
+                for i in 0..n {
+                    d[i * d1 + h] -= e.direction[i] * f * st.ste[nh + h];
+                    d[i * d1 + nh + h] += e.direction[i] * f * st.ste[h];
+                }
+            }
+        }
+        for f in &self.model.forcing {
+            let h = f.harmonic * self.nu;
+            if h <= nh {
+                for i in 0..n {
+                    let e = |v: &[f64]| gearmodel::Forcing::entry(v, i);
+                    d[i * d1 + h] -= PI * 2.0 * omega * e(&f.omega2_cos);
+                    d[i * d1 + nh + h] -= PI * 2.0 * omega * e(&f.omega2_sin);
+                }
+            }
+        }
+    }
+
+    /// `dr/dlambda` for a model parameter: analytic where the residual is
+    /// linear in it with a known coefficient, else a central difference.
+    fn parameter_derivative(&mut self, a: &[f64], lambda: f64, omega: f64, d: &mut [f64]) -> Result<(), SystemError> {
+        let (nh, d1) = (self.harmonics, 2 * self.harmonics + 1);
+        match self.parameter {
+            ModelParam::Load(i) => d[i * d1] = -TWO_PI,
+            ModelParam::Spur(SpurAlias::F0) => d[0] = -TWO_PI,
+            ModelParam::Forcing { entry, part, coord } => {
+                let h = self.model.forcing[entry].harmonic * self.nu;
+                if h <= nh {
+                    use gearmodel::ForcingPart as P;
+                    let (row, f) = match part {
+                        P::Cos => (h, 1.0),
+                        P::Sin => (nh + h, 1.0),
+                        P::Omega2Cos => (h, omega * omega),
+                        P::Omega2Sin => (nh + h, omega * omega),
+                    };
+                    d[coord * d1 + row] = -PI * f;
+                }
+            }
+            ModelParam::Element { element, field: ElementField::Gap } => self.gap_derivative(element, d),
+            ModelParam::Spur(SpurAlias::Backlash) => self.gap_derivative(0, d),
+            ModelParam::Spur(SpurAlias::Ste(j)) => {
+                let h = j * self.nu;
+                if h <= nh {
+                    let jo = j as f64 * omega;
+                    d[h] = PI * jo * jo;
+                }
+            }
+            _ => self.central_difference(a, lambda, d)?,
+        }
+        Ok(())
+    }
+
+    fn gap_derivative(&self, element: usize, d: &mut [f64]) {
+        let d1 = 2 * self.harmonics + 1;
+        let (st, e) = (&self.elements[element], &self.model.elements[element]);
+        for (i, wi) in e.direction.iter().enumerate() {
+            for (di, p) in d[i * d1..(i + 1) * d1].iter_mut().zip(&st.proj) {
+                *di -= wi * p;
+            }
+        }
+    }
+
+    fn central_difference(&mut self, a: &[f64], lambda: f64, d: &mut [f64]) -> Result<(), SystemError> {
+        let h = 1e-6 * lambda.abs().max(1.0);
+        let mut r_fd = std::mem::take(&mut self.r_fd);
+        let result = (|| {
+            let om = self.apply_lambda(lambda + h)?;
+            self.residual_into(a, om, d)?;
+            let om = self.apply_lambda(lambda - h)?;
+            self.residual_into(a, om, &mut r_fd)?;
+            for (di, rm) in d.iter_mut().zip(&r_fd) {
+                *di = (*di - rm) / (2.0 * h);
+            }
+            Ok(())
+        })();
+        self.r_fd = r_fd;
+        let om = self.apply_lambda(lambda)?;
+        // restore the element states of lambda itself for the caller
+        let mut tmp = std::mem::take(&mut self.r_fd);
+        self.residual_into(a, om, &mut tmp)?;
+        self.r_fd = tmp;
+        result
+    }
+}
+
+/// Closed form: moments over the contact intervals, then `G_e` and `P_e`.
+fn closed_form(
+    st: &mut ElementState,
+    e: &gearmodel::Element,
+    nh: usize,
+    cw: &mut [f64],
+    sw: &mut [f64],
+) -> Result<(), SystemError> {
+    let d1 = 2 * nh + 1;
+    st.m_all.clear();
+    st.m_sign.clear();
+    if e.has_gap() {
+        let u = SeriesView::new(&st.deflection).map_err(|err| SystemError::NonFinite(err.to_string()))?;
+        st.finder
+            .find_into(u, e.gap, &mut st.intervals)
+            .map_err(|err| SystemError::InvalidParameter(format!("element {}: {err}", e.name)))?;
+        for iv in &st.intervals {
+            let s = iv.state.sign();
+            if s != 0.0 {
+                st.m_all.add_interval(iv.start, iv.end, 1.0);
+                st.m_sign.add_interval(iv.start, iv.end, s);
+            }
+        }
+    } else {
+        st.intervals.clear();
+        st.intervals.push(ContactInterval { start: 0.0, end: TWO_PI, state: ContactState::Drive });
+        st.m_all.set_full_period();
+    }
+    st.gram.iter_mut().for_each(|v| *v = 0.0);
+    st.proj.iter_mut().for_each(|v| *v = 0.0);
+    st.m_all.general_weighted_into(e.stiffness, &st.terms, d1, cw, sw);
+    add_gram_from_weighted(cw, sw, nh, 1.0, &mut st.gram, d1);
+    if e.has_gap() {
+        st.m_sign.general_weighted_into(e.stiffness, &st.terms, nh + 1, cw, sw);
+        add_projection_from_weighted(cw, sw, nh, 1.0, &mut st.proj);
+    }
+    Ok(())
+}
+
+/// AFT: `K` uniform samples, `G_e = (2 pi / K) sum_k g_k H_k phi phi^T`, `P_e = (2 pi / K) sum_k g_k s_k phi`.
+fn aft(st: &mut ElementState, e: &gearmodel::Element, nh: usize, nu: usize, k: usize) {
+    let d1 = 2 * nh + 1;
+    st.gram.iter_mut().for_each(|v| *v = 0.0);
+    st.proj.iter_mut().for_each(|v| *v = 0.0);
+    let q = TWO_PI / k as f64;
+    let mut phi = vec![0.0; d1];
+    for s in 0..k {
+        let t = TWO_PI * s as f64 / k as f64;
+        phi[0] = 1.0;
+        for h in 1..=nh {
+            let (sn, cs) = (h as f64 * t).sin_cos();
+            phi[h] = cs;
+            phi[nh + h] = sn;
+        }
+        let u: f64 = phi.iter().zip(&st.deflection).map(|(p, c)| p * c).sum();
+        let sign = if !e.has_gap() || u > e.gap {
+            1.0
+        } else if u < -e.gap {
+            -1.0
+        } else {
+            continue;
+        };
+        let g = q * e.stiffness_at(nu as f64 * t);
+        for j in 0..d1 {
+            let f = g * phi[j];
+            st.proj[j] += sign * f;
+            for (c, p) in st.gram[j * d1..(j + 1) * d1].iter_mut().zip(&phi) {
+                *c += f * p;
+            }
+        }
+    }
+    st.intervals.clear();
+}
+
+impl HbSystem for ModelHb {
+    fn dim(&self) -> usize {
+        self.model.dof() * (2 * self.harmonics + 1)
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        let dim = self.dim();
+        if a.len() != dim {
+            return Err(SystemError::Dimension { got: a.len(), want: dim });
+        }
+        if !lambda.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            return Err(SystemError::NonFinite(format!("lambda = {lambda} or a coefficient")));
+        }
+        let omega = self.apply_lambda(lambda)?;
+        if !(omega > 0.0) {
+            return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be > 0")));
+        }
+        if let Some(d) = dr_dl {
+            d.iter_mut().for_each(|v| *v = 0.0);
+            if self.parameter == ModelParam::Omega {
+                self.elements_nonlinear(a)?;
+                self.omega_derivative(a, omega, d);
+            } else {
+                self.elements_nonlinear(a)?;
+                self.parameter_derivative(a, lambda, omega, d)?;
+            }
+        }
+        self.residual_into(a, omega, r)?;
+        if let Some(jac) = jac {
+            self.fill_jacobian(omega, jac);
+        }
+        Ok(())
+    }
+}
+
+impl ModelHb {
+    /// Replace every gap element's contact by full-period contact on side `s_e`
+    /// (`None`: the true contact). With all sides forced the residual is linear in `a`.
+    fn linear_step(&mut self, omega: f64, sides: &[f64]) -> Result<Vec<f64>, SolveError> {
+        let dim = self.dim();
+        let d1 = 2 * self.harmonics + 1;
+        let a = vec![0.0; dim];
+        let mut r = vec![0.0; dim];
+        r.iter_mut().for_each(|v| *v = 0.0);
+        // residual at a = 0 with forced sides: only -b_e s_e int g_e phi and the forcing
+        for (k, st) in self.elements.iter_mut().enumerate() {
+            let e = &self.model.elements[k];
+            st.m_all.set_full_period();
+            st.m_all.general_weighted_into(e.stiffness, &st.terms, d1, &mut self.cw, &mut self.sw);
+            st.gram.iter_mut().for_each(|v| *v = 0.0);
+            st.proj.iter_mut().for_each(|v| *v = 0.0);
+            add_gram_from_weighted(&self.cw, &self.sw, self.harmonics, 1.0, &mut st.gram, d1);
+            add_projection_from_weighted(&self.cw, &self.sw, self.harmonics, sides[k], &mut st.proj);
+            for p in 0..d1 {
+                let dot: f64 = (0..d1).map(|q| st.gram[q * d1 + p] * -st.ste[q]).sum();
+                st.y[p] = dot - e.gap * st.proj[p];
+            }
+        }
+        let n = self.model.dof();
+        for (st, e) in self.elements.iter().zip(&self.model.elements) {
+            for i in 0..n {
+                for (ri, y) in r[i * d1..(i + 1) * d1].iter_mut().zip(&st.y) {
+                    *ri += e.direction[i] * y;
+                }
+            }
+        }
+        self.add_linear(&a, omega, &mut r);
+        let mut jac = vec![0.0; dim * dim];
+        self.fill_jacobian(omega, &mut jac);
+        let mut lu = crate::dense::DenseLu::new(dim);
+        lu.solve(&jac, &mut r, 1e-14).map_err(|source| crate::NewtonError::Linear {
+            iteration: 0,
+            source,
+            report: crate::NewtonReport::default(),
+        })?;
+        Ok(r.iter().map(|v| -v).collect())
+    }
+
+    /// The linear initial guess: every gap element in contact all period on the
+    /// side of its mean deflection (first assumed positive, then corrected by
+    /// the sign of the mean of that first linear solution). For the spur pair
+    /// this is drive-side contact, the linear Hill solution.
+    pub fn linear_guess(&mut self, omega: f64) -> Result<Vec<f64>, SolveError> {
+        let ne = self.model.elements.len();
+        let mut sides = vec![1.0; ne];
+        let a = self.linear_step(omega, &sides)?;
+        let d1 = 2 * self.harmonics + 1;
+        let mut changed = false;
+        for (k, e) in self.model.elements.iter().enumerate() {
+            let mean: f64 = e.direction.iter().enumerate().map(|(i, w)| w * a[i * d1]).sum::<f64>();
+            if e.has_gap() && mean < 0.0 {
+                sides[k] = -1.0;
+                changed = true;
+            }
+        }
+        if changed {
+            self.linear_step(omega, &sides)
+        } else {
+            Ok(a)
+        }
+    }
+}
+
+use crate::mdof_floquet::{floquet_multipliers, ModelFloquet};
+use crate::{MonodromyOptions, NewtonOptions, NewtonReport, NewtonSolver, SolveError};
+use serde::{Deserialize, Serialize};
+
+/// The contact regime of one element over a period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum ElementRegime {
+    /// In contact on one side all period (always, for an element without gap).
+    NoContactLoss,
+    /// Contact on one side only, lost part of the period.
+    SingleSided,
+    /// Contact on both sides within one period (back-side impacts).
+    DoubleSided,
+    /// Never in contact (inside the clearance all period).
+    NoContact,
+}
+
+impl ElementRegime {
+    pub fn classify(u_max: f64, u_min: f64, gap: f64) -> ElementRegime {
+        if gap == 0.0 || u_min > gap || u_max < -gap {
+            ElementRegime::NoContactLoss
+        } else if u_max > gap && u_min < -gap {
+            ElementRegime::DoubleSided
+        } else if u_max > gap || u_min < -gap {
+            ElementRegime::SingleSided
+        } else {
+            ElementRegime::NoContact
+        }
+    }
+
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ElementRegime::NoContactLoss => "no_contact_loss",
+            ElementRegime::SingleSided => "single_sided",
+            ElementRegime::DoubleSided => "double_sided",
+            ElementRegime::NoContact => "no_contact",
+        }
+    }
+}
+
+/// One element's deflection over the orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementResponse {
+    pub name: String,
+    /// Slow-time coefficients of `u_e`.
+    pub deflection: Vec<f64>,
+    pub u_max: f64,
+    pub u_min: f64,
+    pub regime: ElementRegime,
+    pub intervals: Vec<ContactInterval>,
+}
+
+/// A periodic orbit of the generic model with its stability.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelPoint {
+    pub omega: f64,
+    pub nu: usize,
+    pub harmonics: usize,
+    /// Stacked coefficients, coordinate by coordinate.
+    pub coeffs: Vec<f64>,
+    pub elements: Vec<ElementResponse>,
+    pub floquet: ModelFloquet,
+    pub report: NewtonReport,
+}
+
+impl ModelPoint {
+    /// Coefficients of coordinate `i`.
+    pub fn coordinate(&self, i: usize) -> &[f64] {
+        let d1 = 2 * self.harmonics + 1;
+        &self.coeffs[i * d1..(i + 1) * d1]
+    }
+}
+
+/// Options of [`solve_model`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSolveOptions {
+    pub harmonics: usize,
+    pub nu: usize,
+    pub assembly: Assembly,
+    pub newton: NewtonOptions,
+    pub monodromy: MonodromyOptions,
+}
+
+impl Default for ModelSolveOptions {
+    fn default() -> Self {
+        let s = crate::SolveOptions::default();
+        ModelSolveOptions {
+            harmonics: s.harmonics,
+            nu: s.nu,
+            assembly: s.assembly,
+            newton: s.newton,
+            monodromy: s.monodromy,
+        }
+    }
+}
+
+/// One periodic orbit of `model` at `omega` from `guess` (or the linear guess).
+pub fn solve_model(
+    model: &Model,
+    omega: f64,
+    guess: Option<&[f64]>,
+    opts: &ModelSolveOptions,
+) -> Result<ModelPoint, SolveError> {
+    if !(omega.is_finite() && omega > 0.0) {
+        return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be finite and > 0")).into());
+    }
+    let mut sys = ModelHb::new(model.clone(), opts.harmonics, opts.nu)?.with_assembly(opts.assembly);
+    let dim = sys.dim();
+    let mut a = match guess {
+        Some(g) if g.len() == dim => g.to_vec(),
+        Some(g) => return Err(SolveError::GuessLength { got: g.len(), want: dim }),
+        None => sys.linear_guess(omega)?,
+    };
+    let mut newton = NewtonSolver::new(dim, opts.newton);
+    let report = newton.solve(&mut sys, &mut a, omega)?;
+    finish_model(&mut sys, omega, a, report, opts.monodromy)
+}
+
+/// Post-process converged coefficients: element deflections, regimes, Floquet multipliers.
+pub fn finish_model(
+    sys: &mut ModelHb,
+    omega: f64,
+    coeffs: Vec<f64>,
+    report: NewtonReport,
+    monodromy: MonodromyOptions,
+) -> Result<ModelPoint, SolveError> {
+    // one closed-form evaluation at the solution gives the exact contact intervals
+    let saved = sys.assembly;
+    sys.assembly = Assembly::ClosedForm;
+    let lambda = if sys.parameter == ModelParam::Omega { omega } else { sys.model.get(sys.parameter) };
+    let mut r = vec![0.0; sys.dim()];
+    sys.evaluate(&coeffs, lambda, &mut r, None, None)?;
+    sys.assembly = saved;
+    let elements: Vec<ElementResponse> = sys
+        .elements
+        .iter()
+        .zip(&sys.model.elements)
+        .map(|(st, e)| {
+            let ex = SeriesView::new(&st.deflection).map(|u| u.extrema());
+            let (u_max, u_min) = ex.map_or((f64::NAN, f64::NAN), |x| (x.max, x.min));
+            ElementResponse {
+                name: e.name.clone(),
+                deflection: st.deflection.clone(),
+                u_max,
+                u_min,
+                regime: ElementRegime::classify(u_max, u_min, e.gap),
+                intervals: st.intervals.clone(),
+            }
+        })
+        .collect();
+    let ivs: Vec<&[ContactInterval]> = elements.iter().map(|e| e.intervals.as_slice()).collect();
+    let floquet = floquet_multipliers(&sys.model, omega, sys.nu, &ivs, monodromy).map_err(|source| {
+        crate::NewtonError::Linear { iteration: report.iterations, source, report: report.clone() }
+    })?;
+    Ok(ModelPoint { omega, nu: sys.nu, harmonics: sys.harmonics, coeffs, elements, floquet, report })
+}

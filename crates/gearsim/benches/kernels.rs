@@ -1,7 +1,7 @@
 //! One forcing period of the gear ODE with event restarts, and shooting.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use gearmodel::GearParams;
 use gearsim::{GearOde, GearSim, SimOptions};
-use ihbm::GearParams;
 
 fn bench(c: &mut Criterion) {
     let p = GearParams::baseline();

@@ -447,9 +447,14 @@ pub struct EventHit {
 
 impl Dopri5 {
     /// Integrate from `(t0, y0)` to `t_end` watching `events`: each sign change
-    /// within an accepted step is located on the dense output (Illinois, to
-    /// ~1e-15 relative in `t`); the earliest one is passed to `on_event`, which
-    /// decides to stop, restart (after possibly changing the system) or continue.
+    /// of each event function within an accepted step is located on the dense
+    /// output (Illinois, to ~1e-15 relative in `t`), and the located roots are
+    /// passed to `on_event` in time order (ties by function index). `Continue`
+    /// goes on to the next root of the step; `Stop` ends the integration at the
+    /// root; `Restart` restarts the integrator there (after the callback possibly
+    /// changed the system) and drops the step's later roots, which the restarted
+    /// integration finds again if they still occur. A function whose sign does
+    /// not change over a step (an even number of roots inside it) gives no root.
     /// Returns the hits and the final state.
     pub fn integrate_with_events<S: OdeSystem + ?Sized, E: EventFunctions + ?Sized>(
         &mut self,
@@ -465,18 +470,18 @@ impl Dopri5 {
         let mut yb = vec![0.0; self.n];
         let mut g_trial = vec![0.0; m];
         let mut hits: Vec<EventHit> = Vec::new();
+        let mut roots: Vec<(f64, usize)> = Vec::with_capacity(m);
+        // after an event, the same function may still read as a rounding-level
+        // sign change at the same time: that is not a new event
+        let mut last_hit = vec![f64::NAN; m];
         self.stats = Stats::default();
         self.init(sys, t0, y0, t_end, 0.0)?;
         events.eval(t0, y0, &mut ga);
-        // after an event, the same function may still read as a rounding-level
-        // sign change at the same time: that is not a new event
-        let mut last: Option<(f64, usize)> = None;
-        loop {
+        'steps: loop {
             let outcome = self.step(sys)?;
             let (ta, tb) = (self.t_old, self.t);
             events.eval(tb, &self.y, &mut gb);
-            // earliest sign change in this step
-            let mut first: Option<(f64, usize)> = None;
+            roots.clear();
             for k in 0..m {
                 if ga[k] * gb[k] < 0.0 || (gb[k] == 0.0 && ga[k] != 0.0) {
                     let mut g = |t: f64| {
@@ -485,26 +490,28 @@ impl Dopri5 {
                         g_trial[k]
                     };
                     let te = locate_root(&mut g, ta, tb, 1e-15 * tb.abs().max(1.0));
-                    let repeat = last.is_some_and(|(tl, kl)| kl == k && te - tl <= 1e-10 * tl.abs().max(1.0));
-                    if !repeat && first.is_none_or(|(t, _)| te < t) {
-                        first = Some((te, k));
+                    let tl = last_hit[k];
+                    if !(te - tl <= 1e-10 * tl.abs().max(1.0)) {
+                        roots.push((te, k));
                     }
                 }
             }
-            if let Some((te, k)) = first {
+            roots.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for &(te, k) in &roots {
                 self.interpolate(te, &mut yb);
                 let hit = EventHit { t: te, index: k, y: yb.clone() };
-                last = Some((te, k));
+                last_hit[k] = te;
                 let action = on_event(&hit, sys);
                 hits.push(hit);
                 match action {
                     EventAction::Stop => return Ok((hits, yb)),
+                    EventAction::Restart if te >= t_end => return Ok((hits, yb)),
                     EventAction::Restart => {
                         let h = self.h;
                         let y = yb.clone();
                         self.init(sys, te, &y, t_end, h)?;
                         events.eval(te, &y, &mut ga);
-                        continue;
+                        continue 'steps;
                     }
                     EventAction::Continue => {}
                 }

@@ -14,7 +14,7 @@
 
 use crate::dopri::OdeSystem;
 use backlash::ContactState;
-use ihbm::GearParams;
+use gearmodel::GearParams;
 
 /// The gear ODE at mesh frequency `omega`.
 #[derive(Debug, Clone)]

@@ -8,10 +8,10 @@
 //!   equation; converges to stable and unstable orbits alike.
 
 use crate::dopri::OdeError;
+use crate::floquet::eigenvalues2;
 use crate::model::GearOde;
 use crate::sim::{GearSim, SimOptions};
-use ihbm::floquet::eigenvalues2;
-use ihbm::GearParams;
+use gearmodel::GearParams;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 use thiserror::Error;
@@ -93,45 +93,57 @@ pub fn steady_state(
         y = [r.y[0], r.y[1]];
         strobe.push(y);
         let len = strobe.len();
-        for p in 1..=opts.max_order.min(len / 2) {
-            // period p: the last p points repeat the p before them
-            let change = (0..p)
-                .map(|i| {
-                    let (a, b) = (strobe[len - 1 - i], strobe[len - 1 - i - p]);
-                    (a[0] - b[0]).abs().max((a[1] - b[1]).abs())
-                })
-                .fold(0.0f64, f64::max);
-            if p == 1 {
-                last_change = change;
-            }
-            // A decaying spiral onto a period-1 orbit whose rotation is near 2 pi / p
-            // makes y_k - y_{k-p} small long before y_k - y_{k-1}: a genuine
-            // period-p orbit has p clearly distinct stroboscopic points.
-            let distinct = p == 1
-                || (0..p).all(|i| {
-                    (i + 1..p).all(|j| {
-                        let (a, b) = (strobe[len - 1 - i], strobe[len - 1 - j]);
-                        (a[0] - b[0]).abs().max((a[1] - b[1]).abs()) > 1e3 * opts.tol
-                    })
-                });
-            if change < opts.tol && distinct {
-                let t0 = k as f64 * period;
-                let r = sim.run(t0, &y, t0 + p as f64 * period, t0, &[])?;
-                return Ok(SteadyState {
-                    order: p,
-                    periods_integrated: k,
-                    y,
-                    x_max: r.x_max,
-                    x_min: r.x_min,
-                    strobe: strobe[len - p..].to_vec(),
-                });
-            }
+        let (order, change1) = detect_period(&strobe, opts.max_order, opts.tol);
+        if let Some(c) = change1 {
+            last_change = c;
+        }
+        if let Some(p) = order {
+            let t0 = k as f64 * period;
+            let r = sim.run(t0, &y, t0 + p as f64 * period, t0, &[])?;
+            return Ok(SteadyState {
+                order: p,
+                periods_integrated: k,
+                y,
+                x_max: r.x_max,
+                x_min: r.x_min,
+                strobe: strobe[len - p..].to_vec(),
+            });
         }
         if strobe.len() > 2 * opts.max_order + 2 {
             strobe.remove(0);
         }
     }
     Err(PeriodicError::NotPeriodic { periods: opts.max_periods, last_change, y, x_max: env_max, x_min: env_min })
+}
+
+/// Largest component difference `max_i |a_i - b_i|`.
+pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).reduce(f64::max).unwrap_or(0.0)
+}
+
+/// The period of the stroboscopic sequence `strobe` (oldest first): the
+/// smallest `p <= max_order` (and `<= len / 2`) whose last `p` points repeat
+/// the `p` before them to `tol` and are `p` clearly distinct points; with the
+/// period-1 change `|y_k - y_{k-1}|` when there are two points.
+pub(crate) fn detect_period<S: AsRef<[f64]>>(strobe: &[S], max_order: usize, tol: f64) -> (Option<usize>, Option<f64>) {
+    let len = strobe.len();
+    let at = |i: usize| strobe[len - 1 - i].as_ref();
+    let mut change1 = None;
+    for p in 1..=max_order.min(len / 2) {
+        // period p: the last p points repeat the p before them
+        let change = (0..p).map(|i| distance(at(i), at(i + p))).fold(0.0f64, f64::max);
+        if p == 1 {
+            change1 = Some(change);
+        }
+        // A decaying spiral onto a period-1 orbit whose rotation is near 2 pi / p
+        // makes y_k - y_{k-p} small long before y_k - y_{k-1}: a genuine
+        // period-p orbit has p clearly distinct stroboscopic points.
+        let distinct = p == 1 || (0..p).all(|i| (i + 1..p).all(|j| distance(at(i), at(j)) > 1e3 * tol));
+        if change < tol && distinct {
+            return (Some(p), change1);
+        }
+    }
+    (None, change1)
 }
 
 /// Options of [`shoot`].

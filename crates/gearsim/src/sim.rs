@@ -46,8 +46,9 @@ pub struct RunResult {
 }
 
 /// The smooth piece to start in at `(x, v)`: the position decides away from
-/// the surfaces `x = ±b`, the direction of motion on them.
-fn piece_after(x: f64, v: f64, b: f64) -> ContactState {
+/// the surfaces `x = ±b`, the direction of motion on them. Used for every
+/// clearance element of the generic model too, with `(x, v) = (u_e, u_e')`.
+pub(crate) fn piece_after(x: f64, v: f64, b: f64) -> ContactState {
     let tol = 1e-12 * (1.0 + b);
     if x > b + tol {
         ContactState::Drive

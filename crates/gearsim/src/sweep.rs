@@ -5,7 +5,7 @@
 //! stroboscopic points recorded. Sweeping up and down shows hysteresis.
 
 use crate::periodic::{steady_state, PeriodicError, SteadyOptions};
-use ihbm::GearParams;
+use gearmodel::GearParams;
 use serde::{Deserialize, Serialize};
 
 /// One frequency of a sweep.

@@ -133,3 +133,58 @@ fn events_are_located_and_acted_on() {
     assert_eq!((hits.len(), n), (6, 6));
     assert!((y[0] - 20f64.cos()).abs() < 1e-9);
 }
+
+/// `y' = 1` from 0: two level crossings of `y` and one time event.
+struct Ramp;
+impl OdeSystem for Ramp {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+        dy[0] = 1.0;
+    }
+}
+
+struct Levels;
+impl gearsim::dopri::EventFunctions for Levels {
+    fn count(&self) -> usize {
+        3
+    }
+    fn eval(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
+        out[0] = y[0] - 0.5;
+        out[1] = y[0] - 0.3;
+        out[2] = 0.8 - t;
+    }
+}
+
+/// Three event functions change sign inside one step (the ramp is integrated
+/// exactly, so the first step covers the whole interval): `Continue` reports
+/// all three, in time order, not only the earliest; `Restart` at the first
+/// drops the rest of the step and finds them again after the restart.
+#[test]
+fn every_root_of_a_step_is_reported_in_time_order() {
+    use gearsim::dopri::EventAction;
+    let mut o = Dopri5Options::new(1, 1e-8, 1e-8);
+    o.h_init = 1.0;
+    let mut s = Dopri5::new(o);
+    let (hits, y) =
+        s.integrate_with_events(&mut Ramp, &mut Levels, 0.0, &[0.0], 1.0, |_, _| EventAction::Continue).unwrap();
+    assert_eq!(s.stats.accepted, 1, "the roots must share one step");
+    let got: Vec<(usize, f64)> = hits.iter().map(|h| (h.index, h.t)).collect();
+    assert_eq!(got.len(), 3, "{got:?}");
+    for (&(k, t), (want_k, want_t)) in got.iter().zip([(1, 0.3), (0, 0.5), (2, 0.8)]) {
+        assert_eq!(k, want_k, "{got:?}");
+        assert!((t - want_t).abs() < 1e-14, "{got:?}");
+    }
+    assert!((hits[1].y[0] - 0.5).abs() < 1e-14);
+    assert!((y[0] - 1.0).abs() < 1e-14);
+    let mut calls = 0;
+    let (hits, _) = s
+        .integrate_with_events(&mut Ramp, &mut Levels, 0.0, &[0.0], 1.0, |_, _| {
+            calls += 1;
+            EventAction::Restart
+        })
+        .unwrap();
+    let order: Vec<usize> = hits.iter().map(|h| h.index).collect();
+    assert_eq!((order, calls), (vec![1, 0, 2], 3));
+}

@@ -1,7 +1,7 @@
 //! IHBM vs shooting vs transient integration at a few frequencies, and the
 //! effect of event restarts on x_max/x_min accuracy.
 //!
-//! `cargo run --release -p gearsim --example compare`
+//! `cargo run --release -p validate --example gearsim_compare`
 
 use gearsim::periodic::{shoot, steady_state, ShootingOptions, SteadyOptions};
 use gearsim::sim::{GearSim, SimOptions};

@@ -1,0 +1,257 @@
+//! The ODE of the generic model [`gearmodel::Model`] for any number `n` of
+//! coordinates, in first-order form with the state `y = (q, q')` of dimension
+//! `2n` and slow time `tau = Omega t`:
+//!
+//! ```text
+//! M q'' = F(tau) - C q' - K q - sum_e w_e [ g_e(tau) f_{b_e}(u_e) + c_e u_e' ]
+//! u_e   = w_e^T q  - s_e(tau)
+//! u_e'  = w_e^T q' - Omega ds_e/dtau
+//! ```
+//!
+//! (`g_e` the element stiffness with its harmonics, `s_e` its STE, `f_b` the
+//! dead zone of half-gap `b`; `f(u) = u` without a gap). `M^-1` is formed once.
+//! Optionally the variational equation `Phi' = A(t) Phi`,
+//!
+//! ```text
+//! A = [[0, I], [-M^-1 (K + sum_e g_e(tau) H_e w_e w_e^T), -M^-1 C_total]],
+//! C_total = C + sum_e c_e w_e w_e^T,   H_e = 1 in contact, 0 separated,
+//! ```
+//!
+//! is appended column by column (`2n x 2n`, column `j` at `2n + 2n j`).
+//! The field is only piecewise smooth; [`ModelOde::piece`] locks every
+//! element to one contact law so an integrator that stops at the surfaces
+//! `u_e = ±b_e` and switches that element's law sees a smooth field on every
+//! step. Elements without a gap are always in contact.
+
+use crate::dopri::OdeSystem;
+use backlash::ContactState;
+use gearmodel::{Element, Model, ModelError};
+use thiserror::Error;
+
+/// A model the ODE cannot be built from.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelOdeError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error("omega = {0}: must be finite and > 0")]
+    Omega(f64),
+    #[error("the mass matrix is singular to working precision")]
+    SingularMass,
+    #[error("state has {got} entries, the system needs {want}")]
+    StateLength { got: usize, want: usize },
+}
+
+/// The generic model's ODE at mesh frequency `omega`.
+#[derive(Debug, Clone)]
+pub struct ModelOde {
+    model: Model,
+    omega: f64,
+    /// `Some(states)`: every element uses that contact law regardless of `u_e`
+    /// (event-restart mode; entries of gap-free elements are ignored);
+    /// `None`: the true piecewise law.
+    pub piece: Option<Vec<ContactState>>,
+    /// Integrate the `2n x 2n` variational equation as well (dimension `2n + 4n^2`).
+    pub variational: bool,
+    n: usize,
+    /// `M^-1`, `C_total`, `K`, row-major `n x n`.
+    minv: Vec<f64>,
+    c_total: Vec<f64>,
+    k: Vec<f64>,
+    /// Scratch: the force balance (length `n`) and the contact stiffness (`n x n`).
+    rhs_buf: Vec<f64>,
+    k_eff: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+/// `A^-1` of a row-major `n x n` matrix, column by column.
+fn inverse(a: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let n = a.len();
+    let col_major: Vec<f64> = (0..n * n).map(|k| a[k % n][k / n]).collect();
+    let mut inv = vec![0.0; n * n];
+    for j in 0..n {
+        let e: Vec<f64> = (0..n).map(|i| f64::from(u8::from(i == j))).collect();
+        let x = crate::linalg::solve(&col_major, &e, n)?;
+        for i in 0..n {
+            inv[i * n + j] = x[i];
+        }
+    }
+    Some(inv)
+}
+
+/// `y = A x` for a row-major `n x n` matrix.
+#[inline]
+fn mat_vec(a: &[f64], x: &[f64], y: &mut [f64]) {
+    let n = x.len();
+    for (i, yi) in y.iter_mut().enumerate() {
+        *yi = (0..n).map(|j| a[i * n + j] * x[j]).sum();
+    }
+}
+
+impl ModelOde {
+    /// Validate `model` and precompute `M^-1` and `C_total`.
+    pub fn new(model: Model, omega: f64) -> Result<Self, ModelOdeError> {
+        if !(omega.is_finite() && omega > 0.0) {
+            return Err(ModelOdeError::Omega(omega));
+        }
+        let model = model.validated()?;
+        let n = model.dof();
+        let minv = inverse(&model.mass).ok_or(ModelOdeError::SingularMass)?;
+        let c_total = model.total_damping();
+        let k = model.stiffness.iter().flatten().copied().collect();
+        Ok(ModelOde {
+            omega,
+            piece: None,
+            variational: false,
+            n,
+            minv,
+            c_total,
+            k,
+            rhs_buf: vec![0.0; n],
+            k_eff: vec![0.0; n * n],
+            tmp: vec![0.0; n],
+            model,
+        })
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+    /// Number of coordinates `n`.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+    /// `C_total`, row-major.
+    pub fn total_damping(&self) -> &[f64] {
+        &self.c_total
+    }
+
+    /// `trace(M^-1 C_total)`: Liouville's `det Phi(T) = exp(-trace T)`.
+    pub fn damping_trace(&self) -> f64 {
+        let n = self.n;
+        (0..n).map(|i| (0..n).map(|j| self.minv[i * n + j] * self.c_total[j * n + i]).sum::<f64>()).sum()
+    }
+
+    /// `(u_e, u_e')` of element `e` at time `t` and state `y = (q, q', ...)`.
+    #[inline]
+    pub fn deflection(&self, e: usize, t: f64, y: &[f64]) -> (f64, f64) {
+        element_deflection(&self.model.elements[e], self.omega, t, y, self.n)
+    }
+
+    /// `(f, df/du)` of element `e` at deflection `u` under the current piece.
+    #[inline]
+    fn law(&self, e: usize, el: &Element, u: f64) -> (f64, f64) {
+        if !el.has_gap() {
+            return (u, 1.0);
+        }
+        let b = el.gap;
+        let state = match &self.piece {
+            Some(p) => p[e],
+            None => contact_state(u, b),
+        };
+        match state {
+            ContactState::Drive => (u - b, 1.0),
+            ContactState::Back => (u + b, 1.0),
+            ContactState::Separated => (0.0, 0.0),
+        }
+    }
+
+    /// `F - C_total q' - K q - sum_e w_e [g_e f(u_e) - c_e Omega ds_e]` into
+    /// `rhs_buf`, and `K + sum_e g_e H_e w_e w_e^T` into `k_eff` when asked.
+    fn force_balance(&mut self, t: f64, y: &[f64], with_k_eff: bool) {
+        let (n, omega) = (self.n, self.omega);
+        let tau = omega * t;
+        let (q, v) = (&y[..n], &y[n..2 * n]);
+        let mut r = std::mem::take(&mut self.rhs_buf);
+        self.model.forcing_at(omega, tau, &mut r);
+        for i in 0..n {
+            r[i] -= (0..n).map(|j| self.c_total[i * n + j] * v[j] + self.k[i * n + j] * q[j]).sum::<f64>();
+        }
+        if with_k_eff {
+            self.k_eff.copy_from_slice(&self.k);
+        }
+        for (e, el) in self.model.elements.iter().enumerate() {
+            let (s, ds) = el.ste_at(tau);
+            let u = el.direction.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
+            let g = el.stiffness_at(tau);
+            let (f, h) = self.law(e, el, u);
+            let load = g * f - el.damping * omega * ds;
+            for (ri, w) in r.iter_mut().zip(&el.direction) {
+                *ri -= w * load;
+            }
+            if with_k_eff && h != 0.0 {
+                for i in 0..n {
+                    for j in 0..n {
+                        self.k_eff[i * n + j] += g * h * el.direction[i] * el.direction[j];
+                    }
+                }
+            }
+        }
+        self.rhs_buf = r;
+    }
+}
+
+/// The contact state of a deflection `u` for half-gap `b`.
+#[inline]
+pub fn contact_state(u: f64, b: f64) -> ContactState {
+    if u > b {
+        ContactState::Drive
+    } else if u < -b {
+        ContactState::Back
+    } else {
+        ContactState::Separated
+    }
+}
+
+/// `(u_e, u_e')` of element `el` in a model of `n` coordinates.
+#[inline]
+pub fn element_deflection(el: &Element, omega: f64, t: f64, y: &[f64], n: usize) -> (f64, f64) {
+    let (s, ds) = el.ste_at(omega * t);
+    let w = &el.direction;
+    let u = w.iter().zip(&y[..n]).map(|(w, x)| w * x).sum::<f64>() - s;
+    let du = w.iter().zip(&y[n..2 * n]).map(|(w, v)| w * v).sum::<f64>() - omega * ds;
+    (u, du)
+}
+
+/// `(q, q')` followed by the identity `2n x 2n`, column by column.
+pub fn with_identity(y0: &[f64]) -> Vec<f64> {
+    let d = y0.len();
+    let mut y = Vec::with_capacity(d + d * d);
+    y.extend_from_slice(y0);
+    y.extend((0..d * d).map(|k| f64::from(u8::from(k % (d + 1) == 0))));
+    y
+}
+
+impl OdeSystem for ModelOde {
+    fn dim(&self) -> usize {
+        let d = 2 * self.n;
+        if self.variational {
+            d + d * d
+        } else {
+            d
+        }
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
+        self.force_balance(t, y, self.variational);
+        dy[..n].copy_from_slice(&y[n..2 * n]);
+        mat_vec(&self.minv, &self.rhs_buf, &mut dy[n..2 * n]);
+        if !self.variational {
+            return;
+        }
+        let d = 2 * n;
+        for col in 0..d {
+            let base = d + d * col;
+            let (p, pv) = (&y[base..base + n], &y[base + n..base + d]);
+            dy[base..base + n].copy_from_slice(pv);
+            for i in 0..n {
+                self.tmp[i] =
+                    -(0..n).map(|j| self.k_eff[i * n + j] * p[j] + self.c_total[i * n + j] * pv[j]).sum::<f64>();
+            }
+            mat_vec(&self.minv, &self.tmp, &mut dy[base + n..base + d]);
+        }
+    }
+}

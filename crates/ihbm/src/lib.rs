@@ -35,6 +35,7 @@ pub mod hill;
 pub mod linear;
 pub mod mdof;
 pub mod mdof_floquet;
+pub mod mdof_frc;
 pub mod newton;
 pub mod plane;
 pub mod solution;

@@ -1,0 +1,294 @@
+//! Frequency-response curves and parameter studies of the generic model.
+//!
+//! Pseudo-arclength continuation ([`crate::continuation`]) of [`ModelHb`] in
+//! `omega` or any addressable [`ModelParam`], with at every point each
+//! element's extrema and regime and all `2n` Floquet multipliers, and located
+//! events from the sign changes of these test functions:
+//!
+//! | test function | event |
+//! |---|---|
+//! | `dlambda/ds` | fold (a real multiplier through +1) |
+//! | `det(Phi + I)` | period doubling (a real multiplier through -1) |
+//! | `prod_{i<j} (mu_i mu_j - 1)` | Neimark-Sacker (a complex pair through the unit circle: a torus) |
+//! | `u_min - b`, `u_min + b`, `u_max - b`, `u_max + b` per gap element | grazing of that element |
+//!
+//! The Neimark-Sacker function (the determinant of the bialternate product
+//! `Phi (.) Phi - I`) also vanishes at a neutral saddle (two real multipliers
+//! with product one); a located zero is kept as Neimark-Sacker only when a
+//! complex pair lies on the unit circle there.
+
+use crate::continuation::{BranchMonitor, BranchPoint, Continuation, ContinuationError, StopReason};
+use crate::frc::CurveOptions;
+use crate::mdof::{ElementRegime, ModelHb};
+use crate::mdof_floquet::{determinant, floquet_multipliers};
+use crate::system::HbSystem;
+use gearmodel::{Model, ModelParam};
+use serde::{Deserialize, Serialize};
+
+/// Kind of a located event on a curve of the generic model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelEventKind {
+    Fold,
+    PeriodDoubling,
+    NeimarkSacker,
+    Grazing,
+}
+
+impl ModelEventKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ModelEventKind::Fold => "fold",
+            ModelEventKind::PeriodDoubling => "period_doubling",
+            ModelEventKind::NeimarkSacker => "neimark_sacker",
+            ModelEventKind::Grazing => "grazing",
+        }
+    }
+}
+
+/// One element at one curve point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ElementPoint {
+    pub name: String,
+    pub u_max: f64,
+    pub u_min: f64,
+    pub regime: ElementRegime,
+}
+
+/// One point of a curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelCurvePoint {
+    pub lambda: f64,
+    pub omega: f64,
+    pub stable: bool,
+    /// All `2n` multipliers, largest modulus first.
+    pub multipliers: Vec<(f64, f64)>,
+    pub elements: Vec<ElementPoint>,
+    pub coeffs: Vec<f64>,
+}
+
+/// One located event.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelCurveEvent {
+    pub kind: ModelEventKind,
+    /// The element that grazes (`None` for the other kinds).
+    pub element: Option<String>,
+    /// e.g. `u_min = -b`, `jump_up`, `multiplier -1`, `complex pair |mu| = 1 at angle 0.83`.
+    pub detail: String,
+    pub point: ModelCurvePoint,
+}
+
+/// A traced curve of the generic model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelCurve {
+    pub parameter: String,
+    pub nu: usize,
+    pub harmonics: usize,
+    pub points: Vec<ModelCurvePoint>,
+    pub events: Vec<ModelCurveEvent>,
+    pub stop: StopReason,
+}
+
+const TEST_FOLD: usize = 0;
+const TEST_PD: usize = 1;
+const TEST_NS: usize = 2;
+const GRAZING: [&str; 4] = ["u_min = b", "u_min = -b", "u_max = b", "u_max = -b"];
+
+/// Test functions of a branch of the generic model; the payload holds the
+/// multipliers and the element extrema so curve points need no recomputation.
+struct ModelMonitor {
+    sys: ModelHb,
+    gaps: Vec<usize>,
+    mono: crate::MonodromyOptions,
+    r: Vec<f64>,
+}
+
+impl ModelMonitor {
+    fn tests_len(&self) -> usize {
+        3 + 4 * self.gaps.len()
+    }
+}
+
+/// `prod_{i<j} (mu_i mu_j - 1)`, real for a real matrix (complex arithmetic, real part).
+pub fn neimark_sacker_test(mult: &[(f64, f64)]) -> f64 {
+    let mut p = (1.0, 0.0);
+    for i in 0..mult.len() {
+        for j in i + 1..mult.len() {
+            let (a, b) = (mult[i], mult[j]);
+            let q = (a.0 * b.0 - a.1 * b.1 - 1.0, a.0 * b.1 + a.1 * b.0);
+            p = (p.0 * q.0 - p.1 * q.1, p.0 * q.1 + p.1 * q.0);
+        }
+    }
+    p.0
+}
+
+impl BranchMonitor for ModelMonitor {
+    fn count(&self) -> usize {
+        self.tests_len()
+    }
+
+    fn payload(&self) -> usize {
+        let n = self.sys.dof();
+        4 * n + 2 * self.sys.model().elements.len()
+    }
+
+    fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) {
+        let t = self.tests_len();
+        out.iter_mut().for_each(|v| *v = f64::NAN);
+        out[TEST_FOLD] = tangent[tangent.len() - 1];
+        if self.sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+            return;
+        }
+        let omega = if self.sys.parameter() == ModelParam::Omega { lambda } else { self.sys.omega };
+        let states = self.sys.element_states();
+        let ex: Vec<(f64, f64)> = states
+            .iter()
+            .map(|s| {
+                fourier::SeriesView::new(&s.deflection).map_or((f64::NAN, f64::NAN), |u| {
+                    let e = u.extrema();
+                    (e.max, e.min)
+                })
+            })
+            .collect();
+        let ivs: Vec<&[backlash::ContactInterval]> = states.iter().map(|s| s.intervals.as_slice()).collect();
+        let Ok(fl) = floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) else {
+            return;
+        };
+        let d = fl.multipliers.len();
+        let mut plus = fl.monodromy.clone();
+        for i in 0..d {
+            plus[i * d + i] += 1.0;
+        }
+        out[TEST_PD] = determinant(&plus, d);
+        out[TEST_NS] = neimark_sacker_test(&fl.multipliers);
+        for (g, &e) in self.gaps.iter().enumerate() {
+            let b = self.sys.model().elements[e].gap;
+            let (mx, mn) = ex[e];
+            out[3 + 4 * g..3 + 4 * g + 4].copy_from_slice(&[mn - b, mn + b, mx - b, mx + b]);
+        }
+        for (k, m) in fl.multipliers.iter().enumerate() {
+            out[t + 2 * k] = m.0;
+            out[t + 2 * k + 1] = m.1;
+        }
+        for (k, (mx, mn)) in ex.iter().enumerate() {
+            out[t + 2 * d + 2 * k] = *mx;
+            out[t + 2 * d + 2 * k + 1] = *mn;
+        }
+    }
+}
+
+impl ModelMonitor {
+    fn curve_point(&self, bp: &BranchPoint) -> ModelCurvePoint {
+        let t = self.tests_len();
+        let d = 2 * self.sys.dof();
+        let model = self.sys.model();
+        let multipliers: Vec<(f64, f64)> = (0..d).map(|k| (bp.tests[t + 2 * k], bp.tests[t + 2 * k + 1])).collect();
+        let elements = model
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(k, e)| {
+                let (u_max, u_min) = (bp.tests[t + 2 * d + 2 * k], bp.tests[t + 2 * d + 2 * k + 1]);
+                ElementPoint {
+                    name: e.name.clone(),
+                    u_max,
+                    u_min,
+                    regime: ElementRegime::classify(u_max, u_min, e.gap),
+                }
+            })
+            .collect();
+        let rho = multipliers.first().map_or(f64::NAN, |m| m.0.hypot(m.1));
+        let omega = if self.sys.parameter() == ModelParam::Omega { bp.lambda } else { self.sys.omega };
+        ModelCurvePoint { lambda: bp.lambda, omega, stable: rho < 1.0, multipliers, elements, coeffs: bp.a.clone() }
+    }
+}
+
+/// Largest coefficient size before a branch counts as running off to infinity:
+/// tens of times the model's own scale (gaps, static deflection under the load).
+fn amplitude_limit(model: &Model) -> f64 {
+    let gaps: f64 = model.elements.iter().map(|e| e.gap).fold(0.0, f64::max);
+    let load: f64 = model.load.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let k: f64 = model.elements.iter().map(|e| e.stiffness).fold(f64::INFINITY, f64::min).max(1e-12);
+    20.0 * (gaps + load / k.min(1.0) + 1.0)
+}
+
+/// Trace `model` in `parameter` from `from` to `to` (fixed `omega` unless the
+/// parameter is `omega`), starting from `guess` or the linear guess.
+pub fn trace_model(
+    model: &Model,
+    parameter: ModelParam,
+    omega: f64,
+    from: f64,
+    to: f64,
+    guess: Option<&[f64]>,
+    opts: &CurveOptions,
+) -> Result<ModelCurve, ContinuationError> {
+    if !(from.is_finite() && to.is_finite()) || from == to {
+        return Err(ContinuationError::Options(format!("range {from} .. {to} is empty or not finite")));
+    }
+    let mut sys = ModelHb::new(model.clone(), opts.harmonics, opts.nu)?;
+    sys.set_parameter(parameter, omega);
+    let a0 = match guess {
+        Some(g) => g.to_vec(),
+        None => {
+            let mut start = model.clone();
+            start.set(parameter, from);
+            let omega_start = if parameter == ModelParam::Omega { from } else { omega };
+            ModelHb::new(start, opts.harmonics, opts.nu)?.linear_guess(omega_start).map_err(|e| match e {
+                crate::SolveError::System(s) => ContinuationError::System(s),
+                crate::SolveError::Newton(n) => ContinuationError::Start(n),
+                other => ContinuationError::Options(other.to_string()),
+            })?
+        }
+    };
+    let mut co = opts.continuation;
+    co.lambda_min = from.min(to);
+    co.lambda_max = from.max(to);
+    co.max_norm = co.max_norm.min(amplitude_limit(model));
+    let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
+    let dim = sys.dim();
+    let mut mon = ModelMonitor { sys: sys.clone(), gaps, mono: opts.monodromy, r: vec![0.0; dim] };
+    let mut cont = Continuation::new(dim, co);
+    let branch = cont.run(&mut sys, &mut mon, &a0, from, (to - from).signum())?;
+    let points = branch.points.iter().map(|bp| mon.curve_point(bp)).collect();
+    let mut events = Vec::new();
+    for ev in &branch.events {
+        if let Some(e) = classify_event(&mon, &branch.points, ev, dim) {
+            events.push(e);
+        }
+    }
+    let name = parameter.name(model);
+    Ok(ModelCurve { parameter: name, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop })
+}
+
+fn classify_event(
+    mon: &ModelMonitor,
+    points: &[BranchPoint],
+    ev: &crate::continuation::LocatedEvent,
+    dim: usize,
+) -> Option<ModelCurveEvent> {
+    let cp = mon.curve_point(&ev.point);
+    let (kind, element, detail) = match ev.index {
+        TEST_FOLD => {
+            let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
+            if around.iter().all(|&i| points[i].tangent[dim].abs() < 1e-6) {
+                return None;
+            }
+            let before = points[ev.after_point].tangent[dim];
+            (ModelEventKind::Fold, None, if before > 0.0 { "jump_up" } else { "jump_down" }.to_string())
+        }
+        TEST_PD => (ModelEventKind::PeriodDoubling, None, "multiplier -1".to_string()),
+        TEST_NS => {
+            let pair = cp.multipliers.iter().find(|m| m.1 > 1e-6 && (m.0.hypot(m.1) - 1.0).abs() < 1e-5)?;
+            let angle = pair.1.atan2(pair.0);
+            (ModelEventKind::NeimarkSacker, None, format!("complex pair |mu| = 1 at angle {angle:.6}"))
+        }
+        k => {
+            let g = (k - 3) / 4;
+            let e = mon.gaps[g];
+            let name = mon.sys.model().elements[e].name.clone();
+            (ModelEventKind::Grazing, Some(name), GRAZING[(k - 3) % 4].to_string())
+        }
+    };
+    Some(ModelCurveEvent { kind, element, detail, point: cp })
+}

@@ -1,0 +1,90 @@
+//! Curves of the generic model: the spur pair's curve and events through the
+//! generic path equal the spur tracer's; a Neimark-Sacker point of a 2-DOF
+//! model is located where a complex pair of multipliers crosses the unit circle.
+
+use gearmodel::{Element, Model, StiffnessHarmonic};
+use ihbm::frc::CurveOptions;
+use ihbm::mdof_frc::{neimark_sacker_test, trace_model, ModelEventKind};
+use ihbm::{trace, EventKind, GearParams, ModelParam, Parameter};
+
+#[test]
+fn spur_pair_curve_through_the_generic_path_has_the_spur_tracers_events() {
+    let p = GearParams::baseline();
+    let opts = CurveOptions::default();
+    let old = trace(&p, Parameter::Omega, f64::NAN, 0.2, 2.0, None, &opts).unwrap();
+    let new = trace_model(&p.to_model(), ModelParam::Omega, f64::NAN, 0.2, 2.0, None, &opts).unwrap();
+    assert_eq!(old.points.len(), new.points.len(), "same steps");
+    for (a, b) in old.points.iter().zip(&new.points) {
+        assert!((a.lambda - b.lambda).abs() < 1e-9, "{} vs {}", a.lambda, b.lambda);
+        assert!((a.x_max - b.elements[0].u_max).abs() < 1e-9);
+        assert_eq!(a.stable, b.stable, "stability at {}", a.lambda);
+    }
+    let kind = |k: EventKind| match k {
+        EventKind::Fold => ModelEventKind::Fold,
+        EventKind::PeriodDoubling => ModelEventKind::PeriodDoubling,
+        EventKind::Grazing => ModelEventKind::Grazing,
+    };
+    assert!(old.events.len() >= 8, "the baseline curve has folds, a period doubling and grazings");
+    assert_eq!(old.events.len(), new.events.len());
+    for (a, b) in old.events.iter().zip(&new.events) {
+        assert_eq!(kind(a.kind), b.kind);
+        assert_eq!(a.detail.replace('x', "u"), b.detail);
+        assert!((a.omega - b.point.omega).abs() < 1e-9, "{:?} at {} vs {}", a.kind, a.omega, b.point.omega);
+    }
+    assert!(new.events.iter().all(|e| e.kind != ModelEventKind::NeimarkSacker), "one coordinate has no torus");
+}
+
+/// An idler-type 2-DOF model (modes 1 and sqrt 3) whose two mesh stiffness
+/// variations are a quarter period apart: the combination resonance
+/// `Omega ~ 1 + sqrt 3` destabilises the orbit through a complex pair.
+pub fn idler_like(eps: f64, phase: f64, damping: f64) -> Model {
+    let mesh = |name: &str, w: Vec<f64>, ph: f64| Element {
+        name: name.into(),
+        direction: w,
+        stiffness: 1.0,
+        gap: 1.0,
+        damping,
+        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase: ph }],
+        ste: vec![],
+    };
+    Model {
+        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
+        damping: vec![],
+        stiffness: vec![],
+        load: vec![0.6, 0.6],
+        forcing: vec![],
+        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], phase)],
+        spur_mu: None,
+    }
+}
+
+#[test]
+fn neimark_sacker_points_bound_the_combination_resonance() {
+    let model = idler_like(0.1, std::f64::consts::FRAC_PI_2, 0.01);
+    let opts = CurveOptions { harmonics: 16, ..Default::default() };
+    let c = trace_model(&model, ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
+    let ns: Vec<_> = c.events.iter().filter(|e| e.kind == ModelEventKind::NeimarkSacker).collect();
+    assert_eq!(ns.len(), 2, "entry and exit of the instability region: {:?}", c.events);
+    let sum = 1.0 + 3f64.sqrt();
+    assert!(ns[0].point.omega < sum && sum < ns[1].point.omega, "the region contains omega_1 + omega_2 = {sum}");
+    for e in &ns {
+        let m = &e.point.multipliers;
+        // the critical pair is complex, on the unit circle, and not at +-1
+        assert!((m[0].0.hypot(m[0].1) - 1.0).abs() < 1e-6, "{m:?}");
+        assert!(m[0].1.abs() > 0.1 && (m[0].0 - m[1].0).abs() < 1e-12 && (m[0].1 + m[1].1).abs() < 1e-12);
+        assert!(neimark_sacker_test(m).abs() < 1e-5);
+    }
+    // unstable strictly between the two points, stable outside
+    for p in &c.points {
+        let inside = p.omega > ns[0].point.omega + 1e-6 && p.omega < ns[1].point.omega - 1e-6;
+        let outside = p.omega < ns[0].point.omega - 1e-6 || p.omega > ns[1].point.omega + 1e-6;
+        if inside {
+            assert!(!p.stable, "omega {}", p.omega);
+        } else if outside {
+            assert!(p.stable, "omega {}", p.omega);
+        }
+    }
+    // in phase the parametric terms are proportional to the stiffness: modes decouple, no combination resonance
+    let c0 = trace_model(&idler_like(0.1, 0.0, 0.01), ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
+    assert!(c0.events.iter().all(|e| e.kind != ModelEventKind::NeimarkSacker), "{:?}", c0.events);
+}

@@ -24,6 +24,7 @@ pub mod cli;
 pub mod config;
 pub mod map;
 pub mod output;
+pub mod paper;
 pub mod plot;
 pub mod studies;
 

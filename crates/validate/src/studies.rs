@@ -611,6 +611,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             ]);
             let mut all = true;
             let mut plots = String::new();
+            let mut published = Vec::new();
             for (i, r) in rows.iter().enumerate() {
                 let w = r.solution.omega;
                 let err = |source| StudyError::Simulation { study: name.clone(), source };
@@ -622,6 +623,16 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
                 all &= ok;
                 let s = &r.solution.summary;
                 let paper = paper_max.get(i).map(|v| format!("{v}")).unwrap_or_else(|| "-".into());
+                if let Some(&value) = paper_max.get(i) {
+                    published.push(crate::paper::PaperRow {
+                        omega: w,
+                        x_max: s.x_max,
+                        x_min: s.x_min,
+                        mean: s.mean,
+                        half_peak_to_peak: s.half_peak_to_peak,
+                        published: value,
+                    });
+                }
                 let _ = writeln!(
                     md,
                     "| {:.6} | {} | {:.6} | {:.6} | {:.1e} | {:.6} | {:.6} | {:.1e} | {:.6} | {:.6} | {} | {} | {:.6} | {} | {} |",
@@ -672,14 +683,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             md.push('\n');
             md.push_str(&plots);
             md.push('\n');
-            if !paper_max.is_empty() {
-                let bound = p.backlash + p.f0 / (1.0 + 2.0 * p.eps.abs());
-                let _ = writeln!(
-                    md,
-                    "The paper's published maxima cannot be reproduced under this model: averaging the equation gives x_max >= b + f0/(1 + 2 eps) = {bound:.4} for every periodic response, and the static equilibrium alone is x = b + f0 = {:.4}; every published value lies below both. The paper does not say which quantity its \"amplitude\" is (x_max, a mean-free amplitude, or half peak-to-peak); the table reports all of them. At these frequencies the baseline response stays in drive-side contact, so the model is linear there and IHBM is exact up to truncation.\n",
-                    p.backlash + p.f0
-                );
-            }
+            md.push_str(&crate::paper::findings(p, &published));
             passed = Some(all);
             files.push((format!("{name}.csv"), csv.into_bytes()));
         }

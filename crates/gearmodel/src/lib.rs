@@ -20,10 +20,12 @@
 mod check;
 pub mod error;
 pub mod model;
+pub mod named;
 pub mod params;
 pub mod spur;
 
 pub use error::ModelError;
 pub use model::{Element, Forcing, Model, SteHarmonic, StiffnessHarmonic};
+pub use named::{GearedRotor, IdlerSet, Mapping, SteTerm};
 pub use params::{ElementField, ForcingPart, ModelParam, SpurAlias};
 pub use spur::{resolve_parameter, GearParams, Parameter};

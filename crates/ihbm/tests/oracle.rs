@@ -1,5 +1,6 @@
 //! IHBM against independent truth: exact linear solutions, finite differences, AFT.
 
+use ihbm::dense::DenseError;
 use ihbm::linear::linear_response_eps0;
 use ihbm::{
     solve_from, solve_point, Assembly, GearHb, GearParams, HbSystem, NewtonError, NewtonOptions, Parameter, SolveError,
@@ -247,10 +248,17 @@ fn non_convergence_is_a_typed_error() {
         }
         other => panic!("expected NotConverged, got {other:?}"),
     }
-    // a guess far inside the backlash has a zero nonlinear Jacobian part: singular or not converged
+    // x = 0 lies inside the backlash over the whole period: f' = 0 there, so nothing
+    // in the Jacobian acts on the mean a0 (its column is zero) and the very first LU
+    // is exactly singular
     let bad = vec![0.0; 23];
-    let r = solve_from(&p, 1.0, Some(&bad), &SolveOptions::default());
-    assert!(r.is_err() || r.unwrap().solution.report.final_residual < 1e-10);
+    match solve_from(&p, 1.0, Some(&bad), &SolveOptions::default()) {
+        Err(SolveError::Newton(NewtonError::Linear { iteration: 0, source: DenseError::Singular { .. }, report })) => {
+            assert_eq!(report.iterations, 0);
+            assert!(report.final_residual > 1.0, "the zero guess is far from a solution: {report:?}");
+        }
+        other => panic!("expected a singular Jacobian at iteration 0, got {other:?}"),
+    }
     // wrong guess size and bad parameters
     assert!(matches!(
         solve_from(&p, 1.0, Some(&[1.0, 2.0, 3.0]), &SolveOptions::default()),

@@ -175,27 +175,53 @@ fn params() -> impl Strategy<Value = (GearParams, f64)> {
         .prop_map(|(eps, mu, f0, ste, backlash, omega)| (GearParams { eps, mu, f0, ste, backlash }, omega))
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+/// `n` parameter sets from proptest's fixed-seed runner (so the shares below are reproducible).
+fn sample(n: usize) -> Vec<(GearParams, f64)> {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let s = params();
+    (0..n).map(|_| s.new_tree(&mut runner).expect("the strategy always generates").current()).collect()
+}
 
-    #[test]
-    fn ihbm_succeeds_verified_or_fails_typed((p, omega) in params()) {
+/// IHBM from the linear guess on random models: a verified solution in at
+/// least a stated share of each frequency region, otherwise only a Newton
+/// failure. Measured on this sample: 127 of 132 below Omega = 0.5, 173 of 194
+/// in 0.5 .. 1, 674 of 674 above; the bounds sit a little below.
+#[test]
+fn ihbm_verified_in_each_frequency_region() {
+    use ihbm::{NewtonError, SolveError};
+    // (upper end of the Omega region, least share verified)
+    let regions = [(0.5, 0.93), (1.0, 0.85), (f64::INFINITY, 0.99)];
+    let (mut cases, mut verified) = ([0usize; 3], [0usize; 3]);
+    for (p, omega) in sample(1000) {
+        let k = regions.iter().position(|&(hi, _)| omega < hi).expect("the last region is unbounded");
+        cases[k] += 1;
         match solve_point(&p, omega, &SolveOptions::default()) {
             Ok(r) => {
                 let s = &r.solution;
-                prop_assert!(s.report.final_residual < 1e-10);
-                prop_assert!(s.coeffs.iter().all(|c| c.is_finite()));
-                prop_assert!(s.x_max().is_finite() && s.x_min().is_finite() && s.x_max() >= s.x_min());
-                prop_assert!(r.floquet.spectral_radius.is_finite());
+                assert!(s.report.final_residual < 1e-10);
+                assert!(s.coeffs.iter().all(|c| c.is_finite()));
+                assert!(s.x_max().is_finite() && s.x_min().is_finite() && s.x_max() >= s.x_min());
+                assert!(r.floquet.spectral_radius.is_finite());
                 // the mean-load identity: x_max >= b + f0 / (1 + 2 eps) for any periodic response
-                prop_assert!(s.x_max() >= p.backlash + p.f0 / (1.0 + 2.0 * p.eps) - 1e-6);
-                prop_assert!(r.floquet.liouville_error < 1e-9);
+                assert!(s.x_max() >= p.backlash + p.f0 / (1.0 + 2.0 * p.eps) - 1e-6);
+                assert!(r.floquet.liouville_error < 1e-9);
+                verified[k] += 1;
             }
-            Err(e) => {
-                // typed, with a message
-                prop_assert!(!e.to_string().is_empty());
-            }
+            // Acceptable: below Omega = 1 the primary resonance and the superharmonic
+            // ones (j Omega = 1 for an STE harmonic j) make the response impacting and
+            // multi-valued, far from the linear guess, so Newton may not converge or
+            // may meet a singular Jacobian (a fold). The inputs are valid, so a system
+            // error, a non-finite residual or a guess of the wrong size never is.
+            Err(SolveError::Newton(NewtonError::NotConverged { .. } | NewtonError::Linear { .. })) => {}
+            Err(e) => panic!("{p:?}, Omega = {omega}: unexpected error kind: {e}"),
         }
+    }
+    for (k, &(hi, least)) in regions.iter().enumerate() {
+        let share = verified[k] as f64 / cases[k] as f64;
+        eprintln!("Omega < {hi}: {} of {} verified ({share:.3})", verified[k], cases[k]);
+        assert!(cases[k] >= 100, "Omega < {hi}: only {} cases", cases[k]);
+        assert!(share >= least, "Omega < {hi}: {share:.3} verified, at least {least} expected");
     }
 }
 
@@ -227,7 +253,12 @@ fn grazing_and_fold_points_are_verified_or_typed() {
                     }
                     verified += 1;
                 }
-                Err(e) => assert!(!e.to_string().is_empty()),
+                // at a fold J is singular and at a grazing point the residual is not
+                // differentiable: Newton may fail there, nothing else may
+                Err(ihbm::SolveError::Newton(
+                    ihbm::NewtonError::NotConverged { .. } | ihbm::NewtonError::Linear { .. },
+                )) => {}
+                Err(e) => panic!("{:?} at Omega = {}: unexpected error kind: {e}", ev.kind, ev.omega),
             }
         }
         if ev.kind == EventKind::Grazing {

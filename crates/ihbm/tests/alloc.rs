@@ -1,5 +1,9 @@
-//! The Newton loop does not allocate once warm: a counting global allocator
-//! around evaluations, LU solves and a whole warm solve.
+//! The two kernels of a Newton iteration do not allocate once warm: a counting
+//! global allocator around ten repetitions of the system evaluation (residual,
+//! Jacobian and parameter derivative into caller buffers) followed by the dense
+//! LU solve. Only these two calls are measured: `NewtonSolver::solve` as a
+//! whole, a continuation step and the `fold.rs` extended system are not, and
+//! this test says nothing about them.
 
 use ihbm::{GearHb, GearParams, HbSystem, NewtonOptions, NewtonSolver, Parameter};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -22,7 +26,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 #[test]
-fn warm_newton_iterations_do_not_allocate() {
+fn warm_evaluation_and_lu_solve_do_not_allocate() {
     let p = GearParams::baseline();
     for (param, lambda) in [(Parameter::Omega, 1.0), (Parameter::Mu, 0.2), (Parameter::Eps, 0.05)] {
         let n = 11;
@@ -31,7 +35,7 @@ fn warm_newton_iterations_do_not_allocate() {
         sys.set_parameter(param, 1.0);
         let mut a = ihbm::linear_guess(&p, 1.0, n, 1).unwrap();
         let mut newton = NewtonSolver::new(dim, NewtonOptions::default());
-        newton.solve(&mut sys, &mut a, lambda).unwrap(); // warm-up: scratch buffers grow here
+        newton.solve(&mut sys, &mut a, lambda).unwrap(); // warm-up: the system's scratch buffers grow here
         let (mut r, mut jac, mut dl) = (vec![0.0; dim], vec![0.0; dim * dim], vec![0.0; dim]);
         let mut lu = ihbm::dense::DenseLu::new(dim);
         sys.evaluate(&a, lambda, &mut r, Some(&mut jac), Some(&mut dl)).unwrap();
@@ -41,6 +45,6 @@ fn warm_newton_iterations_do_not_allocate() {
             lu.solve(&jac, &mut r, 1e-14).unwrap();
         }
         let during = ALLOCS.load(Ordering::Relaxed) - before;
-        assert_eq!(during, 0, "{param:?}: {during} allocations in 10 warm Newton iterations");
+        assert_eq!(during, 0, "{param:?}: {during} allocations in 10 warm evaluations + LU solves");
     }
 }

@@ -31,13 +31,11 @@ fn main() {
     println!("\nConvergence in N at Omega = {omega}:");
     println!("{:>5} {:>20} {:>20} {:>10} {:>10} {:>12}", "N", "x_max", "x_min", "iters", "residual", "rho");
     let mut guess: Option<Vec<f64>> = None;
-    let mut prev_n = 0;
     for n in [5, 8, 11, 16, 24, 32, 48, 64, 96, 128] {
         let opts = SolveOptions { harmonics: n, ..Default::default() };
         let g = guess
             .as_ref()
             .map(|c| fourier::FourierSeries::from_coeffs(c.clone()).unwrap().resized(n).coeffs().to_vec());
-        let _ = prev_n;
         let r = match solve_from(&p, omega, g.as_deref(), &opts) {
             Ok(r) => r,
             Err(e) => {
@@ -56,6 +54,5 @@ fn main() {
             r.floquet.spectral_radius
         );
         guess = Some(s.coeffs.clone());
-        prev_n = n;
     }
 }

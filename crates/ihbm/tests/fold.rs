@@ -4,7 +4,7 @@ mod common;
 
 use ihbm::fold;
 use ihbm::plane::trace_event;
-use ihbm::{frequency_response, ContinuationOptions, CurveOptions, EventKind, GearParams, HbSystem, Parameter};
+use ihbm::{frequency_response, ContinuationOptions, CurveOptions, EventKind, GearHb, GearParams, HbSystem, Parameter};
 
 fn curve(mu: f64) -> ihbm::Curve {
     frequency_response(&GearParams { mu, ..GearParams::baseline() }, 0.6, 1.2, &CurveOptions::default()).unwrap()
@@ -71,4 +71,35 @@ fn fold_test_function_vanishes_on_the_row_fold_and_jacobian_matches_differences(
     y1[0] += 0.003;
     y1[m - 1] += 0.002;
     common::assert_derivatives_match_differences(&mut sys, &y1, 0.2, 1e-6, 1e-5);
+}
+
+/// The null vectors the fold system hands out are those of `J` at its last
+/// evaluation: at the located fold `J v = 0` and `J^T w = 0`, off it not.
+#[test]
+fn null_vectors_annihilate_the_jacobian_at_the_fold() {
+    let c = curve(0.2);
+    let (mut sys, y) = fold::start(&GearParams::baseline(), Parameter::Mu, 0.2, folds(&c)[0], 1).unwrap();
+    let dim = sys.dim() - 1;
+    let norm = |x: &[f64]| x.iter().map(|t| t * t).sum::<f64>().sqrt();
+    // |J v| / (|J| |v|) and |J^T w| / (|J| |w|) at (a, Omega) = y
+    let mut residuals = |y: &[f64]| {
+        let mut r = vec![0.0; dim + 1];
+        sys.evaluate(y, 0.2, &mut r, None, None).unwrap();
+        let (v, w) = sys.null_vectors();
+        let mut hb = GearHb::new(GearParams::baseline(), (dim - 1) / 2, 1).unwrap();
+        hb.set_parameter(Parameter::Omega, y[dim]);
+        let (mut r0, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
+        hb.evaluate(&y[..dim], y[dim], &mut r0, Some(&mut jac), None).unwrap();
+        // column-major: J[i][k] = jac[k * dim + i]
+        let jv: Vec<f64> = (0..dim).map(|i| (0..dim).map(|k| jac[k * dim + i] * v[k]).sum()).collect();
+        let jtw: Vec<f64> = (0..dim).map(|k| (0..dim).map(|i| jac[k * dim + i] * w[i]).sum()).collect();
+        let jn = norm(&jac);
+        (norm(&jv) / (jn * norm(v)), norm(&jtw) / (jn * norm(w)))
+    };
+    let (right, left) = residuals(&y);
+    assert!(right < 1e-7 && left < 1e-7, "at the fold: |Jv| {right:e}, |J^T w| {left:e}");
+    let mut off = y.clone();
+    off[dim] += 0.01;
+    let (right_off, left_off) = residuals(&off);
+    assert!(right_off > 1e3 * right && left_off > 1e3 * left, "off the fold: {right_off:e}, {left_off:e}");
 }

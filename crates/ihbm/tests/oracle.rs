@@ -270,3 +270,68 @@ fn non_convergence_is_a_typed_error() {
     assert!(solve_point(&p, 1.0, &SolveOptions { harmonics: 0, ..Default::default() }).is_err());
     assert!(solve_point(&p, 1.0, &SolveOptions { nu: 0, ..Default::default() }).is_err());
 }
+
+/// `linear_harmonic_amplitude` is the amplitude of harmonic j of the exact solution
+/// while the teeth stay in contact: against IHBM at eps = 0 (undamped) and against
+/// the closed-form series with damping.
+#[test]
+fn linear_harmonic_amplitude_matches_the_solved_harmonics() {
+    use ihbm::linear::linear_harmonic_amplitude;
+    let n = 11;
+    let undamped = GearParams { eps: 0.0, mu: 0.0, f0: 0.9, ste: vec![0.05, 0.02, 0.01], backlash: 1.0 };
+    for &omega in &[0.27, 0.41, 0.63, 1.3] {
+        let c = solve_point(&undamped, omega, &opts(n)).unwrap().solution.coeffs;
+        for j in 1..=4 {
+            let (got, want) = (c[j].hypot(c[n + j]), linear_harmonic_amplitude(&undamped, omega, j));
+            assert!((got - want).abs() < 1e-12, "Omega {omega} j {j}: {got} vs {want}");
+        }
+    }
+    let damped = GearParams { mu: 2.0, eps: 0.1, ..undamped };
+    for &omega in &[0.5, 1.0, 1.7] {
+        let s = linear_response_eps0(&damped, omega, 1, n);
+        let c = s.coeffs();
+        for j in 1..=3 {
+            let (got, want) = (c[j].hypot(c[n + j]), linear_harmonic_amplitude(&damped, omega, j));
+            assert!((got - want).abs() < 1e-14 * (1.0 + want), "Omega {omega} j {j}: {got} vs {want}");
+        }
+    }
+}
+
+/// After an evaluation the system holds the contact intervals of its argument
+/// (a partition of the period), and `contact_fractions` are their shares: both
+/// against the share of samples of the solved orbit in each contact state.
+#[test]
+fn last_intervals_and_contact_fractions_match_the_sampled_orbit() {
+    use ihbm::solution::contact_fractions;
+    let p = GearParams::baseline();
+    let b = p.backlash;
+    let n = 32;
+    for (omega, separates) in [(0.5, false), (1.0, true)] {
+        let sol = solve_point(&p, omega, &opts(n)).unwrap().solution;
+        let mut sys = GearHb::new(p.clone(), n, 1).unwrap();
+        sys.set_parameter(Parameter::Omega, omega);
+        let mut r = vec![0.0; 2 * n + 1];
+        sys.evaluate(&sol.coeffs, omega, &mut r, None, None).unwrap();
+        let iv = sys.last_intervals();
+        assert!(iv[0].start.abs() < 1e-12 && (iv[iv.len() - 1].end - 2.0 * PI).abs() < 1e-12, "{iv:?}");
+        assert!(iv.windows(2).all(|w| (w[0].end - w[1].start).abs() < 1e-12), "{iv:?}");
+        let f = contact_fractions(iv);
+        assert!((f.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{f:?}");
+        let m = 200_000;
+        let mut count = [0usize; 3];
+        for k in 0..m {
+            let x = sol.state_at(sol.period() * (k as f64 + 0.5) / m as f64)[0];
+            count[if x > b {
+                0
+            } else if x >= -b {
+                1
+            } else {
+                2
+            }] += 1;
+        }
+        for (s, &c) in count.iter().enumerate() {
+            assert!((f[s] - c as f64 / m as f64).abs() < 1e-4, "Omega {omega}: {f:?} vs {count:?}");
+        }
+        assert_eq!(f[1] > 0.0, separates, "Omega {omega}: {f:?}");
+    }
+}

@@ -612,27 +612,29 @@ impl ModelHb {
     }
 
     /// The linear initial guess: every gap element in contact all period on the
-    /// side of its mean deflection (first assumed positive, then corrected by
-    /// the sign of the mean of that first linear solution). For the spur pair
-    /// this is drive-side contact, the linear Hill solution.
+    /// side of its mean deflection, the side taken from the linear solution
+    /// with every gap closed (`b_e = 0`). For the spur pair under a positive
+    /// load this is drive-side contact, the linear Hill solution.
     pub fn linear_guess(&mut self, omega: f64) -> Result<Vec<f64>, SolveError> {
         let ne = self.model.elements.len();
-        let mut sides = vec![1.0; ne];
-        let a = self.linear_step(omega, &sides)?;
+        let closed = self.linear_step(omega, &vec![0.0; ne])?;
         let d1 = 2 * self.harmonics + 1;
-        let mut changed = false;
-        for (k, e) in self.model.elements.iter().enumerate() {
-            let mean: f64 = e.direction.iter().enumerate().map(|(i, w)| w * a[i * d1]).sum::<f64>();
-            if e.has_gap() && mean < 0.0 {
-                sides[k] = -1.0;
-                changed = true;
-            }
-        }
-        if changed {
-            self.linear_step(omega, &sides)
-        } else {
-            Ok(a)
-        }
+        let sides: Vec<f64> = self
+            .model
+            .elements
+            .iter()
+            .zip(&self.elements)
+            .map(|(e, st)| {
+                let mean: f64 =
+                    e.direction.iter().enumerate().map(|(i, w)| w * closed[i * d1]).sum::<f64>() - st.ste[0];
+                if mean < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        self.linear_step(omega, &sides)
     }
 }
 
@@ -703,6 +705,27 @@ pub struct ModelPoint {
 }
 
 impl ModelPoint {
+    /// The coefficients truncated to 11 harmonics (the layout of a default curve point).
+    pub fn coeffs_n11(&self) -> Vec<f64> {
+        self.truncated(11)
+    }
+
+    /// The coefficients truncated (or zero-padded) to `nh` harmonics per coordinate.
+    pub fn truncated(&self, nh: usize) -> Vec<f64> {
+        let (d1, h) = (2 * self.harmonics + 1, self.harmonics);
+        let n = self.coeffs.len() / d1;
+        let mut out = vec![0.0; n * (2 * nh + 1)];
+        for i in 0..n {
+            let (src, dst) = (&self.coeffs[i * d1..(i + 1) * d1], &mut out[i * (2 * nh + 1)..(i + 1) * (2 * nh + 1)]);
+            dst[0] = src[0];
+            for k in 1..=nh.min(h) {
+                dst[k] = src[k];
+                dst[nh + k] = src[h + k];
+            }
+        }
+        out
+    }
+
     /// Coefficients of coordinate `i`.
     pub fn coordinate(&self, i: usize) -> &[f64] {
         let d1 = 2 * self.harmonics + 1;

@@ -75,7 +75,8 @@ fn geared_rotor_mapping_gives_the_torsional_load() {
 #[test]
 fn bad_models_name_the_field() {
     let base = GearParams::baseline().to_model();
-    let cases: Vec<(Box<dyn Fn(&mut Model)>, &str)> = vec![
+    type Mutation = Box<dyn Fn(&mut Model)>;
+    let cases: Vec<(Mutation, &str)> = vec![
         (
             Box::new(|m| {
                 m.mass = vec![vec![1.0, 2.0], vec![0.0, 1.0]];

@@ -718,10 +718,9 @@ impl ModelPoint {
         for i in 0..n {
             let (src, dst) = (&self.coeffs[i * d1..(i + 1) * d1], &mut out[i * (2 * nh + 1)..(i + 1) * (2 * nh + 1)]);
             dst[0] = src[0];
-            for k in 1..=nh.min(h) {
-                dst[k] = src[k];
-                dst[nh + k] = src[h + k];
-            }
+            let m = nh.min(h);
+            dst[1..=m].copy_from_slice(&src[1..=m]);
+            dst[nh + 1..=nh + m].copy_from_slice(&src[h + 1..=h + m]);
         }
         out
     }

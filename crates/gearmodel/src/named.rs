@@ -56,7 +56,8 @@ pub struct IdlerSet {
     pub base_radius: [f64; 3],
     /// Mean mesh stiffnesses `k1, k2` (N/m).
     pub mesh_stiffness: [f64; 2],
-    /// Mesh stiffness variations `eps1, eps2` (stiffness `k (1 + 2 eps cos(Omega t + phase))`).
+    /// Amplitudes `dk1, dk2` (N/m) of the mesh stiffness variations `k + dk cos(Omega t + phase)`
+    /// (so `eps = dk / (2 k)`), as in the spur pair's `[model.physical]`.
     pub stiffness_variation: [f64; 2],
     /// Phase of mesh 2's stiffness variation relative to mesh 1 (rad).
     #[serde(default)]
@@ -91,7 +92,8 @@ pub struct GearedRotor {
     pub bearing_damping: [f64; 2],
     /// Radial bearing clearance (half-gap, m); 0: no clearance.
     pub bearing_clearance: [f64; 2],
-    /// Mean mesh stiffness (N/m) and its variation `eps`.
+    /// Mean mesh stiffness `k_m` (N/m) and the amplitude `dk` (N/m) of its variation
+    /// `k_m + dk cos(Omega t)` (`eps = dk / (2 k_m)`).
     pub mesh_stiffness: f64,
     pub stiffness_variation: f64,
     /// Mesh damping (N s/m).
@@ -180,6 +182,14 @@ impl IdlerSet {
             non_negative(&format!("mesh_damping[{i}]"), self.mesh_damping[i])?;
             positive(&format!("backlash[{i}]"), self.backlash[i])?;
         }
+        for i in 0..2 {
+            if !(self.stiffness_variation[i].abs() < self.mesh_stiffness[i]) {
+                return Err(ModelError::field(
+                    format!("stiffness_variation[{i}]"),
+                    format!("|dk| = {} must be < the mean stiffness {}", self.stiffness_variation[i], self.mesh_stiffness[i]),
+                ));
+            }
+        }
         finite("mesh_phase", self.mesh_phase)?;
         finite("input_torque", self.input_torque)?;
         if let Some(t) = self.output_torque {
@@ -213,7 +223,7 @@ impl IdlerSet {
                 &format!("mesh{}", i + 1),
                 dir,
                 self.mesh_stiffness[i] / k1,
-                self.stiffness_variation[i],
+                self.stiffness_variation[i] / (2.0 * self.mesh_stiffness[i]),
                 phase,
                 self.backlash[i] / b1,
                 self.mesh_damping[i] * wn / k1,
@@ -254,7 +264,14 @@ impl GearedRotor {
         positive("mesh_stiffness", self.mesh_stiffness)?;
         finite("stiffness_variation", self.stiffness_variation)?;
         non_negative("mesh_damping", self.mesh_damping)?;
-        positive("backlash", self.backlash)
+        positive("backlash", self.backlash)?;
+        if !(self.stiffness_variation.abs() < self.mesh_stiffness) {
+            return Err(ModelError::field(
+                "stiffness_variation",
+                format!("|dk| = {} must be < the mean stiffness {}", self.stiffness_variation, self.mesh_stiffness),
+            ));
+        }
+        Ok(())
     }
 
     /// The generic model and its scaling.
@@ -275,7 +292,7 @@ impl GearedRotor {
             elements.push(mesh_element(name, dir, k / km, 0.0, 0.0, gap / b, c * wn / km, vec![]));
         }
         let ste = ste_terms("ste", &self.ste, b)?;
-        let (eps, cm) = (self.stiffness_variation, self.mesh_damping * wn / km);
+        let (eps, cm) = (self.stiffness_variation / (2.0 * km), self.mesh_damping * wn / km);
         elements.push(mesh_element("mesh", vec![1.0, -1.0, 1.0], 1.0, eps, 0.0, 1.0, cm, ste));
         let load = vec![0.0, 0.0, ft / (km * b)];
         let model = Model { mass, damping: vec![], stiffness: vec![], load, forcing: vec![], elements, spur_mu: None }

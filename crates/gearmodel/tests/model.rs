@@ -8,7 +8,7 @@ fn idler() -> IdlerSet {
         inertia: [2e-3, 1e-3, 4e-3],
         base_radius: [0.04, 0.03, 0.06],
         mesh_stiffness: [2e8, 1.5e8],
-        stiffness_variation: [0.1, 0.08],
+        stiffness_variation: [0.2 * 2e8, 0.16 * 1.5e8],
         mesh_phase: 0.7,
         mesh_damping: [800.0, 600.0],
         input_torque: 100.0,
@@ -27,7 +27,7 @@ fn rotor() -> GearedRotor {
         bearing_damping: [300.0, 400.0],
         bearing_clearance: [1e-5, 2e-5],
         mesh_stiffness: 3e8,
-        stiffness_variation: 0.1,
+        stiffness_variation: 0.2 * 3e8,
         mesh_damping: 500.0,
         backlash: 5e-5,
         torque: [100.0, 0.0],
@@ -45,6 +45,7 @@ fn idler_mapping_gives_the_static_mesh_forces() {
         assert!((m.load[i] - f / (s.mesh_stiffness[0] * s.backlash[0])).abs() < 1e-12 * m.load[i].abs(), "{i}");
     }
     assert_eq!(m.elements[1].stiffness_harmonics[0].phase, 0.7);
+    assert!((m.elements[0].stiffness_harmonics[0].eps - 0.1).abs() < 1e-15, "eps = dk / (2 k)");
     assert!((m.elements[0].ste[0].cos - 0.25).abs() < 1e-15);
     assert!((m.elements[1].gap - 1.5).abs() < 1e-15);
     // M = A^-1 A11: M A / A11 = I

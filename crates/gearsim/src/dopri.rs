@@ -463,7 +463,26 @@ impl Dopri5 {
         t0: f64,
         y0: &[f64],
         t_end: f64,
+        on_event: impl FnMut(&EventHit, &mut S) -> EventAction,
+    ) -> Result<(Vec<EventHit>, Vec<f64>), OdeError> {
+        self.integrate_with_events_observed(sys, events, t0, y0, t_end, on_event, |_, _, _| {})
+    }
+
+    /// [`Dopri5::integrate_with_events`] with an observer of the dense output:
+    /// `on_segment(ta, tb, solver)` is called once for every part `[ta, tb]` of
+    /// an accepted step that belongs to the solution (the whole step, or the
+    /// step up to a `Stop` or `Restart` event), in time order and before the
+    /// integrator restarts, so `solver.interpolate(t, ..)` is valid for
+    /// `t in [ta, tb]` (uniform output samples, phase portraits).
+    pub fn integrate_with_events_observed<S: OdeSystem + ?Sized, E: EventFunctions + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        events: &mut E,
+        t0: f64,
+        y0: &[f64],
+        t_end: f64,
         mut on_event: impl FnMut(&EventHit, &mut S) -> EventAction,
+        mut on_segment: impl FnMut(f64, f64, &Dopri5),
     ) -> Result<(Vec<EventHit>, Vec<f64>), OdeError> {
         let m = events.count();
         let (mut ga, mut gb) = (vec![0.0; m], vec![0.0; m]);
@@ -503,6 +522,9 @@ impl Dopri5 {
                 last_hit[k] = te;
                 let action = on_event(&hit, sys);
                 hits.push(hit);
+                if action != EventAction::Continue {
+                    on_segment(ta, te, self);
+                }
                 match action {
                     EventAction::Stop => return Ok((hits, yb)),
                     EventAction::Restart if te >= t_end => return Ok((hits, yb)),
@@ -516,6 +538,7 @@ impl Dopri5 {
                     EventAction::Continue => {}
                 }
             }
+            on_segment(ta, tb, self);
             std::mem::swap(&mut ga, &mut gb);
             if outcome == StepOutcome::Finished {
                 return Ok((hits, self.y.clone()));

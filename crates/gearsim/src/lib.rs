@@ -16,6 +16,12 @@
 //! * [`floquet`], [`linalg`]: eigenvalues of monodromy matrices, small dense solves.
 //! * [`sweep`]: brute-force frequency sweeps up and down (bifurcation diagrams).
 //! * [`reference`]: reference problems with published solutions (Arenstorf orbit).
+//! * Beyond periodic orbits (docs/theory.md 8): [`lyapunov`] (Benettin's
+//!   exponents with block error bars, for the model and for any ODE),
+//!   [`bifurcation`] (stroboscopic sweeps up and down, classified periodic /
+//!   quasi-periodic / chaotic), [`spectrum`] (Poincare sections, phase
+//!   portraits, FFT amplitude spectra), [`basins`] (basins of attraction on a
+//!   grid of initial states, clustered into attractors).
 //!
 //! # Example
 //!
@@ -29,9 +35,12 @@
 //! assert!(orbit.multipliers[0].0.hypot(orbit.multipliers[0].1) < 1.0);
 //! ```
 
+pub mod basins;
+pub mod bifurcation;
 pub mod dopri;
 pub mod floquet;
 pub mod linalg;
+pub mod lyapunov;
 pub mod model;
 pub mod model_ode;
 pub mod model_periodic;
@@ -39,6 +48,7 @@ pub mod model_sim;
 pub mod periodic;
 pub mod reference;
 pub mod sim;
+pub mod spectrum;
 pub mod sweep;
 
 pub use dopri::{Dopri5, Dopri5Options, OdeError, OdeSystem, Stats};

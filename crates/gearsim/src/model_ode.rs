@@ -52,6 +52,10 @@ pub struct ModelOde {
     pub piece: Option<Vec<ContactState>>,
     /// Integrate the `2n x 2n` variational equation as well (dimension `2n + 4n^2`).
     pub variational: bool,
+    /// Without `variational`: integrate this many tangent vectors `Y' = A(t) Y`
+    /// after the state (dimension `2n + 2n k`, vector `j` at `2n + 2n j`), for
+    /// Lyapunov exponents ([`crate::lyapunov`]).
+    pub tangents: usize,
     n: usize,
     /// `M^-1`, `C_total`, `K`, row-major `n x n`.
     minv: Vec<f64>,
@@ -102,6 +106,7 @@ impl ModelOde {
             omega,
             piece: None,
             variational: false,
+            tangents: 0,
             n,
             minv,
             c_total,
@@ -122,6 +127,15 @@ impl ModelOde {
     /// Number of coordinates `n`.
     pub fn dof(&self) -> usize {
         self.n
+    }
+    /// Number of tangent columns integrated after the state: `2n` with
+    /// `variational`, else `tangents`.
+    pub fn tangent_columns(&self) -> usize {
+        if self.variational {
+            2 * self.n
+        } else {
+            self.tangents
+        }
     }
     /// `C_total`, row-major.
     pub fn total_damping(&self) -> &[f64] {
@@ -227,23 +241,17 @@ pub fn with_identity(y0: &[f64]) -> Vec<f64> {
 impl OdeSystem for ModelOde {
     fn dim(&self) -> usize {
         let d = 2 * self.n;
-        if self.variational {
-            d + d * d
-        } else {
-            d
-        }
+        d + d * self.tangent_columns()
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.n;
-        self.force_balance(t, y, self.variational);
+        let cols = self.tangent_columns();
+        self.force_balance(t, y, cols > 0);
         dy[..n].copy_from_slice(&y[n..2 * n]);
         mat_vec(&self.minv, &self.rhs_buf, &mut dy[n..2 * n]);
-        if !self.variational {
-            return;
-        }
         let d = 2 * n;
-        for col in 0..d {
+        for col in 0..cols {
             let base = d + d * col;
             let (p, pv) = (&y[base..base + n], &y[base + n..base + d]);
             dy[base..base + n].copy_from_slice(pv);

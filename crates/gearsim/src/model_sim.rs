@@ -144,6 +144,51 @@ impl ModelSim {
     /// Integrate from `(t0, y0)` to `t1`, with event restarts at every element
     /// surface, tracking extrema of every `u_e` and `q_i` from `track_from`.
     pub fn run(&mut self, t0: f64, y0: &[f64], t1: f64, track_from: f64) -> Result<ModelRun, OdeError> {
+        self.run_observed(t0, y0, t1, track_from, |_, _, _| {})
+    }
+
+    /// [`ModelSim::run`] that also returns the full state at each of `times`
+    /// (ascending, within `[t0, t1]`), evaluated on the dense output of the
+    /// step that contains it.
+    pub fn run_sampled(
+        &mut self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        track_from: f64,
+        times: &[f64],
+    ) -> Result<(ModelRun, Vec<Vec<f64>>), OdeError> {
+        let inside = times.iter().all(|t| *t >= t0 && *t <= t1.max(t0));
+        if !inside || times.windows(2).any(|w| !(w[0] <= w[1])) {
+            return Err(OdeError::InvalidOption(format!("sample times must be ascending within [{t0}, {t1}]")));
+        }
+        let dim = y0.len();
+        let mut samples: Vec<Vec<f64>> = Vec::with_capacity(times.len());
+        let mut buf = vec![0.0; dim];
+        let run = self.run_observed(t0, y0, t1, track_from, |ta, tb, solver| {
+            while let Some(&t) = times.get(samples.len()) {
+                if t > tb {
+                    break;
+                }
+                solver.interpolate(t.max(ta), &mut buf);
+                samples.push(buf.clone());
+            }
+        })?;
+        // times at t0 when nothing was integrated
+        while samples.len() < times.len() {
+            samples.push(run.y.clone());
+        }
+        Ok((run, samples))
+    }
+
+    fn run_observed(
+        &mut self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        track_from: f64,
+        on_segment: impl FnMut(f64, f64, &Dopri5),
+    ) -> Result<ModelRun, OdeError> {
         let dim = self.ode.dim();
         if y0.len() != dim {
             return Err(OdeError::InvalidOption(format!("initial state has {} entries, need {dim}", y0.len())));
@@ -169,26 +214,25 @@ impl ModelSim {
         let mut events = Surfaces::new(&self.ode, track_from);
         let watch = events.watch.clone();
         let mut switches = 0;
-        let (_, y) =
-            self.solver.integrate_with_events(&mut self.ode, &mut events, t0, y0, t1, |hit, ode| {
-                match watch[hit.index] {
-                    Watch::Surface { element, level } if restart => {
-                        let (u, du) = ode.deflection(element, hit.t, &hit.y);
-                        let b = ode.model().elements[element].gap;
-                        let Some(piece) = ode.piece.as_mut() else { return EventAction::Continue };
-                        piece[element] = switched(piece[element], level, u, du, b);
-                        switches += 1;
-                        EventAction::Restart
-                    }
-                    Watch::Surface { .. } => EventAction::Continue,
-                    _ => {
-                        if hit.t >= track_from {
-                            record(ode, hit.t, &hit.y, &mut res);
-                        }
-                        EventAction::Continue
-                    }
+        let on_event = |hit: &crate::dopri::EventHit, ode: &mut ModelOde| match watch[hit.index] {
+            Watch::Surface { element, level } if restart => {
+                let (u, du) = ode.deflection(element, hit.t, &hit.y);
+                let b = ode.model().elements[element].gap;
+                let Some(piece) = ode.piece.as_mut() else { return EventAction::Continue };
+                piece[element] = switched(piece[element], level, u, du, b);
+                switches += 1;
+                EventAction::Restart
+            }
+            Watch::Surface { .. } => EventAction::Continue,
+            _ => {
+                if hit.t >= track_from {
+                    record(ode, hit.t, &hit.y, &mut res);
                 }
-            })?;
+                EventAction::Continue
+            }
+        };
+        let (_, y) =
+            self.solver.integrate_with_events_observed(&mut self.ode, &mut events, t0, y0, t1, on_event, on_segment)?;
         if t1 >= track_from {
             record(&self.ode, t1, &y, &mut res);
         }

@@ -1,0 +1,443 @@
+"""spurgear: exact harmonic balance (IHBM) and RK45 for gears with backlash.
+
+The Rust toolkit of this repository from Python, with numpy arrays.
+
+Models
+    ``SpurPair`` (the paper's dimensionless spur pair), ``SpurPair.from_physical``,
+    ``GeneralModel`` (any piecewise-linear model: mass, damping, stiffness,
+    ``Element`` clearances, ``Forcing``), ``Idler`` and ``GearedRotor`` (physical
+    units, mapped onto a ``GeneralModel``), ``load_config`` (a TOML config).
+Harmonic balance
+    ``solve`` (one periodic orbit with Floquet stability), ``frc`` (a
+    frequency-response curve by continuation, with fold / period-doubling /
+    Neimark-Sacker / grazing events), ``param`` (continuation in a model parameter).
+Time domain
+    ``simulate`` (transient RK45 run), ``steady_state``, ``shoot``.
+Configs
+    ``run_config`` (what ``spurgear run CONFIG --out DIR`` does).
+
+All quantities are dimensionless as in the CLI: ``omega`` is the mesh
+frequency over the natural frequency, ``x`` the dynamic transmission error in
+the model's length unit. Every call releases the GIL and can be interrupted
+with Ctrl-C (``KeyboardInterrupt``). Bad input raises ``InputError`` (a
+``ValueError``) whose ``field`` names the field; non-convergence raises
+``ConvergenceError``; other failures ``SolverError`` (a ``RuntimeError``).
+
+Example::
+
+    import spurgear
+    curve = spurgear.frc(spurgear.SpurPair(), 0.2, 2.0)
+    for e in curve.events:
+        if e.kind == "fold":
+            print(f"{e.detail} at Omega = {e.omega:.6f}")
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _spurgear
+from ._spurgear import (
+    ConvergenceError,
+    Element,
+    Forcing,
+    GearedRotor,
+    GeneralModel,
+    Idler,
+    InputError,
+    SolverError,
+    SpurPair,
+)
+
+__all__ = [
+    "SpurPair",
+    "GeneralModel",
+    "Element",
+    "Forcing",
+    "Idler",
+    "GearedRotor",
+    "Config",
+    "load_config",
+    "Solution",
+    "Curve",
+    "Event",
+    "Simulation",
+    "SteadyState",
+    "Orbit",
+    "solve",
+    "frc",
+    "param",
+    "simulate",
+    "steady_state",
+    "shoot",
+    "run_config",
+    "InputError",
+    "ConvergenceError",
+    "SolverError",
+]
+
+__version__ = "0.1.0"
+
+Model = Union[SpurPair, GeneralModel]
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _series(coeffs: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Evaluate series ``[a0, a1..aN, b1..bN]`` (last axis of ``coeffs``) at slow times ``tau``."""
+    n = (coeffs.shape[-1] - 1) // 2
+    arg = np.multiply.outer(tau, np.arange(1, n + 1))
+    c, s = np.cos(arg), np.sin(arg)
+    if coeffs.ndim == 1:
+        return coeffs[0] + c @ coeffs[1 : n + 1] + s @ coeffs[n + 1 :]
+    return coeffs[:, 0] + c @ coeffs[:, 1 : n + 1].T + s @ coeffs[:, n + 1 :].T
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One periodic orbit from harmonic balance (``solve``).
+
+    Attributes:
+        omega, nu, harmonics: frequency, subharmonic order and number of harmonics ``N``.
+        coeffs: float64 Fourier coefficients ``[a0, a1..aN, b1..bN]`` in slow time
+            ``tau = omega t / nu``: shape ``(2N+1,)`` for a ``SpurPair``,
+            ``(n, 2N+1)`` (one row per coordinate) for a ``GeneralModel``.
+        x_max, x_min, regime: extrema and impact regime (``no_impact``,
+            ``single_sided``, ``double_sided``) of ``x`` for a spur pair; for a
+            general model those of the first element's deflection.
+        multipliers: complex128 Floquet multipliers, shape ``(2,)`` or ``(2n,)``,
+            largest modulus first.
+        stable: all multipliers inside the unit circle.
+        residual, iterations: final Newton residual and iteration count.
+        element_names, u_max, u_min, element_regimes: per element (general
+            models; for a spur pair the one element ``mesh``), ``u_*`` float64 ``(n_elements,)``.
+        extra: every other value the solver reports (``mean``, ``tau_max``, ...).
+    """
+
+    omega: float
+    nu: int
+    harmonics: int
+    coeffs: np.ndarray
+    x_max: float
+    x_min: float
+    regime: str
+    multipliers: np.ndarray
+    stable: bool
+    residual: float
+    iterations: int
+    element_names: List[str]
+    u_max: np.ndarray
+    u_min: np.ndarray
+    element_regimes: List[str]
+    extra: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def period(self) -> float:
+        """Period of the orbit in dimensionless time, ``2 pi nu / omega``."""
+        return 2.0 * np.pi * self.nu / self.omega
+
+    def time_series(self, t: Union[float, Sequence[float], np.ndarray]) -> np.ndarray:
+        """The orbit at times ``t`` (dimensionless time, not ``tau``).
+
+        Returns float64 of shape ``t.shape`` for a spur pair (``x(t)``) and
+        ``t.shape + (n,)`` for a general model (all coordinates).
+        """
+        tt = np.asarray(t, dtype=np.float64)
+        tau = tt * (self.omega / self.nu)
+        return _series(self.coeffs, tau)
+
+
+def _solution(d: Dict[str, Any]) -> Solution:
+    keys = {"omega", "nu", "harmonics", "coeffs", "multipliers", "stable", "residual", "iterations"}
+    common = {k: d[k] for k in keys}
+    if d["kind"] == "spur":
+        per = dict(element_names=["mesh"], u_max=np.array([d["x_max"]]), u_min=np.array([d["x_min"]]),
+                   element_regimes=[d["regime"]], x_max=d["x_max"], x_min=d["x_min"], regime=d["regime"])
+    else:
+        per = dict(element_names=d["element_names"], u_max=d["u_max"], u_min=d["u_min"],
+                   element_regimes=d["element_regimes"], x_max=float(d["u_max"][0]),
+                   x_min=float(d["u_min"][0]), regime=d["element_regimes"][0])
+    extra = {k: v for k, v in d.items() if k not in keys and k not in per and k != "kind"}
+    return Solution(**common, **per, extra=extra)
+
+
+def solve(model: Model, omega: float, harmonics: int = 11, nu: int = 1,
+          guess: Optional[Sequence[float]] = None) -> Solution:
+    """One periodic response at frequency ``omega`` by IHBM, with its Floquet stability.
+
+    Args:
+        model: a ``SpurPair`` (spur solver, equal to ``spurgear solve --json`` to
+            the last bit) or a ``GeneralModel`` (generic solver).
+        omega: mesh frequency, 0.01..=100.
+        harmonics: number of harmonics ``N``, 1..=512.
+        nu: subharmonic order (orbits of ``nu`` forcing periods), 1..=16.
+        guess: initial coefficients (the layout of ``Solution.coeffs``, flattened);
+            default: the linear full-contact solution.
+
+    Raises:
+        InputError: a bad argument (``field`` names it); ConvergenceError: Newton failed.
+    """
+    g = None if guess is None else [float(v) for v in np.ravel(guess)]
+    return _solution(_spurgear.solve_raw(model, float(omega), int(harmonics), int(nu), g))
+
+
+@dataclass(frozen=True)
+class Event:
+    """A located event on a curve.
+
+    Attributes:
+        kind: ``fold``, ``period_doubling``, ``neimark_sacker`` or ``grazing``.
+        detail: ``jump_up`` / ``jump_down`` for folds, ``x_min = -b`` etc. for grazing.
+        element: the element that grazes (general models), else ``None``.
+        lam: value of the continuation parameter (``omega`` on an FRC).
+        omega: the frequency.
+        x_max, x_min: extrema (spur pair; first element for general models).
+        coeffs: float64 coefficients at the event, shape ``(dim,)``.
+        u_max, u_min: per-element extrema (general models), else ``None``.
+    """
+
+    kind: str
+    detail: str
+    element: Optional[str]
+    lam: float
+    omega: float
+    x_max: float
+    x_min: float
+    coeffs: np.ndarray
+    u_max: Optional[np.ndarray] = None
+    u_min: Optional[np.ndarray] = None
+
+
+def _event(d: Dict[str, Any]) -> Event:
+    if "u_max" in d:
+        return Event(d["kind"], d["detail"], d["element"], d["lambda"], d["omega"], float(d["u_max"][0]),
+                     float(d["u_min"][0]), d["coeffs"], d["u_max"], d["u_min"])
+    return Event(d["kind"], d["detail"], d["element"], d["lambda"], d["omega"], d["x_max"], d["x_min"], d["coeffs"])
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A curve traced by pseudo-arclength continuation (``frc``, ``param``); ``k`` points.
+
+    Columns (numpy arrays of length ``k`` unless stated):
+        lam: continuation parameter (float64); omega: frequency (float64);
+        x_max, x_min: extrema (float64; general models: first element);
+        a0: mean of ``x`` (general models: of the first coordinate);
+        stable: bool; regime: str array (``no_impact``, ...; general: first element);
+        multipliers: complex128 ``(k, 2)`` or ``(k, 2n)``;
+        coeffs: float64 ``(k, dim)`` (``dim = 2N+1`` or ``n (2N+1)``);
+        u_max, u_min: float64 ``(k, n_elements)`` per element;
+        element_regimes: str ``(k, n_elements)``.
+    Also: ``events`` (list of ``Event``), ``element_names``, ``parameter``,
+    ``harmonics``, ``nu``, ``stop`` (why the continuation ended).
+    """
+
+    parameter: str
+    harmonics: int
+    nu: int
+    lam: np.ndarray
+    omega: np.ndarray
+    x_max: np.ndarray
+    x_min: np.ndarray
+    a0: np.ndarray
+    stable: np.ndarray
+    regime: np.ndarray
+    multipliers: np.ndarray
+    coeffs: np.ndarray
+    element_names: List[str]
+    u_max: np.ndarray
+    u_min: np.ndarray
+    element_regimes: np.ndarray
+    events: List[Event]
+    stop: str
+
+    def __len__(self) -> int:
+        return len(self.lam)
+
+    def folds(self) -> List[Event]:
+        """The fold events (turning points: the jumps of a sweep)."""
+        return [e for e in self.events if e.kind == "fold"]
+
+
+def _curve(d: Dict[str, Any]) -> Curve:
+    ev = [_event(e) for e in d["events"]]
+    common = dict(parameter=d["parameter"], harmonics=d["harmonics"], nu=d["nu"], lam=d["lambda"],
+                  omega=d["omega"], stable=d["stable"], multipliers=d["multipliers"], coeffs=d["coeffs"],
+                  events=ev, stop=d["stop"])
+    if d["kind"] == "spur":
+        reg = np.array(d["regime"], dtype=str)
+        return Curve(**common, x_max=d["x_max"], x_min=d["x_min"], a0=d["a0"], regime=reg,
+                     element_names=["mesh"], u_max=d["x_max"][:, None], u_min=d["x_min"][:, None],
+                     element_regimes=reg[:, None])
+    k = len(d["lambda"])
+    er = np.array(d["element_regimes"], dtype=str).reshape(k, len(d["element_names"]))
+    a0 = d["coeffs"][:, 0] if k else np.zeros(0)
+    return Curve(**common, x_max=d["u_max"][:, 0], x_min=d["u_min"][:, 0], a0=a0,
+                 regime=er[:, 0], element_names=d["element_names"], u_max=d["u_max"], u_min=d["u_min"],
+                 element_regimes=er)
+
+
+def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, nu: int = 1,
+        guess: Optional[Sequence[float]] = None) -> Curve:
+    """The frequency-response curve over ``[omega_from, omega_to]`` by continuation.
+
+    Folds, period doublings, Neimark-Sacker points (general models) and grazing
+    (impact-regime boundaries) are located as ``Curve.events``. For a
+    ``SpurPair`` the curve equals ``spurgear frc --from A --to B --json`` to the
+    last bit. Ctrl-C stops a spur-pair continuation at its next point.
+
+    Raises:
+        InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``;
+        ConvergenceError: the start point did not converge.
+    """
+    g = None if guess is None else [float(v) for v in np.ravel(guess)]
+    d = _spurgear.trace_raw(model, "omega", float("nan"), float(omega_from), float(omega_to), int(harmonics),
+                            int(nu), g)
+    return _curve(d)
+
+
+def param(model: Model, parameter: str, omega: float, from_: float, to: float, harmonics: int = 11,
+          nu: int = 1, guess: Optional[Sequence[float]] = None) -> Curve:
+    """Continuation in a model parameter from ``from_`` to ``to`` at fixed ``omega``.
+
+    ``parameter``: for a ``SpurPair`` ``mu``, ``f0``, ``eps``, ``backlash``,
+    ``ste1``..; for a ``GeneralModel`` any addressable name (``load[0]``,
+    ``mesh1.gap``, ``mass[0][1]``, ``ste.mesh.cos1``, ...). Both range ends must
+    be valid values (``InputError`` naming ``from_`` or ``to`` otherwise).
+    """
+    g = None if guess is None else [float(v) for v in np.ravel(guess)]
+    d = _spurgear.trace_raw(model, str(parameter), float(omega), float(from_), float(to), int(harmonics),
+                            int(nu), g)
+    return _curve(d)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """A transient RK45 run (``simulate``) of ``periods`` forcing periods.
+
+    Attributes:
+        t: float64 ``(m,)`` sample times, ``m = periods * samples_per_period + 1``.
+        state: float64 ``(m, 2n)``: ``(q, q')`` at each time (``(x, v)`` for a spur pair).
+        strobe_t: float64 ``(periods + 1,)`` stroboscopic times ``k 2 pi / omega``.
+        strobe: float64 ``(periods + 1, 2n)`` states at those times (the first is ``y0``).
+    """
+
+    t: np.ndarray
+    state: np.ndarray
+    strobe_t: np.ndarray
+    strobe: np.ndarray
+
+
+def simulate(model: Model, omega: float, periods: int = 200, samples_per_period: int = 64,
+             rtol: float = 1e-10, atol: float = 1e-12, y0: Optional[Sequence[float]] = None) -> Simulation:
+    """Integrate the model for ``periods`` forcing periods with event-located RK45.
+
+    ``y0``: initial ``(q, q')``; default the static equilibrium in full contact
+    (``[b + f0, 0]`` for the spur pair, as ``spurgear simulate``). The run is
+    period by period as the steady-state search, so ``strobe`` equals its
+    stroboscopic samples. Ctrl-C stops it between two periods.
+    """
+    y = None if y0 is None else [float(v) for v in y0]
+    d = _spurgear.simulate_raw(model, float(omega), int(periods), int(samples_per_period), float(rtol),
+                               float(atol), y)
+    return Simulation(d["t"], d["state"], d["strobe_t"], d["strobe"])
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """A steady periodic response found by transient integration (``steady_state``).
+
+    Attributes:
+        order: orbit period in forcing periods; periods_integrated: transient length.
+        y: float64 ``(2n,)`` state at the final stroboscopic time.
+        strobe: float64 ``(order, 2n)`` the last ``order`` stroboscopic points.
+        x_max, x_min, regime: spur pair (general models: first element).
+        u_max, u_min: float64 ``(n_elements,)`` (general models; spur pair: ``[x_max]``).
+    """
+
+    order: int
+    periods_integrated: int
+    y: np.ndarray
+    strobe: np.ndarray
+    x_max: float
+    x_min: float
+    regime: Optional[str]
+    u_max: np.ndarray
+    u_min: np.ndarray
+
+
+def steady_state(model: Model, omega: float, periods: int = 2000, rtol: float = 1e-10, atol: float = 1e-12,
+                 y0: Optional[Sequence[float]] = None) -> SteadyState:
+    """Integrate until the stroboscopic map repeats (a period-``order`` orbit), as ``spurgear simulate``.
+
+    Raises ``ConvergenceError`` when no periodic orbit is found within ``periods``.
+    """
+    y = None if y0 is None else [float(v) for v in y0]
+    d = _spurgear.steady_state_raw(model, float(omega), int(periods), float(rtol), float(atol), y)
+    if "x_max" in d:
+        return SteadyState(d["order"], d["periods_integrated"], d["y"], d["strobe"], d["x_max"], d["x_min"],
+                           d["regime"], np.array([d["x_max"]]), np.array([d["x_min"]]))
+    return SteadyState(d["order"], d["periods_integrated"], d["y"], d["strobe"], float(d["u_max"][0]),
+                       float(d["u_min"][0]), None, d["u_max"], d["u_min"])
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A periodic orbit from Newton shooting (``shoot``), stable or not.
+
+    Attributes:
+        multipliers: complex128 ``(2n,)``, largest modulus first; stable: all inside the unit circle.
+        monodromy: float64 ``(2n, 2n)``; iterations, residual: of the Newton iteration.
+        x_max, x_min: spur pair (general models: first element);
+        extra: ``y0``, ``coeffs`` (spur), ``u_max``, ``u_min``, ``q_max``, ``q_min``,
+        ``liouville_error`` (general models).
+    """
+
+    multipliers: np.ndarray
+    stable: bool
+    monodromy: np.ndarray
+    iterations: int
+    residual: float
+    x_max: float
+    x_min: float
+    extra: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+def shoot(model: Model, omega: float, nu: int = 1, y0: Optional[Sequence[float]] = None, harmonics: int = 32,
+          rtol: float = 1e-12, atol: float = 1e-13) -> Orbit:
+    """Newton shooting for a period-``nu`` orbit from ``y0`` (default: the steady state's state)."""
+    y = None if y0 is None else [float(v) for v in y0]
+    d = _spurgear.shoot_raw(model, float(omega), int(nu), y, int(harmonics), float(rtol), float(atol))
+    x_max = d["x_max"] if "x_max" in d else float(d["u_max"][0])
+    x_min = d["x_min"] if "x_min" in d else float(d["u_min"][0])
+    main = {"multipliers", "stable", "monodromy", "iterations", "residual", "x_max", "x_min"}
+    return Orbit(d["multipliers"], d["stable"], d["monodromy"], d["iterations"], d["residual"], x_max, x_min,
+                 {k: v for k, v in d.items() if k not in main})
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated TOML config: its ``model`` (``SpurPair`` or ``GeneralModel``),
+    solver ``harmonics`` and ``nu``, and ``studies`` (dicts in the config's layout)."""
+
+    path: str
+    model: Model
+    harmonics: int
+    nu: int
+    studies: List[Dict[str, Any]]
+
+
+def load_config(path: PathLike) -> Config:
+    """Read and validate a config file as ``spurgear run`` does (``InputError`` naming the field)."""
+    d = _spurgear.load_config_raw(os.fspath(path))
+    return Config(os.fspath(path), d["model"], d["harmonics"], d["nu"], json.loads(d["studies_json"]))
+
+
+def run_config(path: PathLike, out: PathLike, quiet: bool = True, resume: bool = False) -> bool:
+    """Run every study of a config into directory ``out`` (report.md, CSV, JSON, SVG),
+    as ``spurgear run PATH --out OUT``. Returns ``True`` when every validation bound holds."""
+    return _spurgear.run_config_raw(os.fspath(path), os.fspath(out), bool(quiet), bool(resume))

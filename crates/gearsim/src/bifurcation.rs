@@ -39,8 +39,8 @@ use thiserror::Error;
 /// Failures of a sweep.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum BifurcationError {
-    #[error("at omega = {omega}: {source}")]
-    Ode { omega: f64, source: OdeError },
+    #[error("at omega = {omega} from {y:?}: {source}")]
+    Ode { omega: f64, y: Vec<f64>, source: OdeError },
     #[error(transparent)]
     Model(#[from] ModelOdeError),
     #[error("at omega = {omega}: {source}")]
@@ -66,6 +66,9 @@ pub enum Classification {
     Chaotic,
     /// Not periodic within the budget but with a clearly negative largest exponent.
     Unsettled,
+    /// The response left the bounded region `max_i |y_i| <= escape` (e.g. a
+    /// parametric instability of the linear law outside the gap): no attractor.
+    Unbounded,
 }
 
 /// Options of a sweep.
@@ -84,6 +87,8 @@ pub struct BifurcationOptions {
     pub lyapunov: BenettinOptions,
     /// `|lambda_1|` below this (per unit time) counts as zero whatever its error bar.
     pub zero_tol: f64,
+    /// A stroboscopic state with `max_i |y_i| > escape` is unbounded.
+    pub escape: f64,
 }
 
 impl Default for BifurcationOptions {
@@ -96,6 +101,7 @@ impl Default for BifurcationOptions {
             tol: 1e-7,
             lyapunov: BenettinOptions { exponents: 1, transient: 20, intervals: 400, blocks: 8 },
             zero_tol: 1e-3,
+            escape: 1e4,
         }
     }
 }
@@ -108,6 +114,9 @@ impl BifurcationOptions {
         }
         if !(self.tol.is_finite() && self.tol > 0.0) {
             return bad("tol", "must be finite and > 0");
+        }
+        if !(self.escape > 0.0) {
+            return bad("escape", "must be > 0");
         }
         if !(self.zero_tol.is_finite() && self.zero_tol >= 0.0) {
             return bad("zero_tol", "must be finite and >= 0");
@@ -173,7 +182,8 @@ pub fn stroboscopic_sweep(
     let mut out = Vec::with_capacity(omegas.len());
     for &omega in omegas {
         let point = sweep_point(model, omega, direction, &y, opts)?;
-        if let Some(last) = point.samples.last() {
+        // an unbounded response leaves the next frequency to start where this one did
+        if let (Some(last), false) = (point.samples.last(), point.classification == Classification::Unbounded) {
             y.clone_from(last);
         }
         out.push(point);
@@ -194,10 +204,24 @@ fn sweep_point(
     if y0.len() != want {
         return Err(ModelOdeError::StateLength { got: y0.len(), want }.into());
     }
-    let mut map = StroboscopicMap { sim: ModelSim::new(ode, opts.sim), period: TAU / omega, omega };
+    let mut map =
+        StroboscopicMap { sim: ModelSim::new(ode, opts.sim), period: TAU / omega, omega, escape: opts.escape };
     let (y, transient_periods) = map.settle(y0, opts.transient, opts.max_order, opts.tol)?;
     let samples = map.iterate(&y, opts.samples)?;
     let (order, _) = detect_period(&samples, opts.max_order, opts.tol);
+    if escaped(&y, opts.escape) || samples.iter().any(|s| escaped(s, opts.escape)) {
+        let samples = samples.into_iter().take_while(|s| !escaped(s, opts.escape)).collect();
+        return Ok(BifurcationPoint {
+            omega,
+            direction,
+            classification: Classification::Unbounded,
+            period_multiple: None,
+            samples,
+            lambda_max: None,
+            lambda_max_error: None,
+            transient_periods,
+        });
+    }
     let mut point = BifurcationPoint {
         omega,
         direction,
@@ -221,6 +245,11 @@ fn sweep_point(
     Ok(point)
 }
 
+/// `max_i |y_i| > bound`, or a non-finite entry.
+fn escaped(y: &[f64], bound: f64) -> bool {
+    y.iter().any(|v| !(v.abs() <= bound))
+}
+
 /// The class of a non-periodic response from its largest exponent `lambda +- err`.
 pub fn classify_exponent(lambda: f64, err: f64, zero_tol: f64) -> Classification {
     let band = (3.0 * err).max(zero_tol);
@@ -238,22 +267,24 @@ pub struct StroboscopicMap {
     sim: ModelSim,
     period: f64,
     omega: f64,
+    /// Iteration stops at a state with `max_i |y_i| > escape`.
+    pub escape: f64,
 }
 
 impl StroboscopicMap {
     pub fn new(model: &Model, omega: f64, sim: SimOptions) -> Result<Self, ModelOdeError> {
         let ode = ModelOde::new(model.clone(), omega)?;
-        Ok(StroboscopicMap { sim: ModelSim::new(ode, sim), period: TAU / omega, omega })
+        Ok(StroboscopicMap { sim: ModelSim::new(ode, sim), period: TAU / omega, omega, escape: f64::INFINITY })
     }
 
-    /// `P(y)`: one forcing period from `t = 0`.
+    /// `P(y)`: one forcing period from `t = 0`; a state that overflows on the
+    /// way is returned as infinite (escaped).
     pub fn step(&mut self, y: &[f64]) -> Result<Vec<f64>, BifurcationError> {
-        let omega = self.omega;
-        Ok(self
-            .sim
-            .run(0.0, y, self.period, f64::INFINITY)
-            .map_err(|source| BifurcationError::Ode { omega, source })?
-            .y)
+        match self.sim.run(0.0, y, self.period, f64::INFINITY) {
+            Ok(run) => Ok(run.y),
+            Err(OdeError::NonFiniteState { .. }) => Ok(vec![f64::INFINITY; y.len()]),
+            Err(source) => Err(BifurcationError::Ode { omega: self.omega, y: y.to_vec(), source }),
+        }
     }
 
     /// `count` iterates `P(y), P^2(y), ...`.
@@ -263,6 +294,9 @@ impl StroboscopicMap {
         for _ in 0..count {
             cur = self.step(&cur)?;
             out.push(cur.clone());
+            if escaped(&cur, self.escape) {
+                break;
+            }
         }
         Ok(out)
     }
@@ -279,8 +313,9 @@ impl StroboscopicMap {
         let mut strobe: Vec<Vec<f64>> = vec![y.to_vec()];
         for m in 1..=max_periods {
             let next = self.step(&strobe[strobe.len() - 1])?;
+            let out = escaped(&next, self.escape);
             strobe.push(next);
-            if detect_period(&strobe, max_order, tol).0.is_some() {
+            if out || detect_period(&strobe, max_order, tol).0.is_some() {
                 return Ok((strobe.pop().unwrap_or_default(), m));
             }
             if strobe.len() > 2 * max_order + 2 {

@@ -11,6 +11,7 @@
 
 use gearmodel::GearParams;
 use gearsim::bifurcation::{bifurcation_diagram, BifurcationOptions, BifurcationPoint, Classification};
+use gearsim::lyapunov::BenettinOptions;
 use std::process::ExitCode;
 
 #[derive(Debug, Clone, Copy)]
@@ -63,9 +64,9 @@ fn sweep(set: Set, omegas: &[f64], opts: &BifurcationOptions, verbose: bool) -> 
 }
 
 fn scan() -> Option<(Set, f64, f64)> {
-    let mut opts = BifurcationOptions::default();
-    opts.transient = 400;
-    opts.lyapunov.intervals = 240;
+    let base = BifurcationOptions::default();
+    let opts =
+        BifurcationOptions { transient: 400, lyapunov: BenettinOptions { intervals: 240, ..base.lyapunov }, ..base };
     let omegas = grid(0.3, 3.0, 28);
     let mut best: Option<(Set, Vec<BifurcationPoint>)> = None;
     for eps in [0.05, 0.1] {

@@ -50,6 +50,8 @@ pub enum ConfigError {
     Parse { file: String, message: String },
     #[error("{file}: field `{field}` = {value}: {expected}")]
     Invalid { file: String, field: String, value: String, expected: String },
+    #[error("{file}: {source}")]
+    Model { file: String, source: gearmodel::ModelError },
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,6 +74,12 @@ pub struct ModelConfig {
     pub ste: Option<Vec<f64>>,
     pub backlash: Option<f64>,
     pub physical: Option<PhysicalModel>,
+    /// The generic model written out (docs/theory.md section 7).
+    pub general: Option<gearmodel::Model>,
+    /// An idler set in physical units.
+    pub idler: Option<gearmodel::IdlerSet>,
+    /// A geared rotor on bearings with clearances, in physical units.
+    pub geared_rotor: Option<gearmodel::GearedRotor>,
 }
 
 /// Dimensional gear pair (SI or any consistent units).
@@ -292,10 +300,23 @@ pub fn parse_parameter(s: &str) -> Option<Parameter> {
     }
 }
 
+/// A model that is not the spur pair, run on the generic solvers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenericModel {
+    /// `general`, `idler` or `geared_rotor`.
+    pub kind: &'static str,
+    pub model: gearmodel::Model,
+    /// How a physical model was scaled (empty for `general`).
+    pub mapping: Vec<String>,
+}
+
 /// A validated configuration, ready to run.
 #[derive(Debug, Clone)]
 pub struct Validated {
     pub config: Config,
+    /// `Some`: the model is not the spur pair and every study runs on the
+    /// generic solvers; `None`: the spur pair of `params`.
+    pub generic: Option<GenericModel>,
     /// `(k, n)`: run shard k of n of every map study (1-based; `(1, 1)` = all).
     pub shard: (usize, usize),
     pub params: GearParams,
@@ -319,34 +340,7 @@ impl Config {
     }
 
     pub fn validate(self, file: &str) -> Result<Validated, ConfigError> {
-        let m = &self.model;
-        let (params, mapping) = match &m.physical {
-            Some(ph) => {
-                if m.eps.is_some() || m.mu.is_some() || m.f0.is_some() || m.ste.is_some() || m.backlash.is_some() {
-                    return Err(invalid(
-                        file,
-                        "model",
-                        "both",
-                        "give either dimensionless fields or [model.physical], not both",
-                    ));
-                }
-                let map = ph.to_dimensionless(file)?;
-                (map.params.clone(), Some(map))
-            }
-            None => {
-                let b = GearParams::baseline();
-                (
-                    GearParams {
-                        eps: m.eps.unwrap_or(b.eps),
-                        mu: m.mu.unwrap_or(b.mu),
-                        f0: m.f0.unwrap_or(b.f0),
-                        ste: m.ste.clone().unwrap_or(b.ste),
-                        backlash: m.backlash.unwrap_or(b.backlash),
-                    },
-                    None,
-                )
-            }
-        };
+        let (params, mapping, generic) = resolve_model(&self.model, file)?;
         check_params(&params, file)?;
         let s = &self.solver;
         if s.harmonics == 0 || s.harmonics > MAX_HARMONICS {
@@ -414,6 +408,10 @@ impl Config {
             };
             // a model parameter to vary, with both range ends valid values of it
             let param_range = |parameter: &str, from: f64, to: f64| -> Result<Parameter, ConfigError> {
+                if let Some(g) = &generic {
+                    generic_param_range(g, parameter, from, to, file, &at)?;
+                    return Ok(Parameter::Omega);
+                }
                 let par = match parse_parameter(parameter) {
                     Some(Parameter::Omega) | None => {
                         return Err(invalid(
@@ -521,8 +519,135 @@ impl Config {
             },
             ..Default::default()
         };
-        Ok(Validated { config: self, params, mapping, solve, shard: (1, 1) })
+        Ok(Validated { config: self, generic, params, mapping, solve, shard: (1, 1) })
     }
+}
+
+/// The model of a config: the spur pair (dimensionless or physical, or a
+/// `[model.general]` that is exactly a spur pair) or a generic model.
+fn resolve_model(
+    m: &ModelConfig,
+    file: &str,
+) -> Result<(GearParams, Option<Mapping>, Option<GenericModel>), ConfigError> {
+    let spur_fields = m.eps.is_some() || m.mu.is_some() || m.f0.is_some() || m.ste.is_some() || m.backlash.is_some();
+    let kinds = [spur_fields, m.physical.is_some(), m.general.is_some(), m.idler.is_some(), m.geared_rotor.is_some()];
+    if kinds.iter().filter(|&&k| k).count() > 1 {
+        return Err(invalid(
+            file,
+            "model",
+            "several kinds",
+            "give one of: dimensionless fields, [model.physical], [model.general], [model.idler], [model.geared_rotor]",
+        ));
+    }
+    let model_err = |prefix: &str| {
+        let prefix = prefix.to_string();
+        move |e: gearmodel::ModelError| ConfigError::Model { file: file.into(), source: e.prefixed(&prefix) }
+    };
+    let generic = |kind: &'static str, model: gearmodel::Model, mapping: Vec<String>| {
+        Ok((GearParams::baseline(), None, Some(GenericModel { kind, model, mapping })))
+    };
+    if let Some(g) = &m.general {
+        let model = g.clone().validated().map_err(model_err("model.general"))?;
+        return match spur_form(&model) {
+            Some(p) => Ok((p, None, None)),
+            None => generic("general", model, Vec::new()),
+        };
+    }
+    if let Some(i) = &m.idler {
+        let (model, map) = i.to_model().map_err(model_err("model.idler"))?;
+        return generic("idler", model, map.lines);
+    }
+    if let Some(r) = &m.geared_rotor {
+        let (model, map) = r.to_model().map_err(model_err("model.geared_rotor"))?;
+        return generic("geared_rotor", model, map.lines);
+    }
+    match &m.physical {
+        Some(ph) => {
+            let map = ph.to_dimensionless(file)?;
+            Ok((map.params.clone(), Some(map), None))
+        }
+        None => {
+            let b = GearParams::baseline();
+            let p = GearParams {
+                eps: m.eps.unwrap_or(b.eps),
+                mu: m.mu.unwrap_or(b.mu),
+                f0: m.f0.unwrap_or(b.f0),
+                ste: m.ste.clone().unwrap_or(b.ste),
+                backlash: m.backlash.unwrap_or(b.backlash),
+            };
+            Ok((p, None, None))
+        }
+    }
+}
+
+/// `x` or one of its nearest neighbours (within 4 ulps) for which `forward`
+/// gives exactly `target`.
+fn exact_preimage(x: f64, target: f64, forward: impl Fn(f64) -> f64) -> Option<f64> {
+    let mut up = x;
+    let mut down = x;
+    for _ in 0..=4 {
+        if forward(up) == target {
+            return Some(up);
+        }
+        if forward(down) == target {
+            return Some(down);
+        }
+        up = f64::from_bits(if up >= 0.0 { up.to_bits() + 1 } else { up.to_bits() - 1 });
+        down = f64::from_bits(if down > 0.0 { down.to_bits() - 1 } else { down.to_bits() + 1 });
+    }
+    None
+}
+
+/// The spur pair a generic model is, bit for bit, if it is one: then the
+/// config runs on the spur pair's solvers and gives the files a `[model]`
+/// config gives.
+pub fn spur_form(m: &gearmodel::Model) -> Option<GearParams> {
+    let e = m.elements.first()?;
+    let simple = m.dof() == 1 && m.elements.len() == 1 && e.gap > 0.0 && e.damping == 0.0 && e.ste.is_empty();
+    if !simple || e.stiffness_harmonics.len() != 1 || e.stiffness_harmonics[0].harmonic != 1 {
+        return None;
+    }
+    let eps = e.stiffness_harmonics[0].eps;
+    let c = m.damping[0][0];
+    let mu = if eps != 0.0 { exact_preimage(c / (2.0 * eps), c, |mu| 2.0 * eps * mu)? } else { return None };
+    let mut ste = Vec::new();
+    for (j, f) in m.forcing.iter().enumerate() {
+        if f.harmonic != j + 1 || f.omega2_cos.len() != 1 {
+            return None;
+        }
+        let (jf, u) = ((j + 1) as f64, f.omega2_cos[0]);
+        ste.push(exact_preimage(-u / (jf * jf), u, |fj| -jf * jf * fj)?);
+    }
+    let p = GearParams { eps, mu, f0: m.load[0], ste, backlash: e.gap };
+    let mut back = gearmodel::Model::spur_pair(&p);
+    back.elements[0].name = e.name.clone();
+    back.spur_mu = m.spur_mu;
+    (back == *m).then_some(p)
+}
+
+/// A generic model's parameter to vary, with both range ends valid values of it.
+fn generic_param_range(
+    g: &GenericModel,
+    parameter: &str,
+    from: f64,
+    to: f64,
+    file: &str,
+    at: &dyn Fn(&str) -> String,
+) -> Result<gearmodel::ModelParam, ConfigError> {
+    let par = gearmodel::ModelParam::parse(parameter, &g.model)
+        .map_err(|e| invalid(file, &at("parameter"), parameter, &e.to_string()))?;
+    if par == gearmodel::ModelParam::Omega {
+        return Err(invalid(file, &at("parameter"), parameter, "a model parameter, not omega"));
+    }
+    if !(from.is_finite() && to.is_finite()) || from == to {
+        return Err(invalid(file, &at("from/to"), format!("{from} .. {to}"), "a finite, non-empty range"));
+    }
+    for (name, v) in [("from", from), ("to", to)] {
+        let mut m = g.model.clone();
+        m.set(par, v);
+        m.validated().map_err(|e| invalid(file, &at(name), v, &format!("not a valid value of {parameter}: {e}")))?;
+    }
+    Ok(par)
 }
 
 /// Field-by-field validation of model parameters.

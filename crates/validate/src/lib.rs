@@ -22,6 +22,7 @@ pub mod bench;
 pub mod checkpoint;
 pub mod cli;
 pub mod config;
+pub mod generic;
 pub mod map;
 pub mod output;
 pub mod paper;
@@ -56,7 +57,10 @@ pub fn run_config_with(
     let mut report = String::new();
     report.push_str(&format!("# spurgear report: {source}\n\n"));
     let p = &v.params;
-    report.push_str(&format!(
+    if let Some(g) = &v.generic {
+        report.push_str(&generic_model_md(g, v));
+    } else {
+        report.push_str(&format!(
         "Model (dimensionless): eps = {}, mu = {} (damping 2 eps mu = {}), f0 = {}, ste = {:?}, b = {}. Solver: N = {}, nu = {}, {:?}.\n\n",
         p.eps,
         p.mu,
@@ -68,6 +72,7 @@ pub fn run_config_with(
         v.solve.nu,
         v.solve.assembly
     ));
+    }
     if let Some(m) = &v.mapping {
         report.push_str(&format!(
             "Converted from the physical model: m0 = {:.6e}, omega_n = {:.6e} (Omega = mesh frequency / omega_n, x = DTE / half-backlash).\n\n",
@@ -113,4 +118,40 @@ pub fn run_config_with(
     });
     output::write_atomic(&out_dir.join("report.md"), report.as_bytes())?;
     Ok(all_pass)
+}
+
+/// The report's model paragraph of a generic model: its size, elements and mapping.
+fn generic_model_md(g: &config::GenericModel, v: &config::Validated) -> String {
+    let m = &g.model;
+    let mut s = format!(
+        "Model ({}): {} coordinates, M = {:?}, load = {:?}; {} elements. Solver: N = {}, nu = {}, {:?}.\n\n",
+        g.kind,
+        m.dof(),
+        m.mass,
+        m.load,
+        m.elements.len(),
+        v.solve.harmonics,
+        v.solve.nu,
+        v.solve.assembly
+    );
+    for e in &m.elements {
+        s.push_str(&format!(
+            "- `{}`: w = {:?}, k = {}, gap = {}, damping = {}, stiffness harmonics {:?}, STE {:?}\n",
+            e.name,
+            e.direction,
+            e.stiffness,
+            e.gap,
+            e.damping,
+            e.stiffness_harmonics.iter().map(|h| (h.harmonic, h.eps, h.phase)).collect::<Vec<_>>(),
+            e.ste.iter().map(|h| (h.harmonic, h.cos, h.sin)).collect::<Vec<_>>()
+        ));
+    }
+    if !g.mapping.is_empty() {
+        s.push_str("\nMapping from the physical model:\n\n");
+        for l in &g.mapping {
+            s.push_str(&format!("- {l}\n"));
+        }
+    }
+    s.push('\n');
+    s
 }

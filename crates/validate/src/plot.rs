@@ -319,3 +319,129 @@ pub fn map_svg(
     }
     Ok(svg)
 }
+
+/// Runs of equal stability of one value along a generic curve.
+fn model_segments(
+    points: &[ihbm::mdof_frc::ModelCurvePoint],
+    value: impl Fn(&ihbm::mdof_frc::ModelCurvePoint) -> f64,
+) -> Vec<(bool, Vec<(f64, f64)>)> {
+    let mut out: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+    for p in points {
+        let xy = (p.lambda, value(p));
+        match out.last_mut() {
+            Some((s, pts)) if *s == p.stable => pts.push(xy),
+            Some((_, pts)) => {
+                let last = *pts.last().expect("non-empty");
+                out.push((p.stable, vec![last, xy]));
+            }
+            None => out.push((p.stable, vec![xy])),
+        }
+    }
+    out
+}
+
+/// RK45 sweep points `(omega, u_max per element, u_min per element)`, up and down.
+pub type ModelSweep<'a> = (&'a [(f64, Vec<f64>, Vec<f64>)], &'a [(f64, Vec<f64>, Vec<f64>)]);
+
+/// One panel per element: `u_max`, `u_min` against the continuation parameter
+/// (stable solid, unstable dashed), the lines `u = ±b_e`, the events (fold
+/// black, period doubling magenta, Neimark-Sacker cyan, this element's
+/// grazing green) and optional RK45 sweep points.
+pub fn elements_svg(
+    model: &gearmodel::Model,
+    curve: &ihbm::mdof_frc::ModelCurve,
+    sweep: Option<ModelSweep<'_>>,
+    title: &str,
+    xlabel: &str,
+) -> Result<String, String> {
+    let ne = model.elements.len();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 260 * ne as u32 + 60)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+        let panels = root.split_evenly((ne, 1));
+        let (lo, hi) = curve
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.lambda), b.max(p.lambda)));
+        for (k, (panel, el)) in panels.iter().zip(&model.elements).enumerate() {
+            let b = el.gap;
+            let (mut ymin, mut ymax) = (-b * 1.2 - 1e-9, b * 1.2 + 1e-9);
+            for p in &curve.points {
+                ymin = ymin.min(p.elements[k].u_min);
+                ymax = ymax.max(p.elements[k].u_max);
+            }
+            let pad = 0.08 * (ymax - ymin);
+            let mut chart = ChartBuilder::on(panel)
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(55)
+                .right_y_label_area_size(10)
+                .build_cartesian_2d(lo..hi, (ymin - pad)..(ymax + pad))
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc(xlabel)
+                .y_desc(format!("u ({})", el.name))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            if el.has_gap() {
+                for lvl in [b, -b] {
+                    chart
+                        .draw_series(LineSeries::new(vec![(lo, lvl), (hi, lvl)], BLACK.mix(0.4)))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+            for (which, color) in [(0usize, BLUE), (1, RED)] {
+                let value = move |p: &ihbm::mdof_frc::ModelCurvePoint| {
+                    if which == 0 {
+                        p.elements[k].u_max
+                    } else {
+                        p.elements[k].u_min
+                    }
+                };
+                for (stable, pts) in model_segments(&curve.points, value) {
+                    if stable {
+                        chart.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(|e| e.to_string())?;
+                    } else {
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
+                            .map_err(|e| e.to_string())?;
+                    }
+                }
+            }
+            for e in &curve.events {
+                use ihbm::mdof_frc::ModelEventKind as K;
+                let (y, colour) = match e.kind {
+                    K::Fold => (e.point.elements[k].u_max, BLACK),
+                    K::PeriodDoubling => (e.point.elements[k].u_max, MAGENTA),
+                    K::NeimarkSacker => (e.point.elements[k].u_max, CYAN),
+                    K::Grazing if e.element.as_deref() == Some(el.name.as_str()) => (
+                        if e.detail.starts_with("u_min") {
+                            e.point.elements[k].u_min
+                        } else {
+                            e.point.elements[k].u_max
+                        },
+                        GREEN,
+                    ),
+                    K::Grazing => continue,
+                };
+                chart
+                    .draw_series(std::iter::once(Circle::new((e.point.lambda, y), 5, colour.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+            if let Some((up, down)) = sweep {
+                for (pts, color) in [(up, RGBColor(0, 150, 0)), (down, RGBColor(200, 120, 0))] {
+                    chart
+                        .draw_series(pts.iter().flat_map(|(w, mx, mn)| {
+                            [Cross::new((*w, mx[k]), 3, color), Cross::new((*w, mn[k]), 3, color)]
+                        }))
+                        .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

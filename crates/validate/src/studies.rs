@@ -21,6 +21,8 @@ pub enum StudyError {
     Continuation { study: String, source: ihbm::continuation::ContinuationError },
     #[error("study `{study}`: time integration failed: {source}")]
     Simulation { study: String, source: gearsim::PeriodicError },
+    #[error("study `{study}`: time integration failed: {source}")]
+    ModelSimulation { study: String, source: gearsim::ModelPeriodicError },
     #[error("study `{study}`: map failed: {message}")]
     Map { study: String, message: String },
     #[error("study `{study}`: plot failed: {message}")]
@@ -80,7 +82,7 @@ fn cached<T: Serialize + DeserializeOwned>(
     Ok(v)
 }
 
-fn json<T: Serialize>(v: &T) -> Vec<u8> {
+pub(crate) fn json<T: Serialize>(v: &T) -> Vec<u8> {
     let mut s = serde_json::to_vec_pretty(v).expect("serialisable results");
     s.push(b'\n');
     s
@@ -340,6 +342,9 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
 
 /// Run one study with checkpoints and progress bars from `ctx`.
 pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<StudyOutput, StudyError> {
+    if let Some(g) = &v.generic {
+        return crate::generic::run_study(v, g, study);
+    }
     let p = &v.params;
     let resumable = matches!(study, Study::Frc { .. } | Study::Sweep { .. } | Study::Map { .. });
     let checkpoint = match (&ctx.out, resumable) {

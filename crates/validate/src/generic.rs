@@ -1,0 +1,529 @@
+//! The studies of a config whose model is not the spur pair: the same study
+//! kinds on the generic solvers (`ihbm::mdof*` for harmonic balance,
+//! `gearsim::model_*` for the time domain), with results per element.
+//!
+//! Every finding stated in a report is computed from the study's own data.
+
+use crate::config::{GenericModel, Study, Validated};
+use crate::output::{f, Csv};
+use crate::studies::{StudyError, StudyOutput};
+use gearmodel::{Model, ModelParam};
+use gearsim::model_periodic::{shoot_model, steady_state_model};
+use gearsim::{ShootingOptions, SimOptions, SteadyOptions};
+use ihbm::frc::CurveOptions;
+use ihbm::mdof::{solve_model, ElementRegime, ModelPoint, ModelSolveOptions};
+use ihbm::mdof_frc::{trace_model, ModelCurve, ModelCurvePoint};
+use std::fmt::Write as _;
+
+fn solve_opts(v: &Validated, harmonics: Option<usize>) -> ModelSolveOptions {
+    let s = &v.solve;
+    ModelSolveOptions {
+        harmonics: harmonics.unwrap_or(s.harmonics),
+        nu: s.nu,
+        assembly: s.assembly,
+        newton: s.newton,
+        monodromy: s.monodromy,
+    }
+}
+
+fn curve_opts(v: &Validated, harmonics: Option<usize>) -> CurveOptions {
+    CurveOptions { harmonics: harmonics.unwrap_or(v.solve.harmonics), nu: v.solve.nu, ..Default::default() }
+}
+
+/// The state `(q, q')` at `t = 0` of an orbit given by stacked coefficients.
+pub fn state_at_zero(coeffs: &[f64], n: usize, harmonics: usize, omega: f64, nu: usize) -> Vec<f64> {
+    let d1 = 2 * harmonics + 1;
+    let w = omega / nu as f64;
+    let mut y = vec![0.0; 2 * n];
+    for i in 0..n {
+        let a = &coeffs[i * d1..(i + 1) * d1];
+        y[i] = a[..=harmonics].iter().sum();
+        y[n + i] = w * (1..=harmonics).map(|k| k as f64 * a[harmonics + k]).sum::<f64>();
+    }
+    y
+}
+
+/// Column headers per element: `NAME_u_max, NAME_u_min, NAME_regime`.
+fn element_headers(model: &Model) -> Vec<String> {
+    model.elements.iter().flat_map(|e| ["u_max", "u_min", "regime"].map(|c| format!("{}_{c}", e.name))).collect()
+}
+
+fn curve_csv(model: &Model, curve: &ModelCurve, pname: &str) -> Vec<u8> {
+    // a frequency curve has one frequency column, a parameter curve the parameter and the frequency
+    let in_omega = pname == "omega";
+    let mut head: Vec<String> = if in_omega { vec![] } else { vec![pname.into()] };
+    head.extend(["omega".to_string(), "stable".into(), "spectral_radius".into()]);
+    head.extend(element_headers(model));
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut csv = Csv::new(&refs);
+    for p in &curve.points {
+        let rho = p.multipliers.first().map_or(f64::NAN, |m| m.0.hypot(m.1));
+        let mut row = if in_omega { vec![] } else { vec![f(p.lambda)] };
+        row.extend([f(p.omega), p.stable.to_string(), f(rho)]);
+        for e in &p.elements {
+            row.extend([f(e.u_max), f(e.u_min), e.regime.as_str().to_string()]);
+        }
+        csv.row(&row);
+    }
+    csv.into_bytes()
+}
+
+fn events_csv(curve: &ModelCurve, pname: &str) -> Vec<u8> {
+    let mut csv = Csv::new(&["kind", "element", "detail", pname, "omega"]);
+    for e in &curve.events {
+        csv.row(&[
+            e.kind.as_str().into(),
+            e.element.clone().unwrap_or_default(),
+            e.detail.clone(),
+            f(e.point.lambda),
+            f(e.point.omega),
+        ]);
+    }
+    csv.into_bytes()
+}
+
+/// Maximal runs of stable points where `pred` holds, as `(from, to)` in lambda.
+fn stable_ranges(points: &[ModelCurvePoint], pred: impl Fn(&ModelCurvePoint) -> bool) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<(f64, f64)> = None;
+    for p in points {
+        if p.stable && pred(p) {
+            open = Some(match open {
+                Some((a, _)) => (a, p.lambda),
+                None => (p.lambda, p.lambda),
+            });
+        } else if let Some(r) = open.take() {
+            out.push(r);
+        }
+    }
+    out.extend(open);
+    out
+}
+
+/// Ranges sorted and merged where they overlap (a branch through folds visits a range more than once).
+fn fmt_ranges(r: &[(f64, f64)]) -> String {
+    let mut v: Vec<(f64, f64)> = r.iter().map(|&(a, b)| (a.min(b), a.max(b))).collect();
+    v.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut merged: Vec<(f64, f64)> = Vec::new();
+    for (a, b) in v {
+        match merged.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => merged.push((a, b)),
+        }
+    }
+    merged.iter().map(|(a, b)| format!("{a:.4} .. {b:.4}")).collect::<Vec<_>>().join(", ")
+}
+
+/// Per element: where the stable responses lose contact, from the curve's points.
+fn md_contact_findings(md: &mut String, model: &Model, curve: &ModelCurve, pname: &str) {
+    for (k, e) in model.elements.iter().enumerate() {
+        if !e.has_gap() {
+            continue;
+        }
+        let lost = stable_ranges(&curve.points, |p| {
+            !matches!(p.elements[k].regime, ElementRegime::NoContactLoss | ElementRegime::NoContact)
+        });
+        let double = stable_ranges(&curve.points, |p| p.elements[k].regime == ElementRegime::DoubleSided);
+        if lost.is_empty() {
+            let _ = writeln!(md, "- `{}`: no stable response on this curve loses contact.", e.name);
+        } else {
+            let _ = write!(md, "- `{}`: stable responses lose contact for {pname} in {}", e.name, fmt_ranges(&lost));
+            if double.is_empty() {
+                let _ = writeln!(md, "; never double-sided (no back-side impacts on the stable branch).");
+            } else {
+                let _ = writeln!(md, "; double-sided (back-side impacts) in {}.", fmt_ranges(&double));
+            }
+        }
+    }
+    let unstable = curve.points.iter().filter(|p| !p.stable).count();
+    let _ = writeln!(md, "- {} of {} points are unstable.\n", unstable, curve.points.len());
+}
+
+fn md_events(md: &mut String, curve: &ModelCurve, pname: &str) {
+    if curve.events.is_empty() {
+        md.push_str("No fold, period-doubling, Neimark-Sacker or grazing event on this curve.\n\n");
+        return;
+    }
+    let _ = writeln!(md, "| event | element | detail | {pname} |\n|---|---|---|---|");
+    for e in &curve.events {
+        let el = e.element.as_deref().unwrap_or("");
+        let _ = writeln!(md, "| {} | {el} | {} | {} |", e.kind.as_str(), e.detail, f(e.point.lambda));
+    }
+    md.push('\n');
+}
+
+/// RK45 sweep in one direction: each frequency continues from the previous
+/// end state; `(omega, u_max per element, u_min per element)`.
+pub fn sweep_model(model: &Model, omegas: &[f64]) -> Vec<(f64, Vec<f64>, Vec<f64>)> {
+    let n = model.dof();
+    let mut y: Vec<f64> = static_guess(model);
+    let mut out = Vec::with_capacity(omegas.len());
+    // as the spur pair's sweeps: settle to 1e-7 within 1500 periods, else record the envelope
+    let opts = SteadyOptions { max_periods: 1500, tol: 1e-7, ..Default::default() };
+    for &w in omegas {
+        match steady_state_model(model, w, &y, &opts) {
+            Ok(st) => {
+                y = st.y.clone();
+                out.push((w, st.u_max, st.u_min));
+            }
+            Err(gearsim::ModelPeriodicError::NotPeriodic { y: end, u_max, u_min, .. }) => {
+                y = end;
+                out.push((w, u_max, u_min));
+            }
+            Err(_) => {
+                y = static_guess(model);
+                let nan = vec![f64::NAN; model.elements.len()];
+                out.push((w, nan.clone(), nan));
+            }
+        }
+        debug_assert_eq!(y.len(), 2 * n);
+    }
+    out
+}
+
+/// The static equilibrium with every gap closed on the side of its load: a
+/// start state near the loaded equilibrium (zero velocities).
+fn static_guess(model: &Model) -> Vec<f64> {
+    let n = model.dof();
+    let q = solve_model(model, 1e-3, None, &ModelSolveOptions { harmonics: 1, ..Default::default() })
+        .map(|p| (0..n).map(|i| p.coordinate(i)[0]).collect::<Vec<_>>())
+        .unwrap_or_else(|_| vec![0.0; n]);
+    q.into_iter().chain(std::iter::repeat_n(0.0, n)).collect()
+}
+
+/// The coefficients of an orbit with `from` harmonics per coordinate, truncated or zero-padded to `to`.
+fn resize_coeffs(a: &[f64], n: usize, from: usize, to: usize) -> Vec<f64> {
+    let (d0, d1) = (2 * from + 1, 2 * to + 1);
+    let mut out = vec![0.0; n * d1];
+    for i in 0..n {
+        let (src, dst) = (&a[i * d0..(i + 1) * d0], &mut out[i * d1..(i + 1) * d1]);
+        dst[0] = src[0];
+        let m = from.min(to);
+        dst[1..=m].copy_from_slice(&src[1..=m]);
+        dst[to + 1..=to + m].copy_from_slice(&src[from + 1..=from + m]);
+    }
+    out
+}
+
+/// A guess at `omega`: the point nearest to `omega` (within 2 %) of the
+/// frequency-response curve (N = 11) continued up from a quarter of `omega`,
+/// padded to `harmonics`.
+fn continued_guess(model: &Model, omega: f64, harmonics: usize, nu: usize) -> Option<Vec<f64>> {
+    let co = CurveOptions { harmonics: 11, nu, ..Default::default() };
+    let c = trace_model(model, ModelParam::Omega, f64::NAN, 0.25 * omega, omega, None, &co).ok()?;
+    let near = c.points.iter().min_by(|a, b| (a.omega - omega).abs().total_cmp(&(b.omega - omega).abs()))?;
+    ((near.omega - omega).abs() < 0.02 * omega).then(|| resize_coeffs(&near.coeffs, model.dof(), 11, harmonics))
+}
+
+/// The orbit at `omega`: from the linear guess, or when Newton does not
+/// converge from it, from the response continued up from low frequency.
+pub fn orbit_at(model: &Model, omega: f64, opts: &ModelSolveOptions) -> Result<ModelPoint, ihbm::SolveError> {
+    match solve_model(model, omega, None, opts) {
+        Ok(p) => Ok(p),
+        Err(e) => match continued_guess(model, omega, opts.harmonics, opts.nu) {
+            Some(g) => solve_model(model, omega, Some(&g), opts),
+            None => Err(e),
+        },
+    }
+}
+
+fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|i| a + (b - a) * i as f64 / (n.max(2) - 1) as f64).collect()
+}
+
+fn point_study(v: &Validated, g: &GenericModel, name: &str, omegas: &[f64]) -> Result<StudyOutput, StudyError> {
+    let opts = solve_opts(v, None);
+    let mut md = format!("## {name}: IHBM periodic solutions of the {} model (N = {})\n\n", g.kind, opts.harmonics);
+    let mut head = vec!["omega".to_string(), "stable".into(), "spectral_radius".into(), "iterations".into()];
+    head.extend(element_headers(&g.model));
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut csv = Csv::new(&refs);
+    md.push_str("| Omega | stable | max abs multiplier | elements (u_min .. u_max, regime) |\n|---|---|---|---|\n");
+    for &w in omegas {
+        let p = orbit_at(&g.model, w, &opts).map_err(|source| StudyError::Solve {
+            study: name.into(),
+            omega: w,
+            source,
+        })?;
+        let els: Vec<String> = p
+            .elements
+            .iter()
+            .map(|e| format!("{}: {:.6} .. {:.6} {}", e.name, e.u_min, e.u_max, e.regime.as_str()))
+            .collect();
+        let _ = writeln!(md, "| {w} | {} | {:.6} | {} |", p.floquet.stable, p.floquet.spectral_radius, els.join("; "));
+        let mut row =
+            vec![f(w), p.floquet.stable.to_string(), f(p.floquet.spectral_radius), p.report.iterations.to_string()];
+        for e in &p.elements {
+            row.extend([f(e.u_max), f(e.u_min), e.regime.as_str().to_string()]);
+        }
+        csv.row(&row);
+    }
+    md.push('\n');
+    Ok(output(name, md, vec![(format!("{name}.csv"), csv.into_bytes())], None))
+}
+
+fn output(name: &str, markdown: String, files: Vec<(String, Vec<u8>)>, passed: Option<bool>) -> StudyOutput {
+    StudyOutput { name: name.into(), markdown, files, passed, checkpoint: None }
+}
+
+fn curve_study(
+    v: &Validated,
+    g: &GenericModel,
+    name: &str,
+    parameter: ModelParam,
+    omega: f64,
+    range: (f64, f64),
+    harmonics: Option<usize>,
+    sweep_points: usize,
+) -> Result<StudyOutput, StudyError> {
+    let co = curve_opts(v, harmonics);
+    // a parameter curve starts on the response continued in frequency up to its Omega
+    let guess = if parameter == ModelParam::Omega {
+        None
+    } else {
+        let mut start = g.model.clone();
+        start.set(parameter, range.0);
+        continued_guess(&start, omega, co.harmonics, co.nu)
+    };
+    let curve = trace_model(&g.model, parameter, omega, range.0, range.1, guess.as_deref(), &co)
+        .map_err(|source| StudyError::Continuation { study: name.into(), source })?;
+    let pname = parameter.name(&g.model);
+    let mut md = format!(
+        "## {name}: {} model, continuation in {pname} from {} to {} (N = {}, {} points, stop: {:?})\n\n",
+        g.kind,
+        range.0,
+        range.1,
+        co.harmonics,
+        curve.points.len(),
+        curve.stop
+    );
+    if parameter != ModelParam::Omega {
+        let _ = writeln!(md, "At Omega = {omega}.\n");
+    }
+    md_contact_findings(&mut md, &g.model, &curve, &pname);
+    md_events(&mut md, &curve, &pname);
+    let mut files = vec![
+        (format!("{name}.csv"), curve_csv(&g.model, &curve, &pname)),
+        (format!("{name}_events.csv"), events_csv(&curve, &pname)),
+    ];
+    let sweep = if sweep_points > 0 && parameter == ModelParam::Omega {
+        let up = linspace(range.0.min(range.1), range.0.max(range.1), sweep_points);
+        let down: Vec<f64> = up.iter().rev().copied().collect();
+        let (su, sd) = rayon::join(|| sweep_model(&g.model, &up), || sweep_model(&g.model, &down));
+        files.push((format!("{name}_sweep.csv"), sweep_csv(&g.model, &su, &sd)));
+        let _ = writeln!(md, "RK45 sweep up and down over {sweep_points} frequencies drawn over the curve.\n");
+        Some((su, sd))
+    } else {
+        None
+    };
+    let title = format!("{name}: element deflections against {pname}");
+    let svg = crate::plot::elements_svg(
+        &g.model,
+        &curve,
+        sweep.as_ref().map(|(u, d)| (u.as_slice(), d.as_slice())),
+        &title,
+        &pname,
+    )
+    .map_err(|message| StudyError::Plot { study: name.into(), message })?;
+    files.push((format!("{name}.svg"), svg.into_bytes()));
+    files.push((format!("{name}.json"), crate::studies::json(&curve)));
+    Ok(output(name, md, files, None))
+}
+
+fn sweep_csv(model: &Model, up: &[(f64, Vec<f64>, Vec<f64>)], down: &[(f64, Vec<f64>, Vec<f64>)]) -> Vec<u8> {
+    let mut head = vec!["direction".to_string(), "omega".into()];
+    head.extend(model.elements.iter().flat_map(|e| [format!("{}_u_max", e.name), format!("{}_u_min", e.name)]));
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut csv = Csv::new(&refs);
+    for (dir, pts) in [("up", up), ("down", down)] {
+        for (w, mx, mn) in pts {
+            let mut row = vec![dir.to_string(), f(*w)];
+            for (a, b) in mx.iter().zip(mn) {
+                row.extend([f(*a), f(*b)]);
+            }
+            csv.row(&row);
+        }
+    }
+    csv.into_bytes()
+}
+
+/// IHBM against RK45 shooting per element; passes when every relative error is within `rel_error`.
+fn validate_study(
+    v: &Validated,
+    g: &GenericModel,
+    name: &str,
+    omegas: &[f64],
+    rel_error: f64,
+    harmonics: Option<usize>,
+) -> Result<StudyOutput, StudyError> {
+    let opts = solve_opts(v, harmonics);
+    let n = g.model.dof();
+    let so = ShootingOptions {
+        sim: SimOptions { rtol: 1e-12, atol: 1e-14, ..Default::default() },
+        tol: 1e-11,
+        ..Default::default()
+    };
+    let mut md = format!(
+        "## {name}: IHBM (N = {}) against RK45 shooting, {} model, bound {rel_error:e}\n\n| Omega | element | IHBM u_max | RK45 u_max | IHBM u_min | RK45 u_min | max rel. error |\n|---|---|---|---|---|---|---|\n",
+        opts.harmonics, g.kind
+    );
+    let mut csv = Csv::new(&["omega", "element", "ihbm_u_max", "rk45_u_max", "ihbm_u_min", "rk45_u_min", "rel_error"]);
+    let mut worst: f64 = 0.0;
+    for &w in omegas {
+        let hb: ModelPoint = orbit_at(&g.model, w, &opts).map_err(|source| StudyError::Solve {
+            study: name.into(),
+            omega: w,
+            source,
+        })?;
+        let y0 = state_at_zero(&hb.coeffs, n, opts.harmonics, w, opts.nu);
+        let orbit = shoot_model(&g.model, w, opts.nu, &y0, &so)
+            .map_err(|source| StudyError::ModelSimulation { study: name.into(), source })?;
+        for (k, e) in hb.elements.iter().enumerate() {
+            let scale = e.u_max.abs().max(e.u_min.abs()).max(1.0);
+            let err = ((e.u_max - orbit.u_max[k]).abs()).max((e.u_min - orbit.u_min[k]).abs()) / scale;
+            worst = worst.max(err);
+            let _ = writeln!(
+                md,
+                "| {w} | {} | {:.10} | {:.10} | {:.10} | {:.10} | {err:.2e} |",
+                e.name, e.u_max, orbit.u_max[k], e.u_min, orbit.u_min[k]
+            );
+            csv.row(&[f(w), e.name.clone(), f(e.u_max), f(orbit.u_max[k]), f(e.u_min), f(orbit.u_min[k]), f(err)]);
+        }
+    }
+    let ok = worst <= rel_error;
+    let _ = writeln!(
+        md,
+        "\nLargest relative error {worst:.2e} (relative to max(|u|, 1)): {}.\n",
+        if ok { "within the bound" } else { "**the bound fails**" }
+    );
+    Ok(output(name, md, vec![(format!("{name}.csv"), csv.into_bytes())], Some(ok)))
+}
+
+fn sweep_study(g: &GenericModel, name: &str, from: f64, to: f64, points: usize) -> Result<StudyOutput, StudyError> {
+    let up = linspace(from.min(to), from.max(to), points);
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let (su, sd) = rayon::join(|| sweep_model(&g.model, &up), || sweep_model(&g.model, &down));
+    let differ = su
+        .iter()
+        .zip(sd.iter().rev())
+        .filter(|(a, b)| a.1.iter().zip(&b.1).any(|(x, y)| (x - y).abs() > 1e-3 * x.abs().max(1.0)))
+        .count();
+    let md = format!(
+        "## {name}: RK45 sweep up and down, {} model, {points} frequencies\n\nThe two directions end on different responses at {differ} of {points} frequencies (coexisting attractors, hysteresis).\n\n",
+        g.kind
+    );
+    Ok(output(name, md, vec![(format!("{name}.csv"), sweep_csv(&g.model, &su, &sd))], None))
+}
+
+/// One row of a generic map: per column, the stable points of the curve that
+/// cover that frequency, and the worst regime of each element among them.
+fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> Vec<(usize, Vec<Option<ElementRegime>>)> {
+    let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
+    let curve = trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, co).ok();
+    omegas
+        .iter()
+        .map(|&w| {
+            let mut count = 0;
+            let mut worst: Vec<Option<ElementRegime>> = vec![None; model.elements.len()];
+            if let Some(c) = &curve {
+                for pair in c.points.windows(2) {
+                    let (a, b) = (&pair[0], &pair[1]);
+                    if a.stable && b.stable && (a.omega - w) * (b.omega - w) <= 0.0 && a.omega != b.omega {
+                        count += 1;
+                        let near = if (a.omega - w).abs() < (b.omega - w).abs() { a } else { b };
+                        for (k, e) in near.elements.iter().enumerate() {
+                            worst[k] = Some(worst[k].map_or(e.regime, |r| r.max(e.regime)));
+                        }
+                    }
+                }
+            }
+            (count, worst)
+        })
+        .collect()
+}
+
+fn map_study(
+    v: &Validated,
+    g: &GenericModel,
+    name: &str,
+    parameter: &str,
+    p_range: (f64, f64, usize),
+    w_range: (f64, f64, usize),
+) -> Result<StudyOutput, StudyError> {
+    use rayon::prelude::*;
+    let par = ModelParam::parse(parameter, &g.model)
+        .map_err(|e| StudyError::Map { study: name.into(), message: e.to_string() })?;
+    let ps = linspace(p_range.0, p_range.1, p_range.2);
+    let ws = linspace(w_range.0, w_range.1, w_range.2);
+    let (k, nshards) = v.shard;
+    let co = curve_opts(v, None);
+    let rows: Vec<(usize, Vec<(usize, Vec<Option<ElementRegime>>)>)> = (0..ps.len())
+        .into_par_iter()
+        .filter(|i| i % nshards == k - 1)
+        .map(|i| {
+            let mut m = g.model.clone();
+            m.set(par, ps[i]);
+            (i, map_row(&m, &co, &ws))
+        })
+        .collect();
+    let mut head = vec!["row".to_string(), parameter.into(), "omega".into(), "stable_count".into()];
+    head.extend(g.model.elements.iter().map(|e| format!("{}_worst", e.name)));
+    head.push("worst".into());
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut csv = Csv::new(&refs);
+    let mut lost = vec![0usize; g.model.elements.len()];
+    let mut cells = 0usize;
+    for (i, row) in &rows {
+        for (w, (count, worst)) in ws.iter().zip(row) {
+            let name_of = |r: &Option<ElementRegime>| r.map_or("none", |r| r.as_str()).to_string();
+            let overall = worst.iter().flatten().max().copied();
+            let mut cells_row = vec![i.to_string(), f(ps[*i]), f(*w), count.to_string()];
+            cells_row.extend(worst.iter().map(name_of));
+            cells_row.push(name_of(&overall));
+            csv.row(&cells_row);
+            cells += 1;
+            for (kk, r) in worst.iter().enumerate() {
+                if matches!(r, Some(ElementRegime::SingleSided | ElementRegime::DoubleSided)) {
+                    lost[kk] += 1;
+                }
+            }
+        }
+    }
+    let mut md = format!(
+        "## {name}: design map of the {} model over (Omega, {parameter}), {} x {} cells{}\n\n",
+        g.kind,
+        ws.len(),
+        ps.len(),
+        if nshards > 1 { format!(", shard {k} of {nshards}") } else { String::new() }
+    );
+    for (e, l) in g.model.elements.iter().zip(&lost) {
+        let _ = writeln!(md, "- `{}`: a stable response loses contact in {l} of {cells} cells.", e.name);
+    }
+    md.push_str(
+        "\nBoundary curves (two-parameter fold and grazing continuation) are drawn for the spur pair only.\n\n",
+    );
+    let file = if nshards > 1 { format!("{name}_cells.shard{k}of{nshards}.csv") } else { format!("{name}_cells.csv") };
+    Ok(output(name, md, vec![(file, csv.into_bytes())], None))
+}
+
+/// Run one study of a generic model.
+pub fn run_study(v: &Validated, g: &GenericModel, study: &Study) -> Result<StudyOutput, StudyError> {
+    match study {
+        Study::Point { name, omegas } => point_study(v, g, name, omegas),
+        Study::Frc { name, from, to, sweep_points, harmonics } => {
+            curve_study(v, g, name, ModelParam::Omega, f64::NAN, (*from, *to), *harmonics, *sweep_points)
+        }
+        Study::Param { name, parameter, omega, from, to, .. } => {
+            let par = ModelParam::parse(parameter, &g.model)
+                .map_err(|e| StudyError::Map { study: name.clone(), message: e.to_string() })?;
+            curve_study(v, g, name, par, *omega, (*from, *to), None, 0)
+        }
+        Study::Sweep { name, from, to, points } => sweep_study(g, name, *from, *to, *points),
+        Study::Validate { name, omegas, rel_error, harmonics, .. } => {
+            validate_study(v, g, name, omegas, *rel_error, *harmonics)
+        }
+        Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } => {
+            map_study(v, g, name, parameter, (*from, *to, *rows), (*omega_from, *omega_to, *columns))
+        }
+    }
+}

@@ -6,6 +6,7 @@
 //! Python exception ([`errors`]), never a panic. The Python package wraps the
 //! `*_raw` functions' dicts in documented result classes.
 
+pub mod arrays;
 pub mod config;
 pub mod errors;
 pub mod models;

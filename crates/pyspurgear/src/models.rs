@@ -1,10 +1,10 @@
 //! The model classes: the spur pair, the generic model and its parts, and the
 //! named physical systems mapped onto it.
 
+use crate::arrays::{arr1, arr2};
 use crate::errors::{config_error, model_error, Failure};
 use crate::run::call;
 use gearmodel::{GearParams, Model, ModelParam};
-use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
 /// The dimensionless spur pair with backlash (the paper's model):
@@ -90,8 +90,8 @@ impl SpurPair {
     }
     /// STE amplitudes `f_1..f_L`, float64 array of shape `(L,)`.
     #[getter]
-    fn ste<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.params.ste)
+    fn ste<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        arr1(py, &self.params.ste)
     }
     /// Equivalent mass `m0` of a pair made by `from_physical` (else `None`).
     #[getter]
@@ -170,7 +170,9 @@ impl Element {
                 Some(&v) if v >= 1.0 && v.fract() == 0.0 && (2..=3).contains(&h.len()) => v as usize,
                 _ => {
                     let msg = format!("stiffness_harmonics[{k}]: expected (harmonic >= 1, eps[, phase]), got {h:?}");
-                    return Python::attach(|py| Err(Failure::input(format!("stiffness_harmonics[{k}]"), msg).into_pyerr(py)));
+                    return Python::attach(|py| {
+                        Err(Failure::input(format!("stiffness_harmonics[{k}]"), msg).into_pyerr(py))
+                    });
                 }
             };
             sh.push(gearmodel::StiffnessHarmonic { harmonic, eps: h[1], phase: h.get(2).copied().unwrap_or(0.0) });
@@ -186,8 +188,8 @@ impl Element {
         self.inner.name.clone()
     }
     #[getter]
-    fn direction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.direction)
+    fn direction<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        arr1(py, &self.inner.direction)
     }
     #[getter]
     fn stiffness(&self) -> f64 {
@@ -269,8 +271,11 @@ impl GeneralModel {
             elements: elements.into_iter().map(|e| e.inner).collect(),
             spur_mu: None,
         };
-        call(py, || model.validated().map_err(model_error))
-            .map(|model| GeneralModel { model, kind: "general".into(), mapping: Vec::new() })
+        call(py, || model.validated().map_err(model_error)).map(|model| GeneralModel {
+            model,
+            kind: "general".into(),
+            mapping: Vec::new(),
+        })
     }
 
     /// Number of coordinates `n`.
@@ -294,20 +299,20 @@ impl GeneralModel {
         self.model.elements.iter().map(|e| e.name.clone()).collect()
     }
     #[getter]
-    fn mass<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix(py, &self.model.mass)
     }
     #[getter]
-    fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn damping<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix(py, &self.model.damping)
     }
     #[getter]
-    fn stiffness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn stiffness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         matrix(py, &self.model.stiffness)
     }
     #[getter]
-    fn load<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.model.load)
+    fn load<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        arr1(py, &self.model.load)
     }
     /// The elements as `Element` objects.
     #[getter]
@@ -341,15 +346,19 @@ impl GeneralModel {
     }
 }
 
-fn matrix<'py>(py: Python<'py>, m: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    PyArray2::from_vec2(py, m).map_err(|e| Failure::Solver(e.to_string()).into_pyerr(py))
+fn matrix<'py>(py: Python<'py>, m: &[Vec<f64>]) -> PyResult<Bound<'py, PyAny>> {
+    arr2(py, &m.concat(), m.len())
 }
 
 fn ste_terms(terms: Vec<(usize, f64, f64)>) -> Vec<gearmodel::SteTerm> {
     terms.into_iter().map(|(harmonic, cos, sin)| gearmodel::SteTerm { harmonic, cos, sin }).collect()
 }
 
-fn named(py: Python<'_>, kind: &str, r: Result<(Model, gearmodel::Mapping), gearmodel::ModelError>) -> PyResult<GeneralModel> {
+fn named(
+    py: Python<'_>,
+    kind: &str,
+    r: Result<(Model, gearmodel::Mapping), gearmodel::ModelError>,
+) -> PyResult<GeneralModel> {
     call(py, || {
         let (model, map) = r.map_err(model_error)?;
         Ok(GeneralModel { model, kind: kind.into(), mapping: map.lines })

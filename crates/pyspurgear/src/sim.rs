@@ -5,14 +5,13 @@
 //! samples are the steady-state search's own, and it checks for Ctrl-C
 //! between periods.
 
+use crate::arrays::{arr1, arr2, C};
 use crate::errors::{model_periodic_error, ode_error, periodic_error, Failure};
 use crate::models::AnyModel;
 use crate::run::{call, interruptible, Cancel};
 use crate::solve::check_omega;
 use gearmodel::{GearParams, Model};
 use gearsim::{GearOde, GearSim, ModelOde, ModelSim, ShootingOptions, SimOptions, SteadyOptions};
-use numpy::ndarray::Array2;
-use numpy::{Complex64, IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::f64::consts::TAU;
@@ -82,7 +81,15 @@ fn sample_times(t0: f64, period: f64, per: usize) -> Vec<f64> {
     (0..per).map(|i| t0 + period * i as f64 / per as f64).collect()
 }
 
-fn spur_run(p: GearParams, omega: f64, y0: Vec<f64>, periods: usize, per: usize, o: SimOptions, c: &Cancel) -> Result<Run, Failure> {
+fn spur_run(
+    p: GearParams,
+    omega: f64,
+    y0: Vec<f64>,
+    periods: usize,
+    per: usize,
+    o: SimOptions,
+    c: &Cancel,
+) -> Result<Run, Failure> {
     let mut sim = GearSim::new(GearOde::new(p, omega), o).map_err(ode_error)?;
     let period = TAU / omega;
     let mut run = Run::new(&y0);
@@ -105,7 +112,15 @@ fn spur_run(p: GearParams, omega: f64, y0: Vec<f64>, periods: usize, per: usize,
     Ok(run)
 }
 
-fn model_run(m: Model, omega: f64, y0: Vec<f64>, periods: usize, per: usize, o: SimOptions, c: &Cancel) -> Result<Run, Failure> {
+fn model_run(
+    m: Model,
+    omega: f64,
+    y0: Vec<f64>,
+    periods: usize,
+    per: usize,
+    o: SimOptions,
+    c: &Cancel,
+) -> Result<Run, Failure> {
     let ode = ModelOde::new(m, omega).map_err(|e| Failure::input("model", e.to_string()))?;
     let mut sim = ModelSim::new(ode, o);
     let period = TAU / omega;
@@ -128,11 +143,8 @@ fn model_run(m: Model, omega: f64, y0: Vec<f64>, periods: usize, per: usize, o: 
     Ok(run)
 }
 
-fn table<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let r = v.len().checked_div(cols).unwrap_or(0);
-    Array2::from_shape_vec((r, cols), v)
-        .map(|a| a.into_pyarray(py))
-        .map_err(|e| Failure::Solver(format!("array shape: {e}")).into_pyerr(py))
+fn table<'py>(py: Python<'py>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'py, PyAny>> {
+    arr2(py, &v, cols)
 }
 
 /// `simulate`: a transient RK45 run over `periods` forcing periods as a dict of arrays.
@@ -165,9 +177,9 @@ pub fn simulate_raw<'py>(
     })?;
     let d = PyDict::new(py);
     let dim = run.dim;
-    d.set_item("t", PyArray1::from_vec(py, run.t))?;
+    d.set_item("t", arr1(py, &run.t)?)?;
     d.set_item("state", table(py, run.state, dim)?)?;
-    d.set_item("strobe_t", PyArray1::from_vec(py, (0..=periods).map(|k| k as f64 * TAU / omega).collect()))?;
+    d.set_item("strobe_t", arr1(py, &(0..=periods).map(|k| k as f64 * TAU / omega).collect::<Vec<_>>())?)?;
     d.set_item("strobe", table(py, run.strobe, dim)?)?;
     Ok(d)
 }
@@ -195,10 +207,11 @@ pub fn steady_state_raw<'py>(
     match m {
         AnyModel::Spur(p) => {
             let b = p.backlash;
-            let st = interruptible(py, move |_| gearsim::steady_state(&p, omega, [y[0], y[1]], &o).map_err(periodic_error))?;
+            let st =
+                interruptible(py, move |_| gearsim::steady_state(&p, omega, [y[0], y[1]], &o).map_err(periodic_error))?;
             d.set_item("order", st.order)?;
             d.set_item("periods_integrated", st.periods_integrated)?;
-            d.set_item("y", PyArray1::from_slice(py, &st.y))?;
+            d.set_item("y", arr1(py, &st.y)?)?;
             d.set_item("x_max", st.x_max)?;
             d.set_item("x_min", st.x_min)?;
             d.set_item("regime", ihbm::Regime::classify(st.x_min, b).as_str())?;
@@ -206,15 +219,17 @@ pub fn steady_state_raw<'py>(
             d.set_item("strobe", table(py, flat, 2)?)?;
         }
         AnyModel::General(g) => {
-            let st = interruptible(py, move |_| gearsim::steady_state_model(&g, omega, &y, &o).map_err(model_periodic_error))?;
+            let st = interruptible(py, move |_| {
+                gearsim::steady_state_model(&g, omega, &y, &o).map_err(model_periodic_error)
+            })?;
             d.set_item("order", st.order)?;
             d.set_item("periods_integrated", st.periods_integrated)?;
             let dim = st.y.len();
-            d.set_item("y", PyArray1::from_vec(py, st.y))?;
-            d.set_item("u_max", PyArray1::from_vec(py, st.u_max))?;
-            d.set_item("u_min", PyArray1::from_vec(py, st.u_min))?;
-            d.set_item("q_max", PyArray1::from_vec(py, st.q_max))?;
-            d.set_item("q_min", PyArray1::from_vec(py, st.q_min))?;
+            d.set_item("y", arr1(py, &st.y)?)?;
+            d.set_item("u_max", arr1(py, &st.u_max)?)?;
+            d.set_item("u_min", arr1(py, &st.u_min)?)?;
+            d.set_item("q_max", arr1(py, &st.q_max)?)?;
+            d.set_item("q_min", arr1(py, &st.q_min)?)?;
             d.set_item("strobe", table(py, st.strobe.concat(), dim)?)?;
         }
     }
@@ -250,14 +265,14 @@ pub fn shoot_raw<'py>(
                 let y = spur_start(&p, omega, guess)?;
                 gearsim::shoot(&p, omega, nu, y, &o).map_err(periodic_error)
             })?;
-            d.set_item("y0", PyArray1::from_slice(py, &r.y0))?;
+            d.set_item("y0", arr1(py, &r.y0)?)?;
             d.set_item("x_max", r.x_max)?;
             d.set_item("x_min", r.x_min)?;
-            d.set_item("coeffs", PyArray1::from_slice(py, &r.coeffs))?;
+            d.set_item("coeffs", arr1(py, &r.coeffs)?)?;
             d.set_item("monodromy", table(py, r.monodromy.concat(), 2)?)?;
-            let mult: Vec<Complex64> = r.multipliers.iter().map(|&(a, b)| Complex64::new(a, b)).collect();
+            let mult: Vec<C> = r.multipliers.iter().map(|&(a, b)| C(a, b)).collect();
             d.set_item("stable", mult[0].norm() < 1.0)?;
-            d.set_item("multipliers", PyArray1::from_vec(py, mult))?;
+            d.set_item("multipliers", arr1(py, &mult)?)?;
             d.set_item("iterations", r.iterations)?;
             d.set_item("residual", r.residual)?;
         }
@@ -267,14 +282,14 @@ pub fn shoot_raw<'py>(
                 gearsim::shoot_model(&g, omega, nu, &y, &o).map_err(model_periodic_error)
             })?;
             let dim = r.multipliers.len();
-            d.set_item("u_max", PyArray1::from_vec(py, r.u_max))?;
-            d.set_item("u_min", PyArray1::from_vec(py, r.u_min))?;
-            d.set_item("q_max", PyArray1::from_vec(py, r.q_max))?;
-            d.set_item("q_min", PyArray1::from_vec(py, r.q_min))?;
+            d.set_item("u_max", arr1(py, &r.u_max)?)?;
+            d.set_item("u_min", arr1(py, &r.u_min)?)?;
+            d.set_item("q_max", arr1(py, &r.q_max)?)?;
+            d.set_item("q_min", arr1(py, &r.q_min)?)?;
             d.set_item("monodromy", table(py, r.monodromy, dim)?)?;
-            let mult: Vec<Complex64> = r.multipliers.iter().map(|&(a, b)| Complex64::new(a, b)).collect();
+            let mult: Vec<C> = r.multipliers.iter().map(|&(a, b)| C(a, b)).collect();
             d.set_item("stable", mult.first().is_some_and(|m| m.norm() < 1.0))?;
-            d.set_item("multipliers", PyArray1::from_vec(py, mult))?;
+            d.set_item("multipliers", arr1(py, &mult)?)?;
             d.set_item("liouville_error", r.liouville_error)?;
             d.set_item("iterations", r.iterations)?;
             d.set_item("residual", r.residual)?;
@@ -288,7 +303,8 @@ fn spur_start(p: &GearParams, omega: f64, guess: Result<Vec<f64>, Vec<f64>>) -> 
     match guess {
         Ok(y) => Ok([y[0], y[1]]),
         Err(y) => {
-            let st = gearsim::steady_state(p, omega, [y[0], y[1]], &SteadyOptions::default()).map_err(periodic_error)?;
+            let st =
+                gearsim::steady_state(p, omega, [y[0], y[1]], &SteadyOptions::default()).map_err(periodic_error)?;
             Ok(st.y)
         }
     }

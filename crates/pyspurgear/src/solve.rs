@@ -4,6 +4,7 @@
 //! so its numbers equal `spurgear solve/frc --json` bit for bit; every other
 //! model on the generic path (`ihbm::mdof::solve_model`, `ihbm::mdof_frc::trace_model`).
 
+use crate::arrays::{arr1, complex, C};
 use crate::errors::{curve_error, model_error, solve_error, Failure};
 use crate::models::{check_spur, spur_parameter, AnyModel};
 use crate::run::{call, interruptible, Cancel};
@@ -11,8 +12,6 @@ use gearmodel::{GearParams, Model, ModelParam};
 use ihbm::mdof::{ModelPoint, ModelSolveOptions};
 use ihbm::mdof_frc::ModelCurve;
 use ihbm::{Curve, CurveOptions, Parameter, PointResult, SolveOptions};
-use numpy::ndarray::Array2;
-use numpy::{Complex64, IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use validate::config::{MAX_HARMONICS, MAX_NU, OMEGA_MAX, OMEGA_MIN};
@@ -37,17 +36,13 @@ pub fn check_orders(harmonics: usize, nu: usize) -> Result<(), Failure> {
     Ok(())
 }
 
-fn complex(m: &[(f64, f64)]) -> Vec<Complex64> {
-    m.iter().map(|&(re, im)| Complex64::new(re, im)).collect()
-}
-
-fn rows<T: Clone>(py: Python<'_>, data: Vec<T>, r: usize, c: usize) -> PyResult<Bound<'_, numpy::PyArray2<T>>>
-where
-    T: numpy::Element,
-{
-    Array2::from_shape_vec((r, c), data)
-        .map(|a| a.into_pyarray(py))
-        .map_err(|e| Failure::Solver(format!("array shape: {e}")).into_pyerr(py))
+fn rows<'py, T: crate::arrays::Scalar>(
+    py: Python<'py>,
+    data: Vec<T>,
+    r: usize,
+    c: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    crate::arrays::array(py, &data, &[r, c])
 }
 
 /// A point solve's result.
@@ -99,17 +94,17 @@ fn spur_point_dict<'py>(py: Python<'py>, r: &PointResult) -> PyResult<Bound<'py,
     d.set_item("omega", s.omega)?;
     d.set_item("nu", s.nu)?;
     d.set_item("harmonics", s.harmonics)?;
-    d.set_item("coeffs", PyArray1::from_slice(py, &s.coeffs))?;
+    d.set_item("coeffs", arr1(py, &s.coeffs)?)?;
     d.set_item("x_max", s.x_max())?;
     d.set_item("x_min", s.x_min())?;
     d.set_item("tau_max", s.summary.tau_max)?;
     d.set_item("tau_min", s.summary.tau_min)?;
     d.set_item("mean", s.summary.mean)?;
     d.set_item("half_peak_to_peak", s.summary.half_peak_to_peak)?;
-    d.set_item("harmonic_amplitudes", PyArray1::from_slice(py, &s.summary.harmonic_amplitudes))?;
+    d.set_item("harmonic_amplitudes", arr1(py, &s.summary.harmonic_amplitudes)?)?;
     d.set_item("response_type", s.summary.response_type(s.nu))?;
     d.set_item("regime", s.regime().as_str())?;
-    d.set_item("multipliers", PyArray1::from_vec(py, complex(&r.floquet.multipliers)))?;
+    d.set_item("multipliers", arr1(py, &complex(&r.floquet.multipliers))?)?;
     d.set_item("stable", r.floquet.stable)?;
     d.set_item("residual", s.report.final_residual)?;
     d.set_item("iterations", s.report.iterations)?;
@@ -129,10 +124,10 @@ fn model_point_dict<'py>(py: Python<'py>, p: &ModelPoint) -> PyResult<Bound<'py,
     let defl: Vec<f64> = p.elements.iter().flat_map(|e| e.deflection.iter().copied()).collect();
     d.set_item("deflections", rows(py, defl, ne, d1)?)?;
     d.set_item("element_names", p.elements.iter().map(|e| e.name.clone()).collect::<Vec<_>>())?;
-    d.set_item("u_max", PyArray1::from_vec(py, p.elements.iter().map(|e| e.u_max).collect()))?;
-    d.set_item("u_min", PyArray1::from_vec(py, p.elements.iter().map(|e| e.u_min).collect()))?;
+    d.set_item("u_max", arr1(py, &p.elements.iter().map(|e| e.u_max).collect::<Vec<_>>())?)?;
+    d.set_item("u_min", arr1(py, &p.elements.iter().map(|e| e.u_min).collect::<Vec<_>>())?)?;
     d.set_item("element_regimes", p.elements.iter().map(|e| e.regime.as_str()).collect::<Vec<_>>())?;
-    d.set_item("multipliers", PyArray1::from_vec(py, complex(&p.floquet.multipliers)))?;
+    d.set_item("multipliers", arr1(py, &complex(&p.floquet.multipliers))?)?;
     d.set_item("stable", p.floquet.stable)?;
     d.set_item("spectral_radius", p.floquet.spectral_radius)?;
     d.set_item("liouville_error", p.floquet.liouville_error)?;
@@ -260,20 +255,20 @@ pub fn trace_raw<'py>(
 fn spur_curve_dict<'py>(py: Python<'py>, c: &Curve) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let k = c.points.len();
-    let col = |f: fn(&ihbm::CurvePoint) -> f64| PyArray1::from_vec(py, c.points.iter().map(f).collect());
+    let col = |f: fn(&ihbm::CurvePoint) -> f64| arr1(py, &c.points.iter().map(f).collect::<Vec<_>>());
     d.set_item("kind", "spur")?;
     d.set_item("parameter", c.parameter.name())?;
     d.set_item("harmonics", c.harmonics)?;
     d.set_item("nu", c.nu)?;
-    d.set_item("lambda", col(|q| q.lambda))?;
-    d.set_item("omega", col(|q| q.omega))?;
-    d.set_item("x_max", col(|q| q.x_max))?;
-    d.set_item("x_min", col(|q| q.x_min))?;
-    d.set_item("a0", col(|q| q.a0))?;
-    d.set_item("half_peak_to_peak", col(|q| q.half_peak_to_peak))?;
-    d.set_item("stable", PyArray1::from_vec(py, c.points.iter().map(|q| q.stable).collect()))?;
+    d.set_item("lambda", col(|q| q.lambda)?)?;
+    d.set_item("omega", col(|q| q.omega)?)?;
+    d.set_item("x_max", col(|q| q.x_max)?)?;
+    d.set_item("x_min", col(|q| q.x_min)?)?;
+    d.set_item("a0", col(|q| q.a0)?)?;
+    d.set_item("half_peak_to_peak", col(|q| q.half_peak_to_peak)?)?;
+    d.set_item("stable", arr1(py, &c.points.iter().map(|q| q.stable).collect::<Vec<_>>())?)?;
     d.set_item("regime", c.points.iter().map(|q| q.regime.as_str()).collect::<Vec<_>>())?;
-    let mult: Vec<Complex64> = c.points.iter().flat_map(|q| complex(&q.multipliers)).collect();
+    let mult: Vec<C> = c.points.iter().flat_map(|q| complex(&q.multipliers)).collect();
     d.set_item("multipliers", rows(py, mult, k, 2)?)?;
     let dim = 2 * c.harmonics + 1;
     let coeffs: Vec<f64> = c.points.iter().flat_map(|q| q.coeffs.iter().copied()).collect();
@@ -288,7 +283,7 @@ fn spur_curve_dict<'py>(py: Python<'py>, c: &Curve) -> PyResult<Bound<'py, PyDic
         ev.set_item("omega", e.omega)?;
         ev.set_item("x_max", e.x_max)?;
         ev.set_item("x_min", e.x_min)?;
-        ev.set_item("coeffs", PyArray1::from_slice(py, &e.coeffs))?;
+        ev.set_item("coeffs", arr1(py, &e.coeffs)?)?;
         events.append(ev)?;
     }
     d.set_item("events", events)?;
@@ -307,17 +302,18 @@ fn kind_name(k: ihbm::EventKind) -> &'static str {
 fn model_curve_dict<'py>(py: Python<'py>, c: &ModelCurve) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let k = c.points.len();
-    let names: Vec<String> = c.points.first().map(|p| p.elements.iter().map(|e| e.name.clone()).collect()).unwrap_or_default();
+    let names: Vec<String> =
+        c.points.first().map(|p| p.elements.iter().map(|e| e.name.clone()).collect()).unwrap_or_default();
     let ne = names.len();
     let nm = c.points.first().map_or(0, |p| p.multipliers.len());
-    let col = |f: fn(&ihbm::mdof_frc::ModelCurvePoint) -> f64| PyArray1::from_vec(py, c.points.iter().map(f).collect());
+    let col = |f: fn(&ihbm::mdof_frc::ModelCurvePoint) -> f64| arr1(py, &c.points.iter().map(f).collect::<Vec<_>>());
     d.set_item("kind", "general")?;
     d.set_item("parameter", &c.parameter)?;
     d.set_item("harmonics", c.harmonics)?;
     d.set_item("nu", c.nu)?;
-    d.set_item("lambda", col(|q| q.lambda))?;
-    d.set_item("omega", col(|q| q.omega))?;
-    d.set_item("stable", PyArray1::from_vec(py, c.points.iter().map(|q| q.stable).collect()))?;
+    d.set_item("lambda", col(|q| q.lambda)?)?;
+    d.set_item("omega", col(|q| q.omega)?)?;
+    d.set_item("stable", arr1(py, &c.points.iter().map(|q| q.stable).collect::<Vec<_>>())?)?;
     d.set_item("element_names", names)?;
     let u = |f: fn(&ihbm::mdof_frc::ElementPoint) -> f64| -> Vec<f64> {
         c.points.iter().flat_map(|q| q.elements.iter().map(f)).collect()
@@ -326,7 +322,7 @@ fn model_curve_dict<'py>(py: Python<'py>, c: &ModelCurve) -> PyResult<Bound<'py,
     d.set_item("u_min", rows(py, u(|e| e.u_min), k, ne)?)?;
     let reg: Vec<Vec<&str>> = c.points.iter().map(|q| q.elements.iter().map(|e| e.regime.as_str()).collect()).collect();
     d.set_item("element_regimes", reg)?;
-    let mult: Vec<Complex64> = c.points.iter().flat_map(|q| complex(&q.multipliers)).collect();
+    let mult: Vec<C> = c.points.iter().flat_map(|q| complex(&q.multipliers)).collect();
     d.set_item("multipliers", rows(py, mult, k, nm)?)?;
     let width = c.points.first().map_or(0, |p| p.coeffs.len());
     let coeffs: Vec<f64> = c.points.iter().flat_map(|q| q.coeffs.iter().copied()).collect();
@@ -339,9 +335,9 @@ fn model_curve_dict<'py>(py: Python<'py>, c: &ModelCurve) -> PyResult<Bound<'py,
         ev.set_item("element", e.element.clone())?;
         ev.set_item("lambda", e.point.lambda)?;
         ev.set_item("omega", e.point.omega)?;
-        ev.set_item("u_max", PyArray1::from_vec(py, e.point.elements.iter().map(|x| x.u_max).collect()))?;
-        ev.set_item("u_min", PyArray1::from_vec(py, e.point.elements.iter().map(|x| x.u_min).collect()))?;
-        ev.set_item("coeffs", PyArray1::from_slice(py, &e.point.coeffs))?;
+        ev.set_item("u_max", arr1(py, &e.point.elements.iter().map(|x| x.u_max).collect::<Vec<_>>())?)?;
+        ev.set_item("u_min", arr1(py, &e.point.elements.iter().map(|x| x.u_min).collect::<Vec<_>>())?)?;
+        ev.set_item("coeffs", arr1(py, &e.point.coeffs)?)?;
         events.append(ev)?;
     }
     d.set_item("events", events)?;

@@ -350,7 +350,10 @@ fn matrix<'py>(py: Python<'py>, m: &[Vec<f64>]) -> PyResult<Bound<'py, PyAny>> {
     arr2(py, &m.concat(), m.len())
 }
 
-fn ste_terms(terms: Vec<(usize, f64, f64)>) -> Vec<gearmodel::SteTerm> {
+/// STE terms `(harmonic, cos, sin)` as Python passes them.
+type SteList = Vec<(usize, f64, f64)>;
+
+fn ste_terms(terms: SteList) -> Vec<gearmodel::SteTerm> {
     terms.into_iter().map(|(harmonic, cos, sin)| gearmodel::SteTerm { harmonic, cos, sin }).collect()
 }
 
@@ -381,7 +384,7 @@ pub fn idler(
     backlash: [f64; 2],
     mesh_phase: f64,
     output_torque: Option<f64>,
-    ste: (Vec<(usize, f64, f64)>, Vec<(usize, f64, f64)>),
+    ste: (SteList, SteList),
 ) -> PyResult<GeneralModel> {
     let set = gearmodel::IdlerSet {
         inertia,

@@ -48,17 +48,23 @@ fn element_headers(model: &Model) -> Vec<String> {
     model.elements.iter().flat_map(|e| ["u_max", "u_min", "regime"].map(|c| format!("{}_{c}", e.name))).collect()
 }
 
-fn curve_csv(model: &Model, curve: &ModelCurve, pname: &str) -> Vec<u8> {
+fn curve_csv(model: &Model, branches: &[ModelCurve], pname: &str) -> Vec<u8> {
     // a frequency curve has one frequency column, a parameter curve the parameter and the frequency
     let in_omega = pname == "omega";
-    let mut head: Vec<String> = if in_omega { vec![] } else { vec![pname.into()] };
+    let mut head: Vec<String> = vec!["branch".into()];
+    if !in_omega {
+        head.push(pname.into());
+    }
     head.extend(["omega".to_string(), "stable".into(), "spectral_radius".into()]);
     head.extend(element_headers(model));
     let refs: Vec<&str> = head.iter().map(String::as_str).collect();
     let mut csv = Csv::new(&refs);
-    for p in &curve.points {
+    for (b, p) in branches.iter().enumerate().flat_map(|(b, c)| c.points.iter().map(move |p| (b, p))) {
         let rho = p.multipliers.first().map_or(f64::NAN, |m| m.0.hypot(m.1));
-        let mut row = if in_omega { vec![] } else { vec![f(p.lambda)] };
+        let mut row = vec![b.to_string()];
+        if !in_omega {
+            row.push(f(p.lambda));
+        }
         row.extend([f(p.omega), p.stable.to_string(), f(rho)]);
         for e in &p.elements {
             row.extend([f(e.u_max), f(e.u_min), e.regime.as_str().to_string()]);
@@ -68,10 +74,11 @@ fn curve_csv(model: &Model, curve: &ModelCurve, pname: &str) -> Vec<u8> {
     csv.into_bytes()
 }
 
-fn events_csv(curve: &ModelCurve, pname: &str) -> Vec<u8> {
-    let mut csv = Csv::new(&["kind", "element", "detail", pname, "omega"]);
-    for e in &curve.events {
+fn events_csv(branches: &[ModelCurve], pname: &str) -> Vec<u8> {
+    let mut csv = Csv::new(&["branch", "kind", "element", "detail", pname, "omega"]);
+    for (b, e) in branches.iter().enumerate().flat_map(|(b, c)| c.events.iter().map(move |e| (b, e))) {
         csv.row(&[
+            b.to_string(),
             e.kind.as_str().into(),
             e.element.clone().unwrap_or_default(),
             e.detail.clone(),
@@ -115,15 +122,23 @@ fn fmt_ranges(r: &[(f64, f64)]) -> String {
 }
 
 /// Per element: where the stable responses lose contact, from the curve's points.
-fn md_contact_findings(md: &mut String, model: &Model, curve: &ModelCurve, pname: &str) {
+fn md_contact_findings(md: &mut String, model: &Model, branches: &[ModelCurve], pname: &str) {
     for (k, e) in model.elements.iter().enumerate() {
         if !e.has_gap() {
             continue;
         }
-        let lost = stable_ranges(&curve.points, |p| {
-            !matches!(p.elements[k].regime, ElementRegime::NoContactLoss | ElementRegime::NoContact)
-        });
-        let double = stable_ranges(&curve.points, |p| p.elements[k].regime == ElementRegime::DoubleSided);
+        let lost: Vec<(f64, f64)> = branches
+            .iter()
+            .flat_map(|c| {
+                stable_ranges(&c.points, |p| {
+                    !matches!(p.elements[k].regime, ElementRegime::NoContactLoss | ElementRegime::NoContact)
+                })
+            })
+            .collect();
+        let double: Vec<(f64, f64)> = branches
+            .iter()
+            .flat_map(|c| stable_ranges(&c.points, |p| p.elements[k].regime == ElementRegime::DoubleSided))
+            .collect();
         if lost.is_empty() {
             let _ = writeln!(md, "- `{}`: no stable response on this curve loses contact.", e.name);
         } else {
@@ -135,19 +150,22 @@ fn md_contact_findings(md: &mut String, model: &Model, curve: &ModelCurve, pname
             }
         }
     }
-    let unstable = curve.points.iter().filter(|p| !p.stable).count();
-    let _ = writeln!(md, "- {} of {} points are unstable.\n", unstable, curve.points.len());
+    let all: Vec<&ModelCurvePoint> = branches.iter().flat_map(|c| c.points.iter()).collect();
+    let unstable = all.iter().filter(|p| !p.stable).count();
+    let _ = writeln!(md, "- {} of {} points are unstable.\n", unstable, all.len());
 }
 
-fn md_events(md: &mut String, curve: &ModelCurve, pname: &str) {
-    if curve.events.is_empty() {
+fn md_events(md: &mut String, branches: &[ModelCurve], pname: &str) {
+    if branches.iter().all(|c| c.events.is_empty()) {
         md.push_str("No fold, period-doubling, Neimark-Sacker or grazing event on this curve.\n\n");
         return;
     }
-    let _ = writeln!(md, "| event | element | detail | {pname} |\n|---|---|---|---|");
-    for e in &curve.events {
-        let el = e.element.as_deref().unwrap_or("");
-        let _ = writeln!(md, "| {} | {el} | {} | {} |", e.kind.as_str(), e.detail, f(e.point.lambda));
+    let _ = writeln!(md, "| branch | event | element | detail | {pname} |\n|---|---|---|---|---|");
+    for (b, c) in branches.iter().enumerate() {
+        for e in &c.events {
+            let el = e.element.as_deref().unwrap_or("");
+            let _ = writeln!(md, "| {b} | {} | {el} | {} | {} |", e.kind.as_str(), e.detail, f(e.point.lambda));
+        }
     }
     md.push('\n');
 }
@@ -285,26 +303,50 @@ fn curve_study(
         start.set(parameter, range.0);
         continued_guess(&start, omega, co.harmonics, co.nu)
     };
-    let curve = trace_model(&g.model, parameter, omega, range.0, range.1, guess.as_deref(), &co)
-        .map_err(|source| StudyError::Continuation { study: name.into(), source })?;
+    let trace = |from: f64, to: f64, guess: Option<&[f64]>| {
+        trace_model(&g.model, parameter, omega, from, to, guess, &co)
+            .map_err(|source| StudyError::Continuation { study: name.into(), source })
+    };
+    let first = trace(range.0, range.1, guess.as_deref())?;
+    let mut branches = vec![first];
+    // a branch that turns back at a fold and leaves through its start does not
+    // cover the range: a second branch is traced from the other end
+    let reached = branches[0].points.iter().map(|p| (p.lambda - range.0).abs()).fold(0.0, f64::max);
+    if reached < 0.999 * (range.1 - range.0).abs() {
+        let guess2 = if parameter == ModelParam::Omega {
+            None
+        } else {
+            let mut end = g.model.clone();
+            end.set(parameter, range.1);
+            continued_guess(&end, omega, co.harmonics, co.nu)
+        };
+        if let Ok(second) = trace(range.1, range.0, guess2.as_deref()) {
+            branches.push(second);
+        }
+    }
     let pname = parameter.name(&g.model);
+    let counts: Vec<String> =
+        branches.iter().map(|c| format!("{} points, stop {:?}", c.points.len(), c.stop)).collect();
     let mut md = format!(
-        "## {name}: {} model, continuation in {pname} from {} to {} (N = {}, {} points, stop: {:?})\n\n",
+        "## {name}: {} model, continuation in {pname} from {} to {} (N = {}; {} branch(es): {})\n\n",
         g.kind,
         range.0,
         range.1,
         co.harmonics,
-        curve.points.len(),
-        curve.stop
+        branches.len(),
+        counts.join("; ")
     );
+    if branches.len() > 1 {
+        md.push_str("The branch from the start turns back at a fold; branch 1 is traced from the other end.\n\n");
+    }
     if parameter != ModelParam::Omega {
         let _ = writeln!(md, "At Omega = {omega}.\n");
     }
-    md_contact_findings(&mut md, &g.model, &curve, &pname);
-    md_events(&mut md, &curve, &pname);
+    md_contact_findings(&mut md, &g.model, &branches, &pname);
+    md_events(&mut md, &branches, &pname);
     let mut files = vec![
-        (format!("{name}.csv"), curve_csv(&g.model, &curve, &pname)),
-        (format!("{name}_events.csv"), events_csv(&curve, &pname)),
+        (format!("{name}.csv"), curve_csv(&g.model, &branches, &pname)),
+        (format!("{name}_events.csv"), events_csv(&branches, &pname)),
     ];
     let sweep = if sweep_points > 0 && parameter == ModelParam::Omega {
         let up = linspace(range.0.min(range.1), range.0.max(range.1), sweep_points);
@@ -319,14 +361,14 @@ fn curve_study(
     let title = format!("{name}: element deflections against {pname}");
     let svg = crate::plot::elements_svg(
         &g.model,
-        &curve,
+        &branches,
         sweep.as_ref().map(|(u, d)| (u.as_slice(), d.as_slice())),
         &title,
         &pname,
     )
     .map_err(|message| StudyError::Plot { study: name.into(), message })?;
     files.push((format!("{name}.svg"), svg.into_bytes()));
-    files.push((format!("{name}.json"), crate::studies::json(&curve)));
+    files.push((format!("{name}.json"), crate::studies::json(&branches)));
     Ok(output(name, md, files, None))
 }
 
@@ -419,13 +461,18 @@ fn sweep_study(g: &GenericModel, name: &str, from: f64, to: f64, points: usize) 
 /// cover that frequency, and the worst regime of each element among them.
 fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> Vec<(usize, Vec<Option<ElementRegime>>)> {
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
-    let curve = trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, co).ok();
+    let mut curves: Vec<ModelCurve> =
+        trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, co).into_iter().collect();
+    let reached = curves.iter().flat_map(|c| c.points.iter()).map(|p| p.omega).fold(lo, f64::max);
+    if reached < hi - 1e-3 * (hi - lo) {
+        curves.extend(trace_model(model, ModelParam::Omega, f64::NAN, hi, lo, None, co));
+    }
     omegas
         .iter()
         .map(|&w| {
             let mut count = 0;
             let mut worst: Vec<Option<ElementRegime>> = vec![None; model.elements.len()];
-            if let Some(c) = &curve {
+            for c in &curves {
                 for pair in c.points.windows(2) {
                     let (a, b) = (&pair[0], &pair[1]);
                     if a.stable && b.stable && (a.omega - w) * (b.omega - w) <= 0.0 && a.omega != b.omega {

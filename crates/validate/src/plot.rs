@@ -349,7 +349,7 @@ pub type ModelSweep<'a> = (&'a [(f64, Vec<f64>, Vec<f64>)], &'a [(f64, Vec<f64>,
 /// grazing green) and optional RK45 sweep points.
 pub fn elements_svg(
     model: &gearmodel::Model,
-    curve: &ihbm::mdof_frc::ModelCurve,
+    branches: &[ihbm::mdof_frc::ModelCurve],
     sweep: Option<ModelSweep<'_>>,
     title: &str,
     xlabel: &str,
@@ -361,14 +361,12 @@ pub fn elements_svg(
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
         let panels = root.split_evenly((ne, 1));
-        let (lo, hi) = curve
-            .points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.lambda), b.max(p.lambda)));
+        let all = || branches.iter().flat_map(|c| c.points.iter());
+        let (lo, hi) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.lambda), b.max(p.lambda)));
         for (k, (panel, el)) in panels.iter().zip(&model.elements).enumerate() {
             let b = el.gap;
             let (mut ymin, mut ymax) = (-b * 1.2 - 1e-9, b * 1.2 + 1e-9);
-            for p in &curve.points {
+            for p in all() {
                 ymin = ymin.min(p.elements[k].u_min);
                 ymax = ymax.max(p.elements[k].u_max);
             }
@@ -401,7 +399,7 @@ pub fn elements_svg(
                         p.elements[k].u_min
                     }
                 };
-                for (stable, pts) in model_segments(&curve.points, value) {
+                for (stable, pts) in branches.iter().flat_map(|c| model_segments(&c.points, value)) {
                     if stable {
                         chart.draw_series(LineSeries::new(pts, color.stroke_width(2))).map_err(|e| e.to_string())?;
                     } else {
@@ -411,7 +409,7 @@ pub fn elements_svg(
                     }
                 }
             }
-            for e in &curve.events {
+            for e in branches.iter().flat_map(|c| c.events.iter()) {
                 use ihbm::mdof_frc::ModelEventKind as K;
                 let (y, colour) = match e.kind {
                     K::Fold => (e.point.elements[k].u_max, BLACK),

@@ -156,12 +156,46 @@ pub struct ModelArgs {
     nu: Option<usize>,
 }
 
-enum Fail {
+pub(crate) enum Fail {
     Input(String),
     Compute(String),
 }
 
 impl ModelArgs {
+    /// The generic model of `--config` when it is not the spur pair (spur-pair flags are then refused).
+    fn generic(&self) -> Result<Option<(crate::config::GenericModel, SolveOptions)>, Fail> {
+        let Some(path) = &self.config else { return Ok(None) };
+        let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
+        let Some(g) = v.generic else { return Ok(None) };
+        let spur_flag = [self.eps, self.mu, self.f0, self.backlash].iter().any(Option::is_some) || self.ste.is_some();
+        if spur_flag {
+            return Err(Fail::Input(format!(
+                "--eps/--mu/--f0/--ste/--backlash apply to the spur pair; {} holds the {} model",
+                path.display(),
+                g.kind
+            )));
+        }
+        let mut o = v.solve;
+        self.apply_solver_flags(&mut o)?;
+        Ok(Some((g, o)))
+    }
+
+    fn apply_solver_flags(&self, o: &mut SolveOptions) -> Result<(), Fail> {
+        if let Some(n) = self.harmonics {
+            if n == 0 || n > MAX_HARMONICS {
+                return Err(Fail::Input(format!("--harmonics {n}: must be in 1..={MAX_HARMONICS}")));
+            }
+            o.harmonics = n;
+        }
+        if let Some(nu) = self.nu {
+            if nu == 0 || nu > MAX_NU {
+                return Err(Fail::Input(format!("--nu {nu}: must be in 1..={MAX_NU}")));
+            }
+            o.nu = nu;
+        }
+        Ok(())
+    }
+
     fn resolve(&self) -> Result<(GearParams, SolveOptions), Fail> {
         let (mut p, mut o) = match &self.config {
             Some(path) => {
@@ -186,18 +220,7 @@ impl ModelArgs {
             p.backlash = v;
         }
         check_params(&p, "command line").map_err(|e| Fail::Input(e.to_string()))?;
-        if let Some(n) = self.harmonics {
-            if n == 0 || n > MAX_HARMONICS {
-                return Err(Fail::Input(format!("--harmonics {n}: must be in 1..={MAX_HARMONICS}")));
-            }
-            o.harmonics = n;
-        }
-        if let Some(nu) = self.nu {
-            if nu == 0 || nu > MAX_NU {
-                return Err(Fail::Input(format!("--nu {nu}: must be in 1..={MAX_NU}")));
-            }
-            o.nu = nu;
-        }
+        self.apply_solver_flags(&mut o)?;
         Ok((p, o))
     }
 }
@@ -261,6 +284,10 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(if ok { 0 } else { 1 })
         }
         Cmd::Solve { model, omega, json } => {
+            if let Some((g, o)) = model.generic()? {
+                frequency("omega", omega)?;
+                return crate::cli_generic::solve(&g, &o, omega, json);
+            }
             let (p, o) = model.resolve()?;
             frequency("omega", omega)?;
             let r = ihbm::solve_point(&p, omega, &o).map_err(|e| Fail::Compute(e.to_string()))?;
@@ -297,13 +324,16 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Cmd::Frc { model, from, to, csv, json } => {
-            let (p, o) = model.resolve()?;
             frequency("from", from)?;
             frequency("to", to)?;
             if from == to {
                 return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
             }
             csv_target(csv.as_deref())?;
+            if let Some((g, o)) = model.generic()? {
+                return crate::cli_generic::frc(&g, &o, from, to, csv.as_deref(), json);
+            }
+            let (p, o) = model.resolve()?;
             let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
             let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
             if let Some(path) = csv {
@@ -387,12 +417,15 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Cmd::Simulate { model, omega, periods, csv, json } => {
-            let (p, _) = model.resolve()?;
             frequency("omega", omega)?;
             if periods == 0 || periods > 100_000 {
                 return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
             }
             csv_target(csv.as_deref())?;
+            if let Some((g, _)) = model.generic()? {
+                return crate::cli_generic::simulate(&g, omega, periods, csv.as_deref(), json);
+            }
+            let (p, _) = model.resolve()?;
             let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
             let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so).map_err(|e| match e {
                 gearsim::PeriodicError::NotPeriodic { .. } => {

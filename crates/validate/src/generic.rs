@@ -201,7 +201,7 @@ pub fn sweep_model(model: &Model, omegas: &[f64]) -> Vec<(f64, Vec<f64>, Vec<f64
 
 /// The static equilibrium with every gap closed on the side of its load: a
 /// start state near the loaded equilibrium (zero velocities).
-fn static_guess(model: &Model) -> Vec<f64> {
+pub(crate) fn static_guess(model: &Model) -> Vec<f64> {
     let n = model.dof();
     let q = solve_model(model, 1e-3, None, &ModelSolveOptions { harmonics: 1, ..Default::default() })
         .map(|p| (0..n).map(|i| p.coordinate(i)[0]).collect::<Vec<_>>())

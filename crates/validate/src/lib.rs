@@ -21,6 +21,7 @@
 pub mod bench;
 pub mod checkpoint;
 pub mod cli;
+mod cli_generic;
 pub mod config;
 pub mod generic;
 pub mod map;

@@ -1,0 +1,179 @@
+//! `spurgear solve | frc | simulate --config FILE` for a model that is not the
+//! spur pair: the generic solvers, with the JSON contract
+//!
+//! * `solve --json`: `omega, nu, harmonics, stable, iterations, residual,
+//!   floquet_multipliers` (all `2n` as `[re, im]`, largest modulus first),
+//!   `elements: [{name, u_max, u_min, regime}]`,
+//!   `coordinates: [{index, max, min, mean, a, b}]`;
+//! * `frc --json`: `points: [{omega, stable, elements: [...]}]`,
+//!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing).
+
+use crate::cli::Fail;
+use crate::config::GenericModel;
+use crate::output::Csv;
+use gearmodel::ModelParam;
+use ihbm::mdof::{ElementRegime, ModelSolveOptions};
+use ihbm::mdof_frc::trace_model;
+use ihbm::SolveOptions;
+use serde_json::{json, Value};
+use std::path::Path;
+
+fn model_opts(o: &SolveOptions) -> ModelSolveOptions {
+    ModelSolveOptions {
+        harmonics: o.harmonics,
+        nu: o.nu,
+        assembly: o.assembly,
+        newton: o.newton,
+        monodromy: o.monodromy,
+    }
+}
+
+fn multipliers_json(m: &[(f64, f64)]) -> Value {
+    Value::Array(m.iter().map(|&(re, im)| json!([re, im])).collect())
+}
+
+/// `(name, u_max, u_min, regime)` per element as JSON objects.
+fn elements_json<'a>(els: impl Iterator<Item = (&'a str, f64, f64, ElementRegime)>) -> Value {
+    Value::Array(
+        els.map(|(name, u_max, u_min, r)| json!({"name": name, "u_max": u_max, "u_min": u_min, "regime": r.as_str()}))
+            .collect(),
+    )
+}
+
+pub(crate) fn solve(g: &GenericModel, o: &SolveOptions, omega: f64, json: bool) -> Result<u8, Fail> {
+    let opts = model_opts(o);
+    let p = crate::generic::orbit_at(&g.model, omega, &opts).map_err(|e| Fail::Compute(e.to_string()))?;
+    let nh = p.harmonics;
+    let coords: Vec<Value> = (0..g.model.dof())
+        .map(|i| {
+            let c = p.coordinate(i);
+            let ex = fourier::SeriesView::new(c).map(|s| s.extrema());
+            let (max, min) = ex.map_or((f64::NAN, f64::NAN), |e| (e.max, e.min));
+            json!({"index": i, "max": max, "min": min, "mean": c[0], "a": &c[1..=nh], "b": &c[nh + 1..]})
+        })
+        .collect();
+    let els = elements_json(p.elements.iter().map(|e| (e.name.as_str(), e.u_max, e.u_min, e.regime)));
+    if json {
+        let v = json!({
+            "model": g.kind, "omega": omega, "nu": p.nu, "harmonics": nh, "stable": p.floquet.stable,
+            "iterations": p.report.iterations, "residual": p.report.final_residual,
+            "floquet_multipliers": multipliers_json(&p.floquet.multipliers),
+            "liouville_error": p.floquet.liouville_error,
+            "elements": els, "coordinates": coords,
+        });
+        println!("{v}");
+    } else {
+        println!(
+            "Omega = {omega} ({} model): stable {}, spectral radius {:.6}",
+            g.kind, p.floquet.stable, p.floquet.spectral_radius
+        );
+        for e in &p.elements {
+            println!("  {}: u_max = {:.10}, u_min = {:.10}, {}", e.name, e.u_max, e.u_min, e.regime.as_str());
+        }
+        println!("{} iterations, residual {:.2e}", p.report.iterations, p.report.final_residual);
+    }
+    Ok(0)
+}
+
+pub(crate) fn frc(
+    g: &GenericModel,
+    o: &SolveOptions,
+    from: f64,
+    to: f64,
+    csv: Option<&Path>,
+    json: bool,
+) -> Result<u8, Fail> {
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+    let c = trace_model(&g.model, ModelParam::Omega, f64::NAN, from, to, None, &co)
+        .map_err(|e| Fail::Compute(e.to_string()))?;
+    if let Some(path) = csv {
+        let mut head = vec!["omega".to_string(), "stable".into()];
+        head.extend(
+            g.model.elements.iter().flat_map(|e| ["u_max", "u_min", "regime"].map(|k| format!("{}_{k}", e.name))),
+        );
+        let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+        let mut t = Csv::new(&refs);
+        for q in &c.points {
+            let mut row = vec![q.omega.to_string(), q.stable.to_string()];
+            for e in &q.elements {
+                row.extend([e.u_max.to_string(), e.u_min.to_string(), e.regime.as_str().to_string()]);
+            }
+            t.row(&row);
+        }
+        crate::output::write_atomic(path, &t.into_bytes())
+            .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+    }
+    if json {
+        let pts: Vec<Value> = c
+            .points
+            .iter()
+            .map(|q| {
+                let els = elements_json(q.elements.iter().map(|e| (e.name.as_str(), e.u_max, e.u_min, e.regime)));
+                json!({"omega": q.omega, "stable": q.stable, "floquet_multipliers": multipliers_json(&q.multipliers), "elements": els})
+            })
+            .collect();
+        let evs: Vec<Value> = c
+            .events
+            .iter()
+            .map(|e| json!({"kind": e.kind.as_str(), "omega": e.point.omega, "element": e.element, "detail": e.detail}))
+            .collect();
+        println!("{}", json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+    } else {
+        println!("{} points, stop {:?}", c.points.len(), c.stop);
+        for e in &c.events {
+            let el = e.element.as_deref().map(|n| format!(" {n}")).unwrap_or_default();
+            println!("{}{el} {} at Omega = {:.10}", e.kind.as_str(), e.detail, e.point.omega);
+        }
+    }
+    Ok(0)
+}
+
+pub(crate) fn simulate(
+    g: &GenericModel,
+    omega: f64,
+    periods: usize,
+    csv: Option<&Path>,
+    json: bool,
+) -> Result<u8, Fail> {
+    let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
+    let y0 = crate::generic::static_guess(&g.model);
+    let st = gearsim::steady_state_model(&g.model, omega, &y0, &so).map_err(|e| match e {
+        gearsim::ModelPeriodicError::NotPeriodic { .. } => {
+            Fail::Compute(format!("{e}; a lightly damped transient may need more --periods (now {periods})"))
+        }
+        e => Fail::Compute(e.to_string()),
+    })?;
+    let regimes: Vec<ElementRegime> = g
+        .model
+        .elements
+        .iter()
+        .zip(st.u_max.iter().zip(&st.u_min))
+        .map(|(e, (mx, mn))| ElementRegime::classify(*mx, *mn, e.gap))
+        .collect();
+    if let Some(path) = csv {
+        let mut t = Csv::new(&["k", "state"]);
+        for (k, y) in st.strobe.iter().enumerate() {
+            t.row(&[k.to_string(), y.iter().map(f64::to_string).collect::<Vec<_>>().join(" ")]);
+        }
+        crate::output::write_atomic(path, &t.into_bytes())
+            .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+    }
+    let names = g.model.elements.iter().map(|e| e.name.as_str());
+    if json {
+        let els = elements_json(
+            names.zip(st.u_max.iter().zip(&st.u_min)).zip(&regimes).map(|((n, (mx, mn)), r)| (n, *mx, *mn, *r)),
+        );
+        let coords: Vec<Value> =
+            (0..g.model.dof()).map(|i| json!({"index": i, "max": st.q_max[i], "min": st.q_min[i]})).collect();
+        println!(
+            "{}",
+            json!({"model": g.kind, "omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "elements": els, "coordinates": coords, "strobe": st.strobe})
+        );
+    } else {
+        println!("period-{} orbit after {} periods ({} model)", st.order, st.periods_integrated, g.kind);
+        for ((n, (mx, mn)), r) in names.zip(st.u_max.iter().zip(&st.u_min)).zip(&regimes) {
+            println!("  {n}: u_max = {mx:.10}, u_min = {mn:.10}, {}", r.as_str());
+        }
+    }
+    Ok(0)
+}

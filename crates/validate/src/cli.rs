@@ -50,8 +50,13 @@ pub enum Cmd {
         #[arg(long)]
         quiet: bool,
         /// Run only shard K of N of every map study (rows i with i % N == K - 1), e.g. 2/3 (default: all rows).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "shard_from_env")]
         shard: Option<String>,
+        /// Take the shard K/N from the Slurm job array task (SLURM_ARRAY_TASK_ID with
+        /// SLURM_ARRAY_TASK_MIN/MAX or SLURM_ARRAY_TASK_COUNT); implies --resume for the shard's own
+        /// checkpoints, so a requeued task continues (default: off).
+        #[arg(long)]
+        shard_from_env: bool,
         /// Continue an interrupted run from the checkpoints in OUT/.checkpoint (default: start over).
         #[arg(long)]
         resume: bool,
@@ -247,8 +252,24 @@ fn pair(c: (f64, f64)) -> [f64; 2] {
 
 fn run(cli: Cli) -> Result<u8, Fail> {
     match cli.cmd {
-        Cmd::Run { config, out, quiet, shard, resume } => {
+        Cmd::Run { config, out, quiet, shard, shard_from_env, mut resume } => {
+            let env = |k: &str| std::env::var(k).ok();
+            let cpus = crate::slurm::cpus_per_task(&env).map_err(|e| Fail::Input(e.to_string()))?;
+            let from_env = if shard_from_env {
+                Some(crate::slurm::shard_from_env(&env).map_err(|e| Fail::Input(e.to_string()))?)
+            } else {
+                None
+            };
+            if let (Some(c), None) = (cpus, std::env::var_os("RAYON_NUM_THREADS")) {
+                // before any parallel work; fails only if the pool already exists (in-process callers)
+                let _ = rayon::ThreadPoolBuilder::new().num_threads(c).build_global();
+            }
             let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+            if let Some(kn) = from_env {
+                v.shard = kn;
+                // a requeued array task continues from its own (per-shard) checkpoints
+                resume = true;
+            }
             if let Some(sh) = shard {
                 let parsed =
                     sh.split_once('/').and_then(|(k, n)| Some((k.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
@@ -280,7 +301,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     Fail::Compute(e.to_string())
                 }
             })?;
-            eprintln!("wrote {}/report.md", out.display());
+            eprintln!("wrote {}", out.join(crate::report_name(v.shard)).display());
             Ok(if ok { 0 } else { 1 })
         }
         Cmd::Solve { model, omega, json } => {

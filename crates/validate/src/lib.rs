@@ -28,6 +28,7 @@ pub mod map;
 pub mod output;
 pub mod paper;
 pub mod plot;
+pub mod slurm;
 pub mod studies;
 
 use std::path::Path;
@@ -54,7 +55,10 @@ pub fn run_config_with(
     quiet: bool,
     resume: bool,
 ) -> Result<bool, Box<dyn std::error::Error>> {
-    output::remove_stale_temporaries(out_dir);
+    if v.shard.1 == 1 {
+        // shards of a job array share the directory: another task's temporaries are live
+        output::remove_stale_temporaries(out_dir);
+    }
     let mut report = String::new();
     report.push_str(&format!("# spurgear report: {source}\n\n"));
     let p = &v.params;
@@ -117,8 +121,17 @@ pub fn run_config_with(
     } else {
         "\n**At least one validation bound failed** (see the tables).\n"
     });
-    output::write_atomic(&out_dir.join("report.md"), report.as_bytes())?;
+    output::write_atomic(&out_dir.join(report_name(v.shard)), report.as_bytes())?;
     Ok(all_pass)
+}
+
+/// The report of a run: `report.md`, or `report.shardKofN.md` for shard K of
+/// N (the shards of a job array share one directory and write only their own files).
+pub fn report_name(shard: (usize, usize)) -> String {
+    match shard {
+        (_, 1) => "report.md".into(),
+        (k, n) => format!("report.shard{k}of{n}.md"),
+    }
 }
 
 /// The report's model paragraph of a generic model: its size, elements and mapping.

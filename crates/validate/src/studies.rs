@@ -340,6 +340,15 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
     run_study_in(v, study, &RunContext::default())
 }
 
+/// The checkpoint directory name of a study: per shard, so the tasks of a job
+/// array sharing one output directory never touch one another's checkpoints.
+fn checkpoint_name(study: &str, shard: (usize, usize)) -> String {
+    match shard {
+        (_, 1) => study.to_string(),
+        (k, n) => format!("{study}.shard{k}of{n}"),
+    }
+}
+
 /// Run one study with checkpoints and progress bars from `ctx`.
 pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<StudyOutput, StudyError> {
     if let Some(g) = &v.generic {
@@ -353,7 +362,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             let key =
                 crate::checkpoint::key(&(env!("CARGO_PKG_VERSION"), study, &v.config.model, &v.config.solver, v.shard));
             Some(
-                Checkpoint::open(out, study.name(), &key, ctx.resume)
+                Checkpoint::open(out, &checkpoint_name(study.name(), v.shard), &key, ctx.resume)
                     .map_err(|source| StudyError::Checkpoint { study: study.name().into(), source })?,
             )
         }

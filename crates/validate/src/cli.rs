@@ -76,6 +76,33 @@ pub enum Cmd {
         #[arg(long)]
         shards: usize,
     },
+    /// Write (and with --submit, submit) a Slurm job array running the shards of
+    /// the map studies and a merge job depending on it (`--dependency=afterok`).
+    Slurm {
+        /// The TOML config; it is copied into --out so the jobs do not depend on the submitting shell.
+        config: PathBuf,
+        /// Number of shards N = array tasks, 1..=10000 (required).
+        #[arg(long)]
+        shards: usize,
+        /// Directory for the config copy, the batch scripts, the shard files and the merged files (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Slurm partition of both jobs (default: the cluster's default partition).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit of each job, HH:MM:SS (default: the partition's limit).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per array task, 1..=4096; the task's rayon threads follow it (default: Slurm's, usually 1).
+        #[arg(long)]
+        cpus_per_task: Option<usize>,
+        /// Memory per job, e.g. 4G (default: the partition's).
+        #[arg(long)]
+        mem: Option<String>,
+        /// Submit both jobs with sbatch and print their ids (default: only write the scripts).
+        #[arg(long)]
+        submit: bool,
+    },
     /// One IHBM periodic solution.
     Solve {
         #[command(flatten)]
@@ -250,6 +277,105 @@ fn pair(c: (f64, f64)) -> [f64; 2] {
     [c.0, c.1]
 }
 
+/// `spurgear slurm`: validate, copy the config, write the two batch scripts, optionally submit them.
+#[allow(clippy::too_many_arguments)]
+fn slurm_cmd(
+    config: &std::path::Path,
+    shards: usize,
+    out: &std::path::Path,
+    partition: Option<String>,
+    time: Option<String>,
+    cpus_per_task: Option<usize>,
+    mem: Option<String>,
+    submit: bool,
+) -> Result<u8, Fail> {
+    use crate::slurm;
+    let input = |e: slurm::SlurmError| Fail::Input(e.to_string());
+    if shards == 0 || shards > slurm::MAX_SHARDS {
+        return Err(Fail::Input(format!("--shards {shards}: must be in 1..={}", slurm::MAX_SHARDS)));
+    }
+    if let Some(c) = cpus_per_task {
+        if !(1..=4096).contains(&c) {
+            return Err(Fail::Input(format!("--cpus-per-task {c}: must be in 1..=4096")));
+        }
+    }
+    partition.as_deref().map(slurm::check_partition).transpose().map_err(input)?;
+    time.as_deref().map(slurm::check_time).transpose().map_err(input)?;
+    mem.as_deref().map(slurm::check_mem).transpose().map_err(input)?;
+    let v = Config::load(config).map_err(|e| Fail::Input(e.to_string()))?;
+    let maps = v.config.studies.iter().filter(|s| matches!(s, crate::config::Study::Map { .. })).count();
+    if maps == 0 {
+        return Err(Fail::Input(format!(
+            "{}: no map study (only map studies are split into shards)",
+            config.display()
+        )));
+    }
+    if maps < v.config.studies.len() {
+        eprintln!("note: {}: every array task also runs the config's other studies", config.display());
+    }
+    let file_name = config
+        .file_name()
+        .ok_or_else(|| Fail::Input(format!("{}: not a file", config.display())))?
+        .to_string_lossy()
+        .into_owned();
+    crate::output::prepare_out_dir(out).map_err(|e| Fail::Input(format!("--out {e}")))?;
+    let out_abs = std::fs::canonicalize(out).map_err(|e| Fail::Input(format!("--out {}: {e}", out.display())))?;
+    let out_str = slurm::check_sbatch_path("--out", &out_abs).map_err(input)?;
+    let copy = out_abs.join(&file_name);
+    let copy_str = slurm::check_sbatch_path("config", &copy).map_err(input)?;
+    let text = std::fs::read(config).map_err(|e| Fail::Input(format!("{}: {e}", config.display())))?;
+    crate::output::write_atomic(&copy, &text).map_err(|e| Fail::Compute(format!("{}: {e}", copy.display())))?;
+    let exe = std::env::current_exe().map_err(|e| Fail::Compute(format!("the path of this spurgear binary: {e}")))?;
+    let exe = std::fs::canonicalize(&exe).unwrap_or(exe);
+    let spec = slurm::JobSpec {
+        binary: exe.to_string_lossy().into_owned(),
+        config: copy_str,
+        out: out_str,
+        shards,
+        partition,
+        time,
+        cpus_per_task,
+        mem,
+    };
+    let (array, merge) = (out_abs.join("map_array.sbatch"), out_abs.join("merge.sbatch"));
+    for (path, script) in [(&array, slurm::array_script(&spec)), (&merge, slurm::merge_script(&spec))] {
+        crate::output::write_atomic(path, script.as_bytes())
+            .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+        eprintln!("wrote {}", path.display());
+    }
+    eprintln!("wrote {}", copy.display());
+    if !submit {
+        println!(
+            "submit with: sbatch {} then sbatch --dependency=afterok:<array job id> {}",
+            array.display(),
+            merge.display()
+        );
+        return Ok(0);
+    }
+    let sbatch = |args: &[&std::ffi::OsStr]| -> Result<String, Fail> {
+        let o = std::process::Command::new("sbatch")
+            .arg("--parsable")
+            .args(args)
+            .output()
+            .map_err(|e| Fail::Compute(format!("cannot run sbatch: {e} (is Slurm installed and on PATH?)")))?;
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        if !o.status.success() {
+            return Err(Fail::Input(format!(
+                "sbatch refused the job ({}): {}",
+                o.status,
+                String::from_utf8_lossy(&o.stderr).trim()
+            )));
+        }
+        slurm::parse_job_id(&stdout).ok_or_else(|| Fail::Compute(format!("sbatch printed no job id: {stdout:?}")))
+    };
+    let array_id = sbatch(&[array.as_os_str()])?;
+    println!("array job {array_id} ({shards} tasks)");
+    let dep = format!("--dependency=afterok:{array_id}");
+    let merge_id = sbatch(&[std::ffi::OsStr::new(&dep), merge.as_os_str()])?;
+    println!("merge job {merge_id} (after array job {array_id})");
+    Ok(0)
+}
+
 fn run(cli: Cli) -> Result<u8, Fail> {
     match cli.cmd {
         Cmd::Run { config, out, quiet, shard, shard_from_env, mut resume } => {
@@ -406,27 +532,58 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     None => format!("{}: no map study", config.display()),
                 }));
             }
-            for st in maps {
-                let read = |kind: &str| -> Result<Vec<String>, Fail> {
-                    (1..=shards)
-                        .map(|k| {
-                            let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
-                            std::fs::read_to_string(&path).map_err(|e| Fail::Input(format!("{}: {e}", path.display())))
-                        })
-                        .collect()
-                };
-                let (cells, boundary) = (read("cells")?, read("boundary")?);
-                let (md, files) =
-                    crate::studies::merge_map(&v, st, &cells, &boundary).map_err(|e| Fail::Compute(e.to_string()))?;
-                let report = format!("{}_merged.md", st.name());
-                for (file, bytes) in files.iter().chain(std::iter::once(&(report, md.into_bytes()))) {
-                    let path = out.join(file);
-                    crate::output::write_atomic(&path, bytes)
-                        .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
-                    eprintln!("wrote {}", path.display());
+            // read and check every shard of every map first: nothing is written unless all merge
+            let mut missing = Vec::new();
+            let mut read_all = Vec::new();
+            for st in &maps {
+                let mut texts: [Vec<String>; 2] = [Vec::new(), Vec::new()];
+                for k in 1..=shards {
+                    for (i, kind) in ["cells", "boundary"].iter().enumerate() {
+                        let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
+                        match std::fs::read_to_string(&path) {
+                            Ok(t) => texts[i].push(t),
+                            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                                missing.push((st.name().to_string(), k, path))
+                            }
+                            Err(e) => return Err(Fail::Input(format!("{}: {e}", path.display()))),
+                        }
+                    }
                 }
+                read_all.push((*st, texts));
+            }
+            if !missing.is_empty() {
+                let mut ks: Vec<usize> = missing.iter().map(|m| m.1).collect();
+                ks.dedup();
+                let files: Vec<String> = missing.iter().map(|m| m.2.display().to_string()).collect();
+                return Err(Fail::Input(format!(
+                    "{} of {shards} shards missing (shard {}): {} not found; nothing was written \
+                     (run them with `spurgear run {} --out {} --shard K/{shards}`)",
+                    ks.len(),
+                    ks.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+                    files.join(", "),
+                    config.display(),
+                    out.display()
+                )));
+            }
+            let mut writes = Vec::new();
+            for (st, [cells, boundary]) in &read_all {
+                // shards of another config or version do not stitch: bad input
+                let (md, files) = crate::studies::merge_map(&v, st, cells, boundary).map_err(|e| {
+                    Fail::Input(format!("{e} (were the shards in {} run with {}?)", out.display(), config.display()))
+                })?;
+                writes.extend(files);
+                writes.push((format!("{}_merged.md", st.name()), md.into_bytes()));
+            }
+            for (file, bytes) in &writes {
+                let path = out.join(file);
+                crate::output::write_atomic(&path, bytes)
+                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+                eprintln!("wrote {}", path.display());
             }
             Ok(0)
+        }
+        Cmd::Slurm { config, shards, out, partition, time, cpus_per_task, mem, submit } => {
+            slurm_cmd(&config, shards, &out, partition, time, cpus_per_task, mem, submit)
         }
         Cmd::Bench { json, quick } => {
             let r = crate::bench::run(quick);

@@ -71,6 +71,10 @@ pub struct Curve {
     pub points: Vec<CurvePoint>,
     pub events: Vec<CurveEvent>,
     pub stop: StopReason,
+    /// The coefficient size at which this curve would stop with
+    /// [`StopReason::NormLimit`] (the branch itself goes on beyond it).
+    #[serde(default)]
+    pub norm_limit: f64,
 }
 
 /// Options of a curve.
@@ -80,6 +84,10 @@ pub struct CurveOptions {
     pub nu: usize,
     pub continuation: ContinuationOptions,
     pub monodromy: MonodromyOptions,
+    /// Largest `max |a|` before a branch counts as running off to infinity;
+    /// `None`: `20 (b + |f0| + 1)` for the largest `f0`, `b` along the curve.
+    #[serde(default)]
+    pub amplitude_limit: Option<f64>,
 }
 
 impl Default for CurveOptions {
@@ -89,8 +97,26 @@ impl Default for CurveOptions {
             nu: 1,
             continuation: ContinuationOptions::default(),
             monodromy: MonodromyOptions::default(),
+            amplitude_limit: None,
         }
     }
+}
+
+/// The norm limit of a curve in `parameter` over `from .. to`: the option, or
+/// the automatic limit for the parameters at the start, at both ends and the
+/// base (a continuation in `f0` or `backlash` far from its start would
+/// otherwise stop spuriously at a limit set by the base parameters).
+pub fn norm_limit(params: &GearParams, parameter: Parameter, from: f64, to: f64, opts: &CurveOptions) -> f64 {
+    let limit = opts.amplitude_limit.unwrap_or_else(|| {
+        let at = |v: f64| {
+            let mut p = params.clone();
+            p.set(parameter, v);
+            amplitude_limit(&p)
+        };
+        let ends = if parameter == Parameter::Omega { amplitude_limit(params) } else { at(from).max(at(to)) };
+        ends.max(amplitude_limit(params))
+    });
+    opts.continuation.max_norm.min(limit)
 }
 
 /// Responses beyond this coefficient size are far outside gear practice
@@ -221,7 +247,7 @@ pub fn trace_resumable(
     let mut co = opts.continuation;
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
-    co.max_norm = co.max_norm.min(amplitude_limit(params));
+    co.max_norm = norm_limit(params, parameter, from, to, opts);
     let mut mon = GearMonitor {
         params: params.clone(),
         parameter,
@@ -237,10 +263,17 @@ pub fn trace_resumable(
         Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
         None => cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?,
     };
-    Ok(build_curve(params, parameter, omega, opts, &branch))
+    Ok(build_curve(params, parameter, omega, opts, &branch, co.max_norm))
 }
 
-fn build_curve(params: &GearParams, parameter: Parameter, omega: f64, opts: &CurveOptions, branch: &Branch) -> Curve {
+fn build_curve(
+    params: &GearParams,
+    parameter: Parameter,
+    omega: f64,
+    opts: &CurveOptions,
+    branch: &Branch,
+    norm_limit: f64,
+) -> Curve {
     let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
@@ -275,7 +308,7 @@ fn build_curve(params: &GearParams, parameter: Parameter, omega: f64, opts: &Cur
             coeffs: bp.a.clone(),
         });
     }
-    Curve { parameter, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop }
+    Curve { parameter, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop, norm_limit }
 }
 
 /// Branch switching at a period doubling of an `Omega`-curve of order `nu`: the
@@ -336,7 +369,7 @@ pub fn switch_at_period_doubling(
     let mut co = opts.continuation;
     co.lambda_min = lo;
     co.lambda_max = hi;
-    co.max_norm = co.max_norm.min(amplitude_limit(params));
+    co.max_norm = norm_limit(params, Parameter::Omega, lo, hi, opts);
     let mut cont = Continuation::new(dim2, co);
     let mut start: Vec<f64> = y.iter().zip(&q).map(|(a, b)| a + delta * b).collect();
     if cont.correct_on(&mut sys, &mut start, &q).is_none() {
@@ -357,7 +390,7 @@ pub fn switch_at_period_doubling(
     // leave away from the old branch
     let away: Vec<f64> = start.iter().zip(&y).map(|(a, b)| a - b).collect();
     let branch = cont.run_from(&mut sys, &mut mon, start, &away)?;
-    Ok(build_curve(params, Parameter::Omega, f64::NAN, &opts2, &branch))
+    Ok(build_curve(params, Parameter::Omega, f64::NAN, &opts2, &branch, co.max_norm))
 }
 
 /// The frequency-response curve over `[from, to]` in `Omega`.

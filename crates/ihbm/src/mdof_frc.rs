@@ -244,7 +244,7 @@ pub fn trace_model(
     let mut co = opts.continuation;
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
-    co.max_norm = co.max_norm.min(amplitude_limit(model));
+    co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
     let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
     let dim = sys.dim();
     let mut mon = ModelMonitor { sys: sys.clone(), gaps, mono: opts.monodromy, r: vec![0.0; dim] };

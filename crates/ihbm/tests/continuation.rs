@@ -156,3 +156,29 @@ fn resumed_trace_is_identical() {
         assert!(resumed == whole, "resumed from point {k} differs");
     }
 }
+
+/// A continuation in `f0` far from its start is not cut by a norm limit set
+/// by the base parameters: the static deflection `b + f0` grows with `f0`.
+#[test]
+fn continuation_in_the_load_reaches_the_end_of_a_wide_range() {
+    let p = ihbm::GearParams::baseline();
+    let c = ihbm::trace(&p, ihbm::Parameter::F0, 0.5, 0.9, 80.0, None, &ihbm::CurveOptions::default()).unwrap();
+    assert_eq!(c.stop, ihbm::StopReason::RangeEnd, "last f0 {}", c.points.last().unwrap().lambda);
+    assert!(c.norm_limit > 20.0 * (1.0 + 0.9 + 1.0), "the limit follows f0 along the curve, not the base f0");
+}
+
+/// The amplitude limit is an option: the baseline period-2 branch, cut at the
+/// automatic limit near x_max ~ 11.5, goes on beyond x_max = 20 with a larger one.
+#[test]
+fn the_period_two_branch_follows_a_larger_amplitude_limit() {
+    let p = ihbm::GearParams::baseline();
+    let opts = ihbm::CurveOptions::default();
+    let c = ihbm::frequency_response(&p, 0.2, 2.0, &opts).unwrap();
+    let pd = c.events.iter().find(|e| e.kind == ihbm::EventKind::PeriodDoubling).unwrap();
+    let auto = ihbm::switch_at_period_doubling(&p, pd, 1, 0.2, 2.0, &opts).unwrap();
+    assert_eq!(auto.stop, ihbm::StopReason::NormLimit);
+    let wide = ihbm::CurveOptions { amplitude_limit: Some(400.0), ..opts };
+    let far = ihbm::switch_at_period_doubling(&p, pd, 1, 0.2, 2.0, &wide).unwrap();
+    let reach = |c: &ihbm::Curve| c.points.iter().map(|q| q.x_max).fold(0.0, f64::max);
+    assert!(reach(&far) > 20.0 && reach(&far) > reach(&auto) + 5.0, "{} vs {}", reach(&far), reach(&auto));
+}

@@ -170,6 +170,10 @@ pub struct SolverConfig {
     pub residual_tol: f64,
     #[serde(default = "default_max_iter")]
     pub max_iter: usize,
+    /// Largest coefficient size `max |a|` a continued branch may reach before
+    /// it is cut (default: `20 (b + |f0| + 1)`, evaluated along the curve).
+    #[serde(default)]
+    pub amplitude_limit: Option<f64>,
 }
 
 fn linear_start() -> String {
@@ -207,6 +211,7 @@ impl Default for SolverConfig {
             step_tol: 1e-7,
             residual_tol: 1e-10,
             max_iter: 50,
+            amplitude_limit: None,
         }
     }
 }
@@ -367,6 +372,11 @@ impl Config {
         for (name, v) in [("solver.step_tol", s.step_tol), ("solver.residual_tol", s.residual_tol)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(file, name, v, "must be finite and > 0"));
+            }
+        }
+        if let Some(a) = s.amplitude_limit {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(invalid(file, "solver.amplitude_limit", a, "must be finite and > 0"));
             }
         }
         if s.max_iter == 0 || s.max_iter > 10_000 {

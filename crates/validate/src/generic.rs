@@ -27,7 +27,12 @@ fn solve_opts(v: &Validated, harmonics: Option<usize>) -> ModelSolveOptions {
 }
 
 fn curve_opts(v: &Validated, harmonics: Option<usize>) -> CurveOptions {
-    CurveOptions { harmonics: harmonics.unwrap_or(v.solve.harmonics), nu: v.solve.nu, ..Default::default() }
+    CurveOptions {
+        harmonics: harmonics.unwrap_or(v.solve.harmonics),
+        nu: v.solve.nu,
+        amplitude_limit: v.config.solver.amplitude_limit,
+        ..Default::default()
+    }
 }
 
 /// The state `(q, q')` at `t = 0` of an orbit given by stacked coefficients.
@@ -459,7 +464,10 @@ fn sweep_study(g: &GenericModel, name: &str, from: f64, to: f64, points: usize) 
 
 /// One row of a generic map: per column, the stable points of the curve that
 /// cover that frequency, and the worst regime of each element among them.
-fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> Vec<(usize, Vec<Option<ElementRegime>>)> {
+/// Per column: the number of stable responses and the worst regime of each element among them.
+type MapRow = Vec<(usize, Vec<Option<ElementRegime>>)>;
+
+fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> MapRow {
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
     let mut curves: Vec<ModelCurve> =
         trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, co).into_iter().collect();
@@ -504,7 +512,7 @@ fn map_study(
     let ws = linspace(w_range.0, w_range.1, w_range.2);
     let (k, nshards) = v.shard;
     let co = curve_opts(v, None);
-    let rows: Vec<(usize, Vec<(usize, Vec<Option<ElementRegime>>)>)> = (0..ps.len())
+    let rows: Vec<(usize, MapRow)> = (0..ps.len())
         .into_par_iter()
         .filter(|i| i % nshards == k - 1)
         .map(|i| {

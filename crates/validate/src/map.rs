@@ -431,7 +431,7 @@ pub fn curve_agreement(curves: &[BoundaryCurve], boundary: &[BoundaryPoint]) -> 
     (d.len(), boundary.len(), d.iter().fold(0.0, |m: f64, v| m.max(*v)))
 }
 
-fn stop_name(s: StopReason) -> &'static str {
+pub fn stop_name(s: StopReason) -> &'static str {
     match s {
         StopReason::RangeEnd => "range_end",
         StopReason::StepBelowMinimum => "step_below_minimum",

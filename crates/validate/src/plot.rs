@@ -98,6 +98,21 @@ pub fn curve_svg(
                 }
             }
         }
+        // where a branch was cut at the amplitude limit (it goes on beyond)
+        let mut cut_labelled = false;
+        for c in all.iter().filter(|c| c.stop == ihbm::StopReason::NormLimit) {
+            if let Some(p) = c.points.last() {
+                let y = p.x_max.clamp(ymin, ymax);
+                let s = chart
+                    .draw_series(std::iter::once(TriangleMarker::new((p.lambda, y), 8, BLACK.filled())))
+                    .map_err(|e| e.to_string())?;
+                if !cut_labelled {
+                    cut_labelled = true;
+                    s.label("branch cut at the amplitude limit (it goes on)")
+                        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+                }
+            }
+        }
         for e in all.iter().flat_map(|c| c.events.iter()) {
             let marker = match e.kind {
                 ihbm::EventKind::Fold => Circle::new((e.lambda, e.x_max), 5, BLACK.filled()),

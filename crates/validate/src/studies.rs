@@ -172,7 +172,9 @@ fn curve_files(
     }
     let svg = curve_svg(curve, extra, b, name, xlabel, overlay)
         .map_err(|message| StudyError::Plot { study: name.into(), message })?;
+    let all: Vec<&Curve> = std::iter::once(curve).chain(extra.iter().copied()).collect();
     Ok(vec![
+        (format!("{name}_branches.csv"), branches_csv(&all)),
         (format!("{name}_points.csv"), pts.into_bytes()),
         (format!("{name}_events.csv"), ev.into_bytes()),
         (format!("{name}.json"), json(curve)),
@@ -188,13 +190,46 @@ fn kind_name(k: ihbm::EventKind) -> &'static str {
     }
 }
 
+/// Why a branch ended, in words.
+pub fn stop_sentence(curve: &Curve) -> String {
+    use ihbm::StopReason as S;
+    match curve.stop {
+        S::RangeEnd => "it reached the end of the range".into(),
+        S::NormLimit => format!(
+            "**cut at the amplitude limit** max|a| = {} (the branch goes on beyond it; raise `[solver] amplitude_limit` to follow it)",
+            curve.norm_limit
+        ),
+        S::StepBelowMinimum => "the step fell below its minimum (a point the corrector cannot pass)".into(),
+        S::PointLimit => "the point limit was reached".into(),
+    }
+}
+
+/// One row per branch: why it stopped and where.
+fn branches_csv(curves: &[&Curve]) -> Vec<u8> {
+    let mut csv = Csv::new(&["branch", "nu", "points", "stop", "norm_limit", "last_omega", "last_x_max", "last_x_min"]);
+    for (i, c) in curves.iter().enumerate() {
+        let last = c.points.last();
+        csv.row(&[
+            i.to_string(),
+            c.nu.to_string(),
+            c.points.len().to_string(),
+            crate::map::stop_name(c.stop).into(),
+            f(c.norm_limit),
+            last.map_or(String::new(), |p| f(p.omega)),
+            last.map_or(String::new(), |p| f(p.x_max)),
+            last.map_or(String::new(), |p| f(p.x_min)),
+        ]);
+    }
+    csv.into_bytes()
+}
+
 fn md_events(md: &mut String, curve: &Curve, pname: &str) {
     let _ = writeln!(
         md,
-        "{} points, stop: {:?}, {} unstable.\n",
+        "{} points, {} unstable; the branch ended because {}.\n",
         curve.points.len(),
-        curve.stop,
-        curve.points.iter().filter(|p| !p.stable).count()
+        curve.points.iter().filter(|p| !p.stable).count(),
+        stop_sentence(curve)
     );
     md.push_str(&format!("| event | detail | {pname} | x_max | x_min |\n|---|---|---|---|---|\n"));
     for e in &curve.events {
@@ -203,9 +238,16 @@ fn md_events(md: &mut String, curve: &Curve, pname: &str) {
     md.push('\n');
 }
 
-/// Continuation options carrying the solver's N, nu and monodromy settings.
-fn curve_options(opts: &SolveOptions) -> CurveOptions {
-    CurveOptions { harmonics: opts.harmonics, nu: opts.nu, monodromy: opts.monodromy, ..Default::default() }
+/// Continuation options carrying the solver's N, nu, monodromy settings and amplitude limit.
+fn curve_options(v: &Validated) -> CurveOptions {
+    let opts = &v.solve;
+    CurveOptions {
+        harmonics: opts.harmonics,
+        nu: opts.nu,
+        monodromy: opts.monodromy,
+        amplitude_limit: v.config.solver.amplitude_limit,
+        ..Default::default()
+    }
 }
 
 /// The p values of a map's rows and the Omega values of its columns.
@@ -374,7 +416,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
     let mut md = String::new();
     let mut files = Vec::new();
     let mut passed = None;
-    let curve_opts = curve_options(opts);
+    let curve_opts = curve_options(v);
     match study {
         Study::Point { omegas, .. } => {
             let rows = solve_list(&name, p, omegas, opts)?;
@@ -727,8 +769,7 @@ pub fn merge_map(
     let err = |message: String| StudyError::Map { study: name.clone(), message };
     let par = parse_parameter(parameter).expect("validated");
     let (ps, ws) = map_grid((*from, *to, *rows), (*omega_from, *omega_to, *columns));
-    let opts = &v.solve;
-    let curve_opts = curve_options(opts);
+    let curve_opts = curve_options(v);
     let merged_cells = crate::map::merge_csv(cells).map_err(err)?;
     let merged_boundary = crate::map::merge_csv(boundary).map_err(err)?;
     let res = crate::map::parse_rows(&merged_cells, &merged_boundary).map_err(err)?;

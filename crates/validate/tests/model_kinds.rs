@@ -112,7 +112,7 @@ fn bad_model_tables_name_the_field_and_exit_2() {
         ("idler zero backlash", format!("{}{STUDY}", IDLER.replace("backlash = [2e-5, 2e-5]", "backlash = [2e-5, 0.0]")), "model.idler.backlash[1]"),
         ("rotor negative clearance", format!("{}{STUDY}", ROTOR.replace("[2e-5, 2e-5]", "[2e-5, -2e-5]")), "model.geared_rotor.bearing_clearance[1]"),
         ("rotor zero mass", format!("{}{STUDY}", ROTOR.replace("mass = [1.0, 2.0]", "mass = [0.0, 2.0]")), "model.geared_rotor.mass[0]"),
-        ("two model kinds", format!("{GENERAL}{}{STUDY}", IDLER.replace("[model.idler]", "[model.idler]")), "model"),
+        ("two model kinds", format!("{GENERAL}{IDLER}{STUDY}"), "model"),
         ("unknown parameter of a general model", format!("{GENERAL}\n[[study]]\nkind = \"param\"\nname = \"q\"\nparameter = \"nosuch.gap\"\nomega = 0.5\nfrom = 0.1\nto = 0.3\n"), "study[0].parameter"),
         ("invalid parameter end", format!("{GENERAL}\n[[study]]\nkind = \"param\"\nname = \"q\"\nparameter = \"bearing.gap\"\nomega = 0.5\nfrom = 0.1\nto = -0.3\n"), "study[0].to"),
     ];

@@ -186,7 +186,10 @@ impl IdlerSet {
             if !(self.stiffness_variation[i].abs() < self.mesh_stiffness[i]) {
                 return Err(ModelError::field(
                     format!("stiffness_variation[{i}]"),
-                    format!("|dk| = {} must be < the mean stiffness {}", self.stiffness_variation[i], self.mesh_stiffness[i]),
+                    format!(
+                        "|dk| = {} must be < the mean stiffness {}",
+                        self.stiffness_variation[i], self.mesh_stiffness[i]
+                    ),
                 ));
             }
         }

@@ -7,11 +7,12 @@
 //! exponent beyond three error bars), then sweeps the best set finely over
 //! its chaotic range and prints the classification along `Omega`.
 //!
-//! `... --example chaos_search -- detail EPS MU F0 F1 FROM TO POINTS` runs only the fine sweep.
+//! `... --example chaos_search -- detail EPS MU F0 F1 FROM TO POINTS` runs only the fine sweep;
+//! `... -- lyapunov EPS MU F0 F1 OMEGA...` prints the largest exponent at each frequency.
 
 use gearmodel::GearParams;
 use gearsim::bifurcation::{bifurcation_diagram, BifurcationOptions, BifurcationPoint, Classification};
-use gearsim::lyapunov::BenettinOptions;
+use gearsim::lyapunov::{lyapunov_model, BenettinOptions, LyapunovOptions};
 use std::process::ExitCode;
 
 #[derive(Debug, Clone, Copy)]
@@ -93,8 +94,30 @@ fn scan() -> Option<(Set, f64, f64)> {
     Some((set, lo, hi))
 }
 
+/// The largest exponent at each of `omegas` from the static state, after a 600-period transient.
+fn exponents(set: Set, omegas: &[f64]) {
+    let p = set.params();
+    let mut opts = LyapunovOptions::largest();
+    opts.benettin.transient = 600;
+    for &omega in omegas {
+        match lyapunov_model(&p.to_model(), omega, &[p.backlash + p.f0, 0.0], &opts) {
+            Ok(s) => println!("omega {omega}: lambda_max {:+.5} +- {:.5}", s.exponents[0], s.errors[0]),
+            Err(e) => println!("omega {omega}: {e}"),
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("lyapunov") {
+        let v: Vec<f64> = args[1..].iter().filter_map(|a| a.parse().ok()).collect();
+        if v.len() < 5 {
+            eprintln!("usage: chaos_search lyapunov EPS MU F0 F1 OMEGA...");
+            return ExitCode::from(2);
+        }
+        exponents(Set { eps: v[0], mu: v[1], f0: v[2], f1: v[3] }, &v[4..]);
+        return ExitCode::SUCCESS;
+    }
     let (set, from, to, points) = if args.first().map(String::as_str) == Some("detail") {
         let v: Vec<f64> = args[1..].iter().filter_map(|a| a.parse().ok()).collect();
         if v.len() != 7 {

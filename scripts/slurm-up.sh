@@ -19,10 +19,10 @@ if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! comm
       >"${TMPDIR:-/tmp}/slurm-apt.log" 2>&1; } \
     || skip "apt-get install slurm-wlm munge failed (see ${TMPDIR:-/tmp}/slurm-apt.log)"
 fi
-mkdir -p "$D/state" "$D/spool"
+mkdir -p "$D/state" "$D/spool" || skip "cannot create $D"
 conf="$D/slurm.conf"
-host="$(hostname -s)"
-node="$(slurmd -C | head -n1)"
+host="$(hostname -s 2>/dev/null || uname -n)"
+node="$(slurmd -C 2>/dev/null | head -n1 || true)"
 case "$node" in NodeName=*) ;; *) skip "slurmd -C printed no node line: $node" ;; esac
 cat >"$conf" <<CONF
 ClusterName=spurgear-test
@@ -61,7 +61,7 @@ if ! alive "$D/munged.pid"; then
       && chown munge:munge /etc/munge/munge.key; } || skip "no /etc/munge/munge.key"
     runuser -u munge -- /usr/sbin/munged --pid-file=/run/munge/munged.pid || skip "munged did not start"
     for _ in $(seq 50); do [ -s /run/munge/munged.pid ] && break; sleep 0.1; done
-    cp /run/munge/munged.pid "$D/munged.pid"
+    cp /run/munge/munged.pid "$D/munged.pid" || skip "munged wrote no pid file"
   fi
 fi
 export SLURM_CONF="$conf"

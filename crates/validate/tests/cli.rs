@@ -209,6 +209,95 @@ fn sharded_run_and_merge_match_the_unsharded_run() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// Array tasks (`--shard-from-env`, the Slurm variables set on the child only)
+/// sharing one directory merge to the unsharded files; each writes only its
+/// own files; missing or inconsistent variables are exit 2; `spurgear slurm`
+/// writes the config copy and both batch scripts, and refuses bad flags.
+#[test]
+fn slurm_array_tasks_and_job_scripts() {
+    let d = tmpdir("slurm");
+    let cfg = write(
+        &d,
+        "m.toml",
+        "[model]\nmu = 0.2\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.45\nrows = 4\nomega_from = 0.7\nomega_to = 1.1\ncolumns = 11\n",
+    );
+    let (whole, parts) = (d.join("whole"), d.join("parts"));
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--quiet", "--out", whole.to_str().unwrap()]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let task = |vars: &[(&str, &str)]| {
+        let mut c = bin();
+        c.args(["run", cfg.to_str().unwrap(), "--quiet", "--out", parts.to_str().unwrap(), "--shard-from-env"]);
+        for k in ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_MAX"] {
+            c.env_remove(k);
+        }
+        c.envs(vars.iter().copied()).env("SLURM_CPUS_PER_TASK", "1").output().unwrap()
+    };
+    // an array 10-11 (not starting at 0 or 1)
+    for id in ["10", "11"] {
+        let o = task(&[("SLURM_ARRAY_TASK_ID", id), ("SLURM_ARRAY_TASK_MIN", "10"), ("SLURM_ARRAY_TASK_MAX", "11")]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["m_cells.shard1of2.csv", "m_cells.shard2of2.csv", "report.shard1of2.md", "report.shard2of2.md"] {
+        assert!(parts.join(f).exists(), "{f}");
+    }
+    assert!(!parts.join("report.md").exists() && !parts.join(".checkpoint").exists());
+    let o = task(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("SLURM_ARRAY_TASK_ID"));
+    let o = task(&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_MAX", "2")]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let st = bin()
+        .args(["merge", cfg.to_str().unwrap(), "--out", parts.to_str().unwrap(), "--shards", "2"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    for f in ["m_cells.csv", "m_boundary.csv", "m_curves.csv", "m.svg"] {
+        assert_eq!(std::fs::read(whole.join(f)).unwrap(), std::fs::read(parts.join(f)).unwrap(), "{f}");
+    }
+    // merge with a shard missing lists it and writes nothing
+    let st = bin()
+        .args(["merge", cfg.to_str().unwrap(), "--out", parts.to_str().unwrap(), "--shards", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(err.contains("shard 1, 2, 3") && err.contains("nothing was written"), "{err}");
+    // the job scripts
+    let jobs = d.join("jobs");
+    let o = bin()
+        .args(["slurm", cfg.to_str().unwrap(), "--shards", "3", "--out", jobs.to_str().unwrap()])
+        .args(["--partition", "debug", "--time", "00:10:00", "--cpus-per-task", "2", "--mem", "1G"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let jobs = std::fs::canonicalize(&jobs).unwrap();
+    assert_eq!(std::fs::read(jobs.join("m.toml")).unwrap(), std::fs::read(&cfg).unwrap());
+    let array = std::fs::read_to_string(jobs.join("map_array.sbatch")).unwrap();
+    let exe = std::fs::canonicalize(env!("CARGO_BIN_EXE_spurgear")).unwrap();
+    for line in ["#SBATCH --array=1-3", "#SBATCH --partition=debug", "#SBATCH --cpus-per-task=2", "#SBATCH --mem=1G"] {
+        assert!(array.contains(line), "{line}: {array}");
+    }
+    let j = jobs.display();
+    assert!(array.contains(&format!("'{}' run '{j}/m.toml' --out '{j}' --shard-from-env --quiet", exe.display())));
+    let merge = std::fs::read_to_string(jobs.join("merge.sbatch")).unwrap();
+    assert!(merge.contains(&format!("merge '{j}/m.toml' --shards 3 --out '{j}'")), "{merge}");
+    for bad in [
+        vec!["--shards", "0"],
+        vec!["--shards", "2", "--time", "10:61"],
+        vec!["--shards", "2", "--mem", "lots"],
+        vec!["--shards", "2", "--partition", "a b"],
+        vec!["--shards", "2", "--cpus-per-task", "0"],
+    ] {
+        let o = bin()
+            .args(["slurm", cfg.to_str().unwrap(), "--out", d.join("bad").to_str().unwrap()])
+            .args(&bad)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// Printing into a pipe whose reader has gone (`spurgear ... | head -c 10`)
 /// ends quietly for every subcommand that writes to stdout: killed by SIGPIPE
 /// (the conventional exit of a filter) or exit 0, never a panic.

@@ -312,6 +312,7 @@ pub fn map_svg(
             }
         }
         for (r, label) in [
+            (None, "no stable period-1 response"),
             (Some(ihbm::Regime::NoImpact), "worst: no impact"),
             (Some(ihbm::Regime::SingleSided), "worst: single-sided"),
             (Some(ihbm::Regime::DoubleSided), "worst: double-sided"),

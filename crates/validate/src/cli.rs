@@ -140,6 +140,23 @@ pub enum Cmd {
         #[arg(long)]
         quick: bool,
     },
+    /// Lyapunov exponents (Benettin, all 2n) of the motion from the static equilibrium, with error bars and a classification.
+    Lyapunov {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Forcing (mesh) frequency Omega, dimensionless, 0.01..=100 (required).
+        #[arg(long)]
+        omega: f64,
+        /// Forcing periods averaged (in 10 blocks for the error bars), 20..=1000000.
+        #[arg(long, default_value_t = 1000)]
+        periods: usize,
+        /// Forcing periods discarded first as the transient, 0..=1000000.
+        #[arg(long, default_value_t = 200)]
+        transient: usize,
+        /// Print one JSON object instead of text (default: text).
+        #[arg(long)]
+        json: bool,
+    },
     /// RK45 time history and steady state from the static equilibrium.
     Simulate {
         #[command(flatten)]
@@ -593,6 +610,19 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 print!("{}", crate::bench::table(&r));
             }
             Ok(0)
+        }
+        Cmd::Lyapunov { model, omega, periods, transient, json } => {
+            frequency("omega", omega)?;
+            if !(20..=1_000_000).contains(&periods) || transient > 1_000_000 {
+                return Err(Fail::Input(format!(
+                    "--periods {periods} --transient {transient}: periods must be in 20..=1000000, transient in 0..=1000000"
+                )));
+            }
+            let m = match model.generic()? {
+                Some((g, _)) => g.model,
+                None => model.resolve()?.0.to_model(),
+            };
+            crate::cli_generic::lyapunov(&m, omega, periods, transient, json)
         }
         Cmd::Simulate { model, omega, periods, csv, json } => {
             frequency("omega", omega)?;

@@ -6,7 +6,10 @@
 //!   `elements: [{name, u_max, u_min, regime}]`,
 //!   `coordinates: [{index, max, min, mean, a, b}]`;
 //! * `frc --json`: `points: [{omega, stable, elements: [...]}]`,
-//!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing).
+//!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing);
+//! * `lyapunov --json` (any model): `omega, lambda_max, lambda_max_error,
+//!   spectrum, spectrum_sum, expected_sum, classification, period_multiple`
+//!   (exponents per unit of time `t`; `period_multiple` null unless periodic).
 
 use crate::cli::Fail;
 use crate::config::GenericModel;
@@ -174,6 +177,50 @@ pub(crate) fn simulate(
         for ((n, (mx, mn)), r) in names.zip(st.u_max.iter().zip(&st.u_min)).zip(&regimes) {
             println!("  {n}: u_max = {mx:.10}, u_min = {mn:.10}, {}", r.as_str());
         }
+    }
+    Ok(0)
+}
+
+/// The Lyapunov spectrum from the static equilibrium, and what the motion is:
+/// periodic (the stroboscopic map settles, with its period multiple) or, by
+/// the largest exponent against its error bar, quasi-periodic or chaotic.
+pub(crate) fn lyapunov(
+    model: &gearmodel::Model,
+    omega: f64,
+    periods: usize,
+    transient: usize,
+    json: bool,
+) -> Result<u8, Fail> {
+    use gearsim::bifurcation::{classify_exponent, Classification};
+    use gearsim::lyapunov::{lyapunov_model, BenettinOptions, LyapunovOptions};
+    let n = model.dof();
+    let y0 = crate::generic::static_guess(model);
+    let opts = LyapunovOptions {
+        sim: gearsim::SimOptions::default(),
+        benettin: BenettinOptions { exponents: 2 * n, transient, intervals: periods, blocks: 10 },
+    };
+    let spec = lyapunov_model(model, omega, &y0, &opts).map_err(|e| Fail::Compute(e.to_string()))?;
+    let (lmax, err) = spec.largest();
+    // periodic when the stroboscopic map settles from the end state
+    let so = gearsim::SteadyOptions { max_periods: 400, tol: 1e-8, ..Default::default() };
+    let (class, order) = match gearsim::steady_state_model(model, omega, &spec.y_end, &so) {
+        Ok(st) => (Classification::Periodic, Some(st.order)),
+        Err(_) => (classify_exponent(lmax, err, 1e-3), None),
+    };
+    let class_name = serde_json::to_value(class).map_err(|e| Fail::Compute(e.to_string()))?;
+    if json {
+        println!(
+            "{}",
+            json!({"omega": omega, "lambda_max": lmax, "lambda_max_error": err, "spectrum": spec.exponents,
+                   "spectrum_errors": spec.errors, "spectrum_sum": spec.spectrum_sum, "expected_sum": spec.expected_sum,
+                   "classification": class_name, "period_multiple": order})
+        );
+    } else {
+        println!(
+            "Omega = {omega}: lambda_max = {lmax:.6} +- {err:.1e}, {class_name}{}",
+            order.map(|k| format!(" (period {k})")).unwrap_or_default()
+        );
+        println!("spectrum {:?}, sum {:.8} (expected {:?})", spec.exponents, spec.spectrum_sum, spec.expected_sum);
     }
     Ok(0)
 }

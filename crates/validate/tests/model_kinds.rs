@@ -237,3 +237,29 @@ fn shipped_multi_dof_validation_tables_hold() {
         assert_eq!(out.passed, Some(true), "{cfg}: {}", out.markdown);
     }
 }
+
+/// `spurgear lyapunov`: a periodic orbit of the baseline and a chaotic motion of
+/// the chaos parameter set, every spectrum summing to `-trace(M^-1 C_total)`.
+#[test]
+fn lyapunov_command_classifies_and_its_spectrum_sums_to_the_damping_trace() {
+    let run = |args: &[&str]| -> serde_json::Value {
+        let out = bin().arg("lyapunov").args(args).args(["--json", "--periods", "400"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let p = run(&["--omega", "0.5"]);
+    assert_eq!(p["classification"], "periodic");
+    assert_eq!(p["period_multiple"], 1);
+    assert!(p["lambda_max"].as_f64().unwrap() < 0.0);
+    let c = run(&["--omega", "1.1", "--mu", "0.5", "--f0", "0.1", "--ste", "0.2"]);
+    assert_eq!(c["classification"], "chaotic");
+    assert!(c["period_multiple"].is_null());
+    assert!(c["lambda_max"].as_f64().unwrap() > 3.0 * c["lambda_max_error"].as_f64().unwrap());
+    for v in [&p, &c] {
+        let (sum, want) = (v["spectrum_sum"].as_f64().unwrap(), v["expected_sum"].as_f64().unwrap());
+        assert!((sum - want).abs() < 1e-6, "{sum} vs {want}");
+        assert_eq!(v["spectrum"].as_array().unwrap().len(), 2);
+    }
+    let bad = bin().args(["lyapunov", "--omega", "0.5", "--periods", "5"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -157,6 +157,26 @@ pub enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Bifurcation diagram: stroboscopic samples of RK45 sweeps up and down, each frequency classified.
+    Bifurcation {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// First frequency Omega, dimensionless, 0.01..=100 (required).
+        #[arg(long)]
+        from: f64,
+        /// Last frequency Omega, dimensionless, 0.01..=100 (required).
+        #[arg(long)]
+        to: f64,
+        /// Frequencies per direction, 2..=2000 (required).
+        #[arg(long)]
+        points: usize,
+        /// Stroboscopic samples recorded per frequency after the transient, 2..=10000 (default: 64).
+        #[arg(long, default_value_t = 64)]
+        samples: usize,
+        /// Print one JSON object instead of text (default: text).
+        #[arg(long)]
+        json: bool,
+    },
     /// RK45 time history and steady state from the static equilibrium.
     Simulate {
         #[command(flatten)]
@@ -623,6 +643,20 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 None => model.resolve()?.0.to_model(),
             };
             crate::cli_generic::lyapunov(&m, omega, periods, transient, json)
+        }
+        Cmd::Bifurcation { model, from, to, points, samples, json } => {
+            frequency("from", from)?;
+            frequency("to", to)?;
+            if from == to || !(2..=2000).contains(&points) || !(2..=10_000).contains(&samples) {
+                return Err(Fail::Input(format!(
+                    "--from {from} --to {to} --points {points} --samples {samples}: need a non-empty range, points in 2..=2000, samples in 2..=10000"
+                )));
+            }
+            let m = match model.generic()? {
+                Some((g, _)) => g.model,
+                None => model.resolve()?.0.to_model(),
+            };
+            crate::cli_generic::bifurcation(&m, (from, to, points), samples, json)
         }
         Cmd::Simulate { model, omega, periods, csv, json } => {
             frequency("omega", omega)?;

@@ -9,7 +9,10 @@
 //!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing);
 //! * `lyapunov --json` (any model): `omega, lambda_max, lambda_max_error,
 //!   spectrum, spectrum_sum, expected_sum, classification, period_multiple`
-//!   (exponents per unit of time `t`; `period_multiple` null unless periodic).
+//!   (exponents per unit of time `t`; `period_multiple` null unless periodic);
+//! * `bifurcation --json`: `points: [{omega, direction, classification,
+//!   period_multiple, samples: [[x, v], ...]}]` (`x, v` of coordinate 0; all
+//!   coordinates in `states`).
 
 use crate::cli::Fail;
 use crate::config::GenericModel;
@@ -221,6 +224,44 @@ pub(crate) fn lyapunov(
             order.map(|k| format!(" (period {k})")).unwrap_or_default()
         );
         println!("spectrum {:?}, sum {:.8} (expected {:?})", spec.exponents, spec.spectrum_sum, spec.expected_sum);
+    }
+    Ok(0)
+}
+
+/// Stroboscopic sweeps up and down over `range = (from, to, points)`.
+pub(crate) fn bifurcation(
+    model: &gearmodel::Model,
+    range: (f64, f64, usize),
+    samples: usize,
+    json: bool,
+) -> Result<u8, Fail> {
+    use gearsim::bifurcation::{bifurcation_diagram, BifurcationOptions};
+    let (a, b, k) = range;
+    let omegas: Vec<f64> = (0..k).map(|i| a + (b - a) * i as f64 / (k - 1) as f64).collect();
+    // a period k is seen in 2k samples: look for periods up to 16 as the samples allow
+    let opts = BifurcationOptions { samples, max_order: (samples / 2).clamp(1, 16), ..Default::default() };
+    let y0 = crate::generic::static_guess(model);
+    let d = bifurcation_diagram(model, &omegas, &y0, &opts).map_err(|e| Fail::Compute(e.to_string()))?;
+    let n = model.dof();
+    let points: Vec<&gearsim::bifurcation::BifurcationPoint> = d.up.iter().chain(&d.down).collect();
+    if json {
+        let pts: Result<Vec<Value>, Fail> = points
+            .iter()
+            .map(|p| {
+                let xv: Vec<Value> = p.samples.iter().map(|y| json!([y[0], y[n]])).collect();
+                let dir = serde_json::to_value(p.direction).map_err(|e| Fail::Compute(e.to_string()))?;
+                let class = serde_json::to_value(p.classification).map_err(|e| Fail::Compute(e.to_string()))?;
+                Ok(json!({"omega": p.omega, "direction": dir, "classification": class, "period_multiple": p.period_multiple,
+                          "lambda_max": p.lambda_max, "lambda_max_error": p.lambda_max_error, "samples": xv, "states": p.samples}))
+            })
+            .collect();
+        println!("{}", json!({"points": pts?}));
+    } else {
+        for p in points {
+            let class = serde_json::to_value(p.classification).map_err(|e| Fail::Compute(e.to_string()))?;
+            let k = p.period_multiple.map(|k| format!(" period {k}")).unwrap_or_default();
+            println!("{:?} Omega = {:.6}: {}{k}", p.direction, p.omega, class.as_str().unwrap_or("?"));
+        }
     }
     Ok(0)
 }

@@ -263,3 +263,34 @@ fn lyapunov_command_classifies_and_its_spectrum_sums_to_the_damping_trace() {
     let bad = bin().args(["lyapunov", "--omega", "0.5", "--periods", "5"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// `spurgear bifurcation`: the period-doubling cascade of the chaos parameter
+/// set (P1 -> P2 -> chaos) in both directions, with the JSON contract.
+#[test]
+fn bifurcation_command_shows_the_period_doubling_cascade() {
+    let out = bin()
+        .args(["bifurcation", "--from", "0.70", "--to", "0.875", "--points", "3", "--samples", "32"])
+        .args(["--mu", "0.5", "--f0", "0.1", "--ste", "0.2", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 6, "3 frequencies up and 3 down");
+    for p in pts {
+        let samples = p["samples"].as_array().unwrap();
+        assert_eq!(samples.len(), 32);
+        assert_eq!(samples[0].as_array().unwrap().len(), 2, "[x, v]");
+        let w = p["omega"].as_f64().unwrap();
+        let (class, k) = (p["classification"].as_str().unwrap(), p["period_multiple"].as_u64());
+        assert!(["up", "down"].contains(&p["direction"].as_str().unwrap()));
+        if (w - 0.70).abs() < 1e-9 {
+            assert_eq!((class, k), ("periodic", Some(1)), "Omega {w}");
+        } else if (w - 0.7875).abs() < 1e-9 {
+            assert_eq!((class, k), ("periodic", Some(2)), "Omega {w}");
+        } else {
+            assert_eq!(class, "chaotic", "Omega {w}");
+            assert!(k.is_none());
+        }
+    }
+}

@@ -187,36 +187,9 @@ impl TrigMoments {
         cw: &mut [f64],
         sw: &mut [f64],
     ) {
-        let n = harmonics;
-        let dim = 2 * n + 1;
+        let dim = 2 * harmonics + 1;
         self.weighted_into(eps, nu, dim, cw, sw);
-        let h = 0.5 * scale;
-        let cwz = |k: i64| cw[k.unsigned_abs() as usize];
-        let swz = |k: i64| if k < 0 { -sw[(-k) as usize] } else { sw[k as usize] };
-        for j in 0..=n {
-            let col_c = &mut out[j * ld..j * ld + dim];
-            let ji = j as i64;
-            for i in 0..=n {
-                let ii = i as i64;
-                col_c[i] += h * (cwz(ii - ji) + cwz(ii + ji));
-            }
-            for i in 1..=n {
-                let ii = i as i64;
-                col_c[n + i] += h * (swz(ii + ji) + swz(ii - ji));
-            }
-        }
-        for j in 1..=n {
-            let col = &mut out[(n + j) * ld..(n + j) * ld + dim];
-            let ji = j as i64;
-            for i in 0..=n {
-                let ii = i as i64;
-                col[i] += h * (swz(ji + ii) + swz(ji - ii));
-            }
-            for i in 1..=n {
-                let ii = i as i64;
-                col[n + i] += h * (cwz(ii - ji) - cwz(ii + ji));
-            }
-        }
+        add_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
     }
 }
 

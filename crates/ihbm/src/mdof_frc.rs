@@ -223,6 +223,23 @@ pub fn trace_model(
     guess: Option<&[f64]>,
     opts: &CurveOptions,
 ) -> Result<ModelCurve, ContinuationError> {
+    trace_model_observed(model, parameter, omega, from, to, guess, opts, |_| {})
+}
+
+/// [`trace_model`], passing the continuation's progress after every accepted
+/// point to `on_point` (to report progress, or to stop a long curve: a
+/// callback that unwinds ends the trace). With a no-op callback the curve is
+/// [`trace_model`]'s, bit for bit.
+pub fn trace_model_observed(
+    model: &Model,
+    parameter: ModelParam,
+    omega: f64,
+    from: f64,
+    to: f64,
+    guess: Option<&[f64]>,
+    opts: &CurveOptions,
+    on_point: impl FnMut(&crate::continuation::BranchProgress),
+) -> Result<ModelCurve, ContinuationError> {
     if !(from.is_finite() && to.is_finite()) || from == to {
         return Err(ContinuationError::Options(format!("range {from} .. {to} is empty or not finite")));
     }
@@ -249,7 +266,7 @@ pub fn trace_model(
     let dim = sys.dim();
     let mut mon = ModelMonitor { sys: sys.clone(), gaps, mono: opts.monodromy, r: vec![0.0; dim] };
     let mut cont = Continuation::new(dim, co);
-    let branch = cont.run(&mut sys, &mut mon, &a0, from, (to - from).signum())?;
+    let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;
     let points = branch.points.iter().map(|bp| mon.curve_point(bp)).collect();
     let mut events = Vec::new();
     for ev in &branch.events {
@@ -291,4 +308,29 @@ fn classify_event(
         }
     };
     Some(ModelCurveEvent { kind, element, detail, point: cp })
+}
+
+#[cfg(test)]
+mod observed_tests {
+    use super::*;
+
+    /// `trace_model` is `trace_model_observed` with a no-op callback; the
+    /// callback sees the accepted points, in order.
+    #[test]
+    fn observed_trace_equals_trace_and_reports_every_point() {
+        let model = gearmodel::GearParams::baseline().to_model();
+        let opts = CurveOptions { harmonics: 7, ..Default::default() };
+        let plain = trace_model(&model, ModelParam::Omega, f64::NAN, 0.6, 1.4, None, &opts).unwrap();
+        let mut seen = Vec::new();
+        let observed = trace_model_observed(&model, ModelParam::Omega, f64::NAN, 0.6, 1.4, None, &opts, |p| {
+            seen.push(p.points.len())
+        })
+        .unwrap();
+        assert_eq!(plain, observed);
+        assert!(plain.points.len() > 10);
+        // every accepted point but the start and the closing end point
+        assert!(seen.len() + 2 >= plain.points.len(), "{} calls for {} points", seen.len(), plain.points.len());
+        assert!(seen.windows(2).all(|w| w[1] == w[0] + 1));
+        assert!(seen.last().is_some_and(|&n| n <= plain.points.len()));
+    }
 }

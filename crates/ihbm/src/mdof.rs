@@ -815,3 +815,147 @@ pub fn finish_model(
     })?;
     Ok(ModelPoint { omega, nu: sys.nu, harmonics: sys.harmonics, coeffs, elements, floquet, report })
 }
+
+#[cfg(test)]
+mod curve_regression {
+    //! The benchmarked curves of the generic path keep their located events:
+    //! count, kind, element, detail and frequency to 1e-9 against the values
+    //! recorded before the issue 19 speedups (commit 31dae29).
+    use crate::frc::CurveOptions;
+    use crate::mdof_frc::trace_model;
+    use crate::mdof_frc::ModelEventKind::{self as K, Fold, Grazing, NeimarkSacker, PeriodDoubling};
+    use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
+
+    fn element(name: &str, w: Vec<f64>, gap: f64, eps: f64, phase: f64) -> Element {
+        Element {
+            name: name.into(),
+            direction: w,
+            stiffness: 1.0,
+            gap,
+            damping: 0.02,
+            stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase }],
+            ste: vec![],
+        }
+    }
+
+    /// The 3-DOF rotor of `benches/mdof.rs`: two bearings with clearance and a mesh.
+    pub(crate) fn rotor() -> Model {
+        Model {
+            mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
+            damping: vec![],
+            stiffness: vec![],
+            load: vec![0.0, 0.0, 0.05],
+            forcing: vec![],
+            elements: vec![
+                element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0, 0.0),
+                element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0, 0.0),
+                element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1, 0.0),
+            ],
+            spur_mu: None,
+        }
+    }
+
+    /// The 2-DOF idler-type model of `benches/mdof.rs`.
+    pub(crate) fn idler() -> Model {
+        Model {
+            mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
+            damping: vec![],
+            stiffness: vec![],
+            load: vec![0.6, 0.6],
+            forcing: vec![],
+            elements: vec![
+                element("mesh1", vec![1.0, 0.0], 1.0, 0.1, 0.0),
+                element("mesh2", vec![0.0, 1.0], 1.0, 0.1, 1.0),
+            ],
+            spur_mu: None,
+        }
+    }
+
+    const ROTOR: &[(K, Option<&str>, &str, f64)] = &[
+        (Grazing, Some("bearing_p"), "u_max = -b", 6.75371885280156903e-1),
+        (Fold, None, "jump_up", 6.75394981214151757e-1),
+        (Grazing, Some("bearing_g"), "u_min = b", 6.66646872647750466e-1),
+        (Fold, None, "jump_down", 5.82949554787525193e-1),
+        (Grazing, Some("bearing_g"), "u_min = b", 6.61172752411923970e-1),
+        (Grazing, Some("bearing_p"), "u_max = -b", 7.01390026625936747e-1),
+        (Grazing, Some("mesh"), "u_min = b", 1.39061948432640059e0),
+        (Fold, None, "jump_up", 1.39289582175199000e0),
+        (Grazing, Some("bearing_p"), "u_max = -b", 1.26826309957742889e0),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.438405", 1.01548597586121869e0),
+        (Grazing, Some("bearing_g"), "u_min = b", 9.85814702799326814e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.430423", 9.83456833695530941e-1),
+        (Fold, None, "jump_down", 9.73023028495218822e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.385812", 9.95779889232314863e-1),
+        (Grazing, Some("bearing_g"), "u_min = b", 9.95966888039815035e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.382186", 1.00161706441064924e0),
+        (PeriodDoubling, None, "multiplier -1", 1.16702835944276351e0),
+        (PeriodDoubling, None, "multiplier -1", 1.30422781211745598e0),
+        (PeriodDoubling, None, "multiplier -1", 1.33265010530083039e0),
+        (Grazing, Some("bearing_p"), "u_max = -b", 1.33760746378932693e0),
+        (PeriodDoubling, None, "multiplier -1", 1.37766248143944625e0),
+        (Grazing, Some("mesh"), "u_min = b", 1.64440638111123483e0),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 1.451584", 1.93050179144539236e0),
+    ];
+
+    const IDLER: &[(K, Option<&str>, &str, f64)] = &[
+        (Grazing, Some("mesh1"), "u_min = b", 8.31474334654474845e-1),
+        (Fold, None, "jump_up", 8.32276652475786083e-1),
+        (Grazing, Some("mesh2"), "u_min = b", 8.21091190955115402e-1),
+        (Fold, None, "jump_down", 7.84509421882270463e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.332373", 7.84643179400199564e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.430653", 8.92604846481685588e-1),
+        (Fold, None, "jump_up", 8.94443212848642699e-1),
+        (PeriodDoubling, None, "multiplier -1", 8.82713305357959888e-1),
+        (Grazing, Some("mesh1"), "u_min = -b", 6.84317016518121823e-1),
+        (PeriodDoubling, None, "multiplier -1", 6.83813254655901814e-1),
+        (Fold, None, "jump_down", 6.83601703911329128e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.470184", 6.83797805038942275e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.541443", 6.84300585276776063e-1),
+        (Fold, None, "jump_up", 6.85475649520891128e-1),
+        (Fold, None, "jump_down", 6.78621793494535552e-1),
+        (Grazing, Some("mesh2"), "u_min = -b", 6.78694667092308968e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.473455", 6.79150604400909019e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.728049", 7.23220905718330531e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.406833", 8.33755555912092605e-1),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.361176", 8.56754396889786052e-1),
+        (Fold, None, "jump_up", 8.83323577923033842e-1),
+        (PeriodDoubling, None, "multiplier -1", 7.28880616456184294e-1),
+        (Fold, None, "jump_down", 7.18332079123311651e-1),
+        (Grazing, Some("mesh2"), "u_min = -b", 7.18692707556228827e-1),
+        (PeriodDoubling, None, "multiplier -1", 7.38278955770837575e-1),
+        (Grazing, Some("mesh1"), "u_min = -b", 7.41515461631125583e-1),
+        (PeriodDoubling, None, "multiplier -1", 8.55491078171133679e-1),
+        (PeriodDoubling, None, "multiplier -1", 1.08326356732650475e0),
+        (Grazing, Some("mesh2"), "u_min = b", 1.08474571987878110e0),
+        (Grazing, Some("mesh1"), "u_min = b", 1.08845068275924906e0),
+        (Grazing, Some("mesh1"), "u_min = b", 1.64833445164114578e0),
+        (Fold, None, "jump_up", 1.65001414655233014e0),
+        (Grazing, Some("mesh2"), "u_min = b", 1.64784984183549810e0),
+        (PeriodDoubling, None, "multiplier -1", 1.60665058700545704e0),
+        (Fold, None, "jump_down", 1.27137074086227742e0),
+        (PeriodDoubling, None, "multiplier -1", 1.79964773526838728e0),
+        (Grazing, Some("mesh2"), "u_min = b", 1.80085355871197850e0),
+        (Grazing, Some("mesh1"), "u_min = b", 1.81285797726365572e0),
+        (PeriodDoubling, None, "multiplier -1", 1.91211514192037013e0),
+    ];
+
+    fn check(model: &Model, harmonics: usize, want: &[(K, Option<&str>, &str, f64)]) {
+        let co = CurveOptions { harmonics, ..Default::default() };
+        let c = trace_model(model, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &co).expect("curve");
+        assert_eq!(c.events.len(), want.len(), "{:?}", c.events);
+        for (e, (kind, element, detail, omega)) in c.events.iter().zip(want) {
+            assert_eq!((e.kind, e.element.as_deref(), e.detail.as_str()), (*kind, *element, *detail));
+            assert!((e.point.omega - omega).abs() < 1e-9, "{detail} at {} vs {omega}", e.point.omega);
+        }
+    }
+
+    #[test]
+    fn rotor_curve_at_n32_keeps_its_events() {
+        check(&rotor(), 32, ROTOR);
+    }
+
+    #[test]
+    fn idler_curve_at_n11_keeps_its_events() {
+        check(&idler(), 11, IDLER);
+    }
+}

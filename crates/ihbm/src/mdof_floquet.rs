@@ -39,42 +39,91 @@ pub struct ModelFloquet {
 /// Row-major square matrix product `a b` of order `n`.
 pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
     let mut c = vec![0.0; n * n];
+    matmul_into(a, b, n, &mut c);
+    c
+}
+
+/// `c = a b` (row-major, order `n`) into a caller buffer.
+fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    c.iter_mut().for_each(|v| *v = 0.0);
     for i in 0..n {
+        let ci = &mut c[i * n..(i + 1) * n];
         for k in 0..n {
             let aik = a[i * n + k];
             if aik != 0.0 {
-                for j in 0..n {
-                    c[i * n + j] += aik * b[k * n + j];
+                for (cij, bkj) in ci.iter_mut().zip(&b[k * n..(k + 1) * n]) {
+                    *cij += aik * bkj;
                 }
             }
         }
     }
-    c
 }
 
-/// `exp(A)` by scaling and squaring with a degree-18 Taylor polynomial
-/// (truncation below `1e-25` relative once `||A||_1 / 2^s <= 1/4`).
+/// `exp(A)` by scaling and squaring with a Taylor polynomial (truncation below
+/// `1e-18` once `||A||_1 / 2^s <= 1/4`); 2x2 matrices in closed form.
 pub fn expm(a: &[f64], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * n];
+    expm_into(a, n, &mut out, &mut [vec![0.0; n * n], vec![0.0; n * n]]);
+    out
+}
+
+/// Smallest Taylor degree `k` whose remainder bound
+/// `x^(k+1) / (k+1)! / (1 - x)` for `||X||_1 = x <= 1/4` is below `1e-18`.
+fn taylor_degree(x: f64) -> usize {
+    let mut term = x;
+    for k in 1..18 {
+        term *= x / (k + 1) as f64;
+        if term / (1.0 - x) < 1e-18 {
+            return k;
+        }
+    }
+    18
+}
+
+/// [`expm`] into `out` with two scratch matrices of order `n`.
+fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 2]) {
+    if n == 2 {
+        out.copy_from_slice(&expm2(a));
+        return;
+    }
     let norm = (0..n).map(|j| (0..n).map(|i| a[i * n + j].abs()).sum::<f64>()).fold(0.0, f64::max);
     let s = if norm > 0.25 { (norm / 0.25).log2().ceil() as i32 } else { 0 };
     let scale = 0.5f64.powi(s);
-    let x: Vec<f64> = a.iter().map(|v| v * scale).collect();
-    let mut sum = vec![0.0; n * n];
-    let mut term = vec![0.0; n * n];
-    for i in 0..n {
-        sum[i * n + i] = 1.0;
-        term[i * n + i] = 1.0;
-    }
-    for k in 1..=18 {
-        term = matmul(&term, &x, n);
-        let inv = 1.0 / k as f64;
-        term.iter_mut().for_each(|v| *v *= inv);
-        sum.iter_mut().zip(&term).for_each(|(s, t)| *s += t);
+    let [x, t] = scratch;
+    x.iter_mut().zip(a).for_each(|(x, a)| *x = a * scale);
+    // Horner: I + X/1 (I + X/2 (I + ... (I + X/k)))
+    out.iter_mut().for_each(|v| *v = 0.0);
+    (0..n).for_each(|i| out[i * n + i] = 1.0);
+    for j in (1..=taylor_degree(norm * scale)).rev() {
+        matmul_into(x, out, n, t);
+        let inv = 1.0 / j as f64;
+        out.iter_mut().zip(t.iter()).for_each(|(o, t)| *o = t * inv);
+        (0..n).for_each(|i| out[i * n + i] += 1.0);
     }
     for _ in 0..s {
-        sum = matmul(&sum, &sum, n);
+        matmul_into(out, out, n, t);
+        out.copy_from_slice(t);
     }
-    sum
+}
+
+/// `exp(M)` of a real row-major 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`
+/// (the closed form of the spur path, `floquet.rs`).
+fn expm2(m: &[f64]) -> [f64; 4] {
+    let half = 0.5 * (m[0] + m[3]);
+    let nm = [m[0] - half, m[1], m[2], m[3] - half];
+    let d = nm[0] * nm[0] + nm[1] * nm[2];
+    // cosh(sqrt d) and sinh(sqrt d)/sqrt d, continued to d < 0 and d ~ 0
+    let (ch, sh) = if d.abs() < 1e-6 {
+        (1.0 + d / 2.0 + d * d / 24.0 + d * d * d / 720.0, 1.0 + d / 6.0 + d * d / 120.0 + d * d * d / 5040.0)
+    } else if d > 0.0 {
+        let s = d.sqrt();
+        (s.cosh(), s.sinh() / s)
+    } else {
+        let s = (-d).sqrt();
+        (s.cos(), s.sin() / s)
+    };
+    let e = half.exp();
+    [e * (ch + sh * nm[0]), e * sh * nm[1], e * sh * nm[2], e * (ch + sh * nm[3])]
 }
 
 /// Determinant of a row-major matrix by Gaussian elimination with partial pivoting.
@@ -139,9 +188,40 @@ struct Tangent<'a> {
     model: &'a Model,
     n: usize,
     omega: f64,
-    minv: Vec<f64>,
+    /// `M^-1 K`, row-major `n x n`.
+    mk: Vec<f64>,
+    /// `M^-1 w_e` for every element.
+    mw: Vec<Vec<f64>>,
     /// `-M^-1 C_total`, row-major `n x n`.
     damp: Vec<f64>,
+    /// Elements whose stiffness varies in time (a harmonic with `eps != 0`).
+    varying: Vec<bool>,
+}
+
+/// Scratch of the flow, all row-major `2n x 2n`: the two Gauss-point
+/// matrices, their products, the Magnus exponent, its exponential.
+struct FlowScratch {
+    a1: Vec<f64>,
+    a2: Vec<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    om: Vec<f64>,
+    e: Vec<f64>,
+    tmp: Vec<f64>,
+    exp: [Vec<f64>; 2],
+}
+
+impl FlowScratch {
+    fn new(d: usize) -> Self {
+        let z = || vec![0.0; d * d];
+        FlowScratch { a1: z(), a2: z(), p: z(), q: z(), om: z(), e: z(), tmp: z(), exp: [z(), z()] }
+    }
+
+    /// `phi = e phi`.
+    fn apply_exp(&mut self, phi: &mut [f64], d: usize) {
+        matmul_into(&self.e, phi, d, &mut self.tmp);
+        phi.copy_from_slice(&self.tmp);
+    }
 }
 
 impl<'a> Tangent<'a> {
@@ -149,62 +229,71 @@ impl<'a> Tangent<'a> {
         let n = model.dof();
         let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let minv = inverse(&m, n);
+        let k: Vec<f64> = model.stiffness.iter().flatten().copied().collect();
+        let mk = matmul(&minv, &k, n);
+        let mw = model
+            .elements
+            .iter()
+            .map(|e| (0..n).map(|i| (0..n).map(|j| minv[i * n + j] * e.direction[j]).sum()).collect())
+            .collect();
         let ct = model.total_damping();
         let mut damp = matmul(&minv, &ct, n);
         damp.iter_mut().for_each(|v| *v = -*v);
-        Tangent { model, n, omega, minv, damp }
+        let varying = model.elements.iter().map(|e| e.stiffness_harmonics.iter().any(|h| h.eps != 0.0)).collect();
+        Tangent { model, n, omega, mk, mw, damp, varying }
     }
 
-    /// `A(t)` for the contact set `active` (row-major `2n x 2n`).
-    fn matrix(&self, t: f64, active: &[bool]) -> Vec<f64> {
-        let n = self.n;
-        let mut k: Vec<f64> = self.model.stiffness.iter().flatten().copied().collect();
-        for (e, &on) in self.model.elements.iter().zip(active) {
-            if on {
-                let g = e.stiffness_at(self.omega * t);
-                for i in 0..n {
-                    for j in 0..n {
-                        k[i * n + j] += g * e.direction[i] * e.direction[j];
-                    }
-                }
-            }
-        }
-        let mk = matmul(&self.minv, &k, n);
-        let d = 2 * n;
-        let mut a = vec![0.0; d * d];
+    /// `A(t)` for the contact set `active` into `a` (row-major `2n x 2n`):
+    /// `-M^-1 K(t) = -M^-1 K - sum_e g_e(t) (M^-1 w_e) w_e^T`.
+    fn matrix_into(&self, t: f64, active: &[bool], a: &mut [f64]) {
+        let (n, d) = (self.n, 2 * self.n);
+        a.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
             a[i * d + n + i] = 1.0;
             for j in 0..n {
-                a[(n + i) * d + j] = -mk[i * n + j];
+                a[(n + i) * d + j] = -self.mk[i * n + j];
                 a[(n + i) * d + n + j] = self.damp[i * n + j];
             }
         }
-        a
+        for ((e, mw), _) in self.model.elements.iter().zip(&self.mw).zip(active).filter(|(_, &on)| on) {
+            let g = e.stiffness_at(self.omega * t);
+            for i in 0..n {
+                for j in 0..n {
+                    a[(n + i) * d + j] -= g * mw[i] * e.direction[j];
+                }
+            }
+        }
     }
 
-    /// Transition matrix over `[t0, t1]` with the contact set fixed.
-    fn segment(&self, t0: f64, t1: f64, active: &[bool], opts: MonodromyOptions) -> Vec<f64> {
+    /// `phi = Phi(t1, t0) phi` with the contact set fixed over `[t0, t1]`.
+    fn advance(&self, t0: f64, t1: f64, active: &[bool], opts: MonodromyOptions, w: &mut FlowScratch, phi: &mut [f64]) {
         let d = 2 * self.n;
         let len = t1 - t0;
-        let varying = self.model.elements.iter().zip(active).any(|(e, &on)| on && !e.stiffness_harmonics.is_empty());
+        let varying = self.varying.iter().zip(active).any(|(&v, &on)| v && on);
         if !varying {
-            let a: Vec<f64> = self.matrix(t0, active).iter().map(|v| v * len).collect();
-            return expm(&a, d);
+            self.matrix_into(t0, active, &mut w.om);
+            w.om.iter_mut().for_each(|v| *v *= len);
+            expm_into(&w.om, d, &mut w.e, &mut w.exp);
+            w.apply_exp(phi, d);
+            return;
         }
         let g = 3f64.sqrt() / 6.0;
         let steps = (len / opts.max_step).ceil().max(1.0) as usize;
         let h = len / steps as f64;
         let f = 3f64.sqrt() / 12.0 * h * h;
-        let mut phi = expm(&vec![0.0; d * d], d);
         for s in 0..steps {
             let ts = t0 + h * s as f64;
-            let a1 = self.matrix(ts + (0.5 - g) * h, active);
-            let a2 = self.matrix(ts + (0.5 + g) * h, active);
-            let (p, q) = (matmul(&a2, &a1, d), matmul(&a1, &a2, d));
-            let om: Vec<f64> = (0..d * d).map(|k| 0.5 * h * (a1[k] + a2[k]) + f * (p[k] - q[k])).collect();
-            phi = matmul(&expm(&om, d), &phi, d);
+            self.matrix_into(ts + (0.5 - g) * h, active, &mut w.a1);
+            self.matrix_into(ts + (0.5 + g) * h, active, &mut w.a2);
+            matmul_into(&w.a2, &w.a1, d, &mut w.p);
+            matmul_into(&w.a1, &w.a2, d, &mut w.q);
+            // Magnus-4: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1]
+            for k in 0..d * d {
+                w.om[k] = 0.5 * h * (w.a1[k] + w.a2[k]) + f * (w.p[k] - w.q[k]);
+            }
+            expm_into(&w.om, d, &mut w.e, &mut w.exp);
+            w.apply_exp(phi, d);
         }
-        phi
     }
 }
 
@@ -231,7 +320,9 @@ pub fn monodromy(
     }
     cuts.sort_by(f64::total_cmp);
     cuts.dedup();
-    let mut phi = expm(&vec![0.0; d * d], d);
+    let mut phi = vec![0.0; d * d];
+    (0..d).for_each(|i| phi[i * d + i] = 1.0);
+    let mut scratch = FlowScratch::new(d);
     let mut active = vec![false; element_intervals.len()];
     for win in cuts.windows(2) {
         let (a, b) = (win[0], win[1]);
@@ -242,8 +333,7 @@ pub fn monodromy(
         for (on, ivs) in active.iter_mut().zip(element_intervals) {
             *on = in_contact(ivs, mid);
         }
-        let seg = tangent.segment(a / w, b / w, &active, opts);
-        phi = matmul(&seg, &phi, d);
+        tangent.advance(a / w, b / w, &active, opts, &mut scratch, &mut phi);
     }
     phi
 }

@@ -69,6 +69,11 @@ pub struct ModelHb {
     cw: Vec<f64>,
     sw: Vec<f64>,
     r_fd: Vec<f64>,
+    /// The continuation value last written into the model (`None`: not yet).
+    applied: Option<f64>,
+    /// The coefficients and assembly the element states belong to (`None`:
+    /// stale): an evaluation at the same point reuses them.
+    elements_at: Option<(Vec<f64>, Assembly)>,
 }
 
 fn element_terms(e: &gearmodel::Element, nu: usize) -> Vec<WeightTerm> {
@@ -127,6 +132,8 @@ impl ModelHb {
             cw: vec![0.0; d1],
             sw: vec![0.0; d1],
             r_fd: vec![0.0; n * d1],
+            applied: None,
+            elements_at: None,
         };
         sys.refresh();
         Ok(sys)
@@ -156,6 +163,7 @@ impl ModelHb {
     pub fn set_parameter(&mut self, p: ModelParam, omega: f64) {
         self.parameter = p;
         self.omega = omega;
+        self.applied = None;
     }
 
     pub fn with_assembly(mut self, assembly: Assembly) -> Self {
@@ -170,6 +178,7 @@ impl ModelHb {
 
     /// Recompute the flattened matrices, weight terms and STE coefficients from the model.
     fn refresh(&mut self) {
+        self.elements_at = None;
         let n = self.model.dof();
         let ct = self.model.total_damping();
         for i in 0..n {
@@ -204,14 +213,31 @@ impl ModelHb {
         if self.parameter == ModelParam::Omega {
             return Ok(lambda);
         }
-        self.model.set(self.parameter, lambda);
-        self.model.check_value(self.parameter)?;
-        self.refresh();
+        if self.applied != Some(lambda) {
+            self.applied = None;
+            self.model.set(self.parameter, lambda);
+            self.model.check_value(self.parameter)?;
+            self.refresh();
+            self.applied = Some(lambda);
+        }
         Ok(self.omega)
     }
 
-    /// Per element: `u_e`, contact intervals, `G_e`, `P_e`, `y_e = G_e u_e - b_e P_e`.
+    /// Per element: `u_e`, contact intervals, `G_e`, `P_e`, `y_e = G_e u_e - b_e P_e`
+    /// (kept from the last call at the same `a`: they do not depend on `omega`).
     fn elements_nonlinear(&mut self, a: &[f64]) -> Result<(), SystemError> {
+        if self.elements_at.as_ref().is_some_and(|(at, asm)| at.as_slice() == a && *asm == self.assembly) {
+            return Ok(());
+        }
+        let mut at = self.elements_at.take().map_or_else(Vec::new, |(v, _)| v);
+        self.compute_elements(a)?;
+        at.clear();
+        at.extend_from_slice(a);
+        self.elements_at = Some((at, self.assembly));
+        Ok(())
+    }
+
+    fn compute_elements(&mut self, a: &[f64]) -> Result<(), SystemError> {
         let (nh, d1) = (self.harmonics, 2 * self.harmonics + 1);
         let n = self.model.dof();
         for (st, e) in self.elements.iter_mut().zip(&self.model.elements) {
@@ -552,11 +578,10 @@ impl HbSystem for ModelHb {
         }
         if let Some(d) = dr_dl {
             d.iter_mut().for_each(|v| *v = 0.0);
+            self.elements_nonlinear(a)?;
             if self.parameter == ModelParam::Omega {
-                self.elements_nonlinear(a)?;
                 self.omega_derivative(a, omega, d);
             } else {
-                self.elements_nonlinear(a)?;
                 self.parameter_derivative(a, lambda, omega, d)?;
             }
         }
@@ -576,6 +601,8 @@ impl ModelHb {
         let d1 = 2 * self.harmonics + 1;
         let a = vec![0.0; dim];
         let mut r = vec![0.0; dim];
+        // the element states below belong to forced contact, not to any `a`
+        self.elements_at = None;
         r.iter_mut().for_each(|v| *v = 0.0);
         // residual at a = 0 with forced sides: only -b_e s_e int g_e phi and the forcing
         for (k, st) in self.elements.iter_mut().enumerate() {

@@ -206,7 +206,7 @@ pub fn sweep_model(model: &Model, omegas: &[f64]) -> Vec<(f64, Vec<f64>, Vec<f64
 
 /// The static equilibrium with every gap closed on the side of its load: a
 /// start state near the loaded equilibrium (zero velocities).
-pub(crate) fn static_guess(model: &Model) -> Vec<f64> {
+pub fn static_guess(model: &Model) -> Vec<f64> {
     let n = model.dof();
     let q = solve_model(model, 1e-3, None, &ModelSolveOptions { harmonics: 1, ..Default::default() })
         .map(|p| (0..n).map(|i| p.coordinate(i)[0]).collect::<Vec<_>>())
@@ -465,9 +465,9 @@ fn sweep_study(g: &GenericModel, name: &str, from: f64, to: f64, points: usize) 
 /// One row of a generic map: per column, the stable points of the curve that
 /// cover that frequency, and the worst regime of each element among them.
 /// Per column: the number of stable responses and the worst regime of each element among them.
-type MapRow = Vec<(usize, Vec<Option<ElementRegime>>)>;
+pub type MapRow = Vec<(usize, Vec<Option<ElementRegime>>)>;
 
-fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> MapRow {
+pub fn map_row(model: &Model, co: &CurveOptions, omegas: &[f64]) -> MapRow {
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
     let mut curves: Vec<ModelCurve> =
         trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, co).into_iter().collect();

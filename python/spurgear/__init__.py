@@ -12,7 +12,10 @@ Harmonic balance
     frequency-response curve by continuation, with fold / period-doubling /
     Neimark-Sacker / grazing events), ``param`` (continuation in a model parameter).
 Time domain
-    ``simulate`` (transient RK45 run), ``steady_state``, ``shoot``.
+    ``simulate`` (transient RK45 run), ``steady_state``, ``shoot``, ``sweep``
+    (RK45 steady states up and down a frequency grid: hysteresis).
+Design maps
+    ``map`` (impact-regime cells over ``(parameter, omega)``, the ``map`` study).
 Configs
     ``run_config`` (what ``spurgear run CONFIG --out DIR`` does).
 
@@ -75,6 +78,12 @@ __all__ = [
     "simulate",
     "steady_state",
     "shoot",
+    "Sweep",
+    "SweepBranch",
+    "sweep",
+    "DesignMap",
+    "BoundaryPoint",
+    "map",
     "run_config",
     "InputError",
     "ConvergenceError",
@@ -288,7 +297,7 @@ def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, n
     Folds, period doublings, Neimark-Sacker points (general models) and grazing
     (impact-regime boundaries) are located as ``Curve.events``. For a
     ``SpurPair`` the curve equals ``spurgear frc --from A --to B --json`` to the
-    last bit. Ctrl-C stops a spur-pair continuation at its next point.
+    last bit. Ctrl-C stops the continuation at its next point.
 
     Raises:
         InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``;
@@ -417,6 +426,165 @@ def shoot(model: Model, omega: float, nu: int = 1, y0: Optional[Sequence[float]]
     main = {"multipliers", "stable", "monodromy", "iterations", "residual", "x_max", "x_min"}
     return Orbit(d["multipliers"], d["stable"], d["monodromy"], d["iterations"], d["residual"], x_max, x_min,
                  {k: v for k, v in d.items() if k not in main})
+
+
+@dataclass(frozen=True)
+class SweepBranch:
+    """One direction of an RK45 sweep (``sweep``): ``k`` frequencies in the order swept.
+
+    Columns (numpy arrays of length ``k`` unless stated):
+        omega: float64 frequencies; x_max, x_min: float64 extrema of ``x`` (spur
+        pair; general models: of the first element's deflection);
+        u_max, u_min: float64 ``(k, n_elements)`` per element (spur pair: ``(k, 1)``);
+        order: int64 period multiple of the settled response (``0``: did not settle,
+        then the extrema are the envelope of the last periods integrated);
+        settled: bool, ``order > 0``; periods: int64 forcing periods integrated
+        (general models: ``0`` where the integration failed, extrema NaN).
+    """
+
+    omega: np.ndarray
+    x_max: np.ndarray
+    x_min: np.ndarray
+    u_max: np.ndarray
+    u_min: np.ndarray
+    order: np.ndarray
+    settled: np.ndarray
+    periods: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.omega)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """An RK45 sweep up and/or down (``sweep``): ``up`` and ``down`` are
+    ``SweepBranch`` or ``None`` (direction not swept); ``element_names`` the
+    columns of ``u_max``/``u_min`` (``["mesh"]`` for a spur pair)."""
+
+    element_names: List[str]
+    up: Optional[SweepBranch]
+    down: Optional[SweepBranch]
+
+
+def _sweep_branch(d: Optional[Dict[str, Any]]) -> Optional[SweepBranch]:
+    if d is None:
+        return None
+    return SweepBranch(d["omega"], d["u_max"][:, 0], d["u_min"][:, 0], d["u_max"], d["u_min"], d["order"],
+                       d["settled"], d["periods"])
+
+
+def sweep(model: Model, omega_from: float, omega_to: float, points: int, direction: str = "both") -> Sweep:
+    """RK45 steady states over ``points`` equally spaced frequencies between
+    ``omega_from`` and ``omega_to``, each started from the previous one's end
+    state (the first from the static equilibrium): the ``sweep`` study of
+    ``spurgear run``, with its settings and grid (``up``: ascending, ``down``:
+    the same frequencies descending). Two directions ending on different
+    responses show hysteresis (coexisting attractors).
+
+    The spur pair runs ``gearsim::sweep`` (RK45 rtol 1e-9, settled to 1e-7,
+    at most 20000 periods per frequency); general models the generic sweep of
+    the configs (settled to 1e-7 within 1500 periods). Both directions run in
+    parallel; Ctrl-C stops the sweep.
+
+    Args:
+        direction: ``up``, ``down`` or ``both``.
+        points: 2..=2000.
+
+    Raises:
+        InputError: a frequency out of 0.01..=100, an empty range, bad ``points``/``direction``.
+    """
+    d = _spurgear.sweep_raw(model, float(omega_from), float(omega_to), int(points), str(direction))
+    return Sweep(d["element_names"], _sweep_branch(d["up"]), _sweep_branch(d["down"]))
+
+
+@dataclass(frozen=True)
+class BoundaryPoint:
+    """A located fold or grazing event of a map row (spur pair): row index, parameter
+    value ``p``, ``kind`` (``fold``/``grazing``), ``detail`` and frequency ``omega``."""
+
+    row: int
+    p: float
+    kind: str
+    detail: str
+    omega: float
+
+
+@dataclass(frozen=True)
+class DesignMap:
+    """A design map (``map``): ``rows x columns`` cells over ``(parameter, omega)``.
+
+    Each row is the frequency-response curve at one parameter value; a cell
+    collects every stable branch segment that crosses its frequency (coexisting
+    responses counted).
+
+    Attributes:
+        parameter: the row parameter; p: float64 ``(rows,)``; omega: float64 ``(columns,)``.
+        stable_count: int64 ``(rows, columns)`` number of stable responses.
+        worst: str ``(rows, columns)`` worst regime among the stable responses
+            (``none`` where there is none). Spur pair: ``no_impact``,
+            ``single_sided``, ``double_sided``; general models: the worst
+            over the elements of ``no_contact_loss``, ``single_sided``,
+            ``double_sided``, ``no_contact`` (the CLI's ``worst`` column).
+        element_names: element names (``["mesh"]`` for a spur pair).
+        element_worst: str ``(rows, columns, n_elements)`` worst regime per element.
+        best: str ``(rows, columns)`` best regime (spur pair; ``None`` otherwise).
+        max_peak_to_peak: float64 ``(rows, columns)`` largest ``x_max - x_min``
+            (spur pair; ``None`` otherwise).
+        stable_period2: bool ``(rows, columns)`` a stable period-2 response
+            exists (spur pair; ``None`` otherwise).
+        boundary: the rows' fold and grazing events (``BoundaryPoint``; spur pair).
+    """
+
+    parameter: str
+    p: np.ndarray
+    omega: np.ndarray
+    stable_count: np.ndarray
+    worst: np.ndarray
+    element_names: List[str]
+    element_worst: np.ndarray
+    best: Optional[np.ndarray]
+    max_peak_to_peak: Optional[np.ndarray]
+    stable_period2: Optional[np.ndarray]
+    boundary: List[BoundaryPoint]
+
+    @property
+    def shape(self) -> tuple:
+        """``(rows, columns)``."""
+        return self.stable_count.shape
+
+
+def map(model: Model, parameter: str, from_: float, to: float, rows: int, omega_from: float, omega_to: float,
+        columns: int, harmonics: int = 11, nu: int = 1, amplitude_limit: Optional[float] = None) -> DesignMap:
+    """A design map: impact regimes over ``rows`` values of ``parameter`` (from
+    ``from_`` to ``to``) and ``columns`` frequencies (``omega_from`` to ``omega_to``).
+
+    The ``map`` study of ``spurgear run`` computed by the same library code:
+    the cells equal its ``NAME_cells.csv`` (``[solver] harmonics``, ``nu``,
+    ``amplitude_limit`` are the arguments here). The rows run in parallel;
+    Ctrl-C stops the map before its next row. The boundary curves of the CLI's
+    map (two-parameter continuation) are not computed here.
+
+    ``parameter``: spur pair ``mu``, ``f0``, ``eps``, ``backlash``, ``ste1``..;
+    general models any addressable name but ``omega`` (``load[0]``, ``mesh1.gap``, ...).
+
+    Raises:
+        InputError: bad ``rows`` (1..=1000), ``columns`` (2..=4000), frequencies,
+        range ends (``from_``, ``to``), ``parameter``, ``harmonics``/``nu``.
+    """
+    d = _spurgear.map_raw(model, str(parameter), float(from_), float(to), int(rows), float(omega_from),
+                          float(omega_to), int(columns), int(harmonics), int(nu),
+                          None if amplitude_limit is None else float(amplitude_limit))
+    r, c = d["stable_count"].shape
+    worst = np.array(d["worst"], dtype=str).reshape(r, c)
+    ne = len(d["element_names"])
+    bnd = [BoundaryPoint(b["row"], b["p"], b["kind"], b["detail"], b["omega"]) for b in d["boundary"]]
+    if d["kind"] == "spur":
+        return DesignMap(d["parameter"], d["p"], d["omega"], d["stable_count"], worst, d["element_names"],
+                         worst[:, :, None], np.array(d["best"], dtype=str).reshape(r, c), d["max_peak_to_peak"],
+                         d["stable_period2"], bnd)
+    per = np.array(d["element_worst"], dtype=str).reshape(r, c, ne)
+    return DesignMap(d["parameter"], d["p"], d["omega"], d["stable_count"], worst, d["element_names"], per,
+                     None, None, None, bnd)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,13 @@ impl Scalar for f64 {
     }
 }
 
+impl Scalar for i64 {
+    const DTYPE: &'static str = "=i8";
+    fn put(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.to_ne_bytes());
+    }
+}
+
 impl Scalar for bool {
     const DTYPE: &'static str = "?";
     fn put(&self, out: &mut Vec<u8>) {

@@ -1,7 +1,7 @@
 //! `spurgear._spurgear`: the Rust side of the Python package `spurgear`.
 //!
 //! Model classes ([`models`]), harmonic balance ([`solve`]), time domain
-//! ([`sim`]) and configs ([`config`]). Every computation runs off the GIL on
+//! ([`sim`]), design maps and sweeps ([`study`]) and configs ([`config`]). Every computation runs off the GIL on
 //! a worker thread that Ctrl-C interrupts ([`run`]); every failure is a typed
 //! Python exception ([`errors`]), never a panic. The Python package wraps the
 //! `*_raw` functions' dicts in documented result classes.
@@ -13,6 +13,7 @@ pub mod models;
 pub mod run;
 pub mod sim;
 pub mod solve;
+pub mod study;
 
 use pyo3::prelude::*;
 
@@ -34,8 +35,11 @@ fn _spurgear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate_raw, m)?)?;
     m.add_function(wrap_pyfunction!(sim::steady_state_raw, m)?)?;
     m.add_function(wrap_pyfunction!(sim::shoot_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(study::map_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(study::sweep_raw, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config_raw, m)?)?;
     m.add_function(wrap_pyfunction!(config::run_config_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(run::active_jobs, m)?)?;
     m.add("POLL_SECONDS", run::POLL.as_secs_f64())?;
     Ok(())
 }

@@ -11,13 +11,40 @@
 use crate::errors::Failure;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::sync::{Arc, Once};
 use std::time::Duration;
 
 /// How often the waiting thread checks for signals.
 pub const POLL: Duration = Duration::from_millis(100);
+
+/// Worker threads still running a job (an interrupted job that does not
+/// check its flag keeps running in the background until it finishes).
+static ACTIVE: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts a worker thread in [`ACTIVE`] while it lives.
+struct Active;
+
+impl Active {
+    fn enter() -> Self {
+        ACTIVE.fetch_add(1, Ordering::SeqCst);
+        Active
+    }
+}
+
+impl Drop for Active {
+    fn drop(&mut self) {
+        ACTIVE.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// `_active_jobs()`: how many worker threads are still computing (0 once an
+/// interrupted call has stopped; the tests check that Ctrl-C stops the work).
+#[pyfunction]
+pub fn active_jobs() -> usize {
+    ACTIVE.load(Ordering::SeqCst)
+}
 
 /// The unwinding payload of a cancelled job.
 struct Cancelled;
@@ -98,6 +125,7 @@ where
     let flag = cancel.clone();
     let (tx, rx) = channel();
     let spawned = std::thread::Builder::new().name("spurgear-worker".into()).spawn(move || {
+        let _active = Active::enter();
         let r = guarded(|| job(&flag));
         // the caller may be gone (interrupted): nobody to tell
         let _ = tx.send(r);

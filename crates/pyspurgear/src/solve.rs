@@ -2,7 +2,8 @@
 //!
 //! The spur pair runs on the spur path (`ihbm::solve_from`, `ihbm::trace_resumable`),
 //! so its numbers equal `spurgear solve/frc --json` bit for bit; every other
-//! model on the generic path (`ihbm::mdof::solve_model`, `ihbm::mdof_frc::trace_model`).
+//! model on the generic path (`ihbm::mdof::solve_model`, `ihbm::mdof_frc::trace_model_observed`).
+//! Ctrl-C stops a curve at its next point (both paths).
 
 use crate::arrays::{arr1, complex, C};
 use crate::errors::{curve_error, model_error, solve_error, Failure};
@@ -191,7 +192,7 @@ fn resolve_trace(
     Ok(TraceJob { model: m, spur_par, model_par, omega, from, to, opts, guess })
 }
 
-fn check_spur_value(p: &GearParams, par: Parameter, field: &str, v: f64) -> Result<(), Failure> {
+pub(crate) fn check_spur_value(p: &GearParams, par: Parameter, field: &str, v: f64) -> Result<(), Failure> {
     let mut q = p.clone();
     q.set(par, v);
     check_spur(&q, "SpurPair").map_err(|e| match e {
@@ -200,7 +201,7 @@ fn check_spur_value(p: &GearParams, par: Parameter, field: &str, v: f64) -> Resu
     })
 }
 
-fn check_model_value(m: &Model, par: ModelParam, field: &str, v: f64) -> Result<(), Failure> {
+pub(crate) fn check_model_value(m: &Model, par: ModelParam, field: &str, v: f64) -> Result<(), Failure> {
     let mut q = m.clone();
     q.set(par, v);
     q.validated().map(|_| ()).map_err(|e| Failure::input(field, format!("{field} = {v}: {e}")))
@@ -219,7 +220,8 @@ fn trace_job(job: TraceJob, cancel: &Cancel) -> Result<Traced, Failure> {
         }
         AnyModel::General(m) => {
             let om = if model_par == ModelParam::Omega { f64::NAN } else { omega };
-            ihbm::mdof_frc::trace_model(&m, model_par, om, from, to, guess.as_deref(), &opts)
+            let on_point = |_: &ihbm::continuation::BranchProgress| cancel.check();
+            ihbm::mdof_frc::trace_model_observed(&m, model_par, om, from, to, guess.as_deref(), &opts, on_point)
                 .map(Traced::General)
                 .map_err(curve_error)
         }

@@ -4,7 +4,8 @@
 //! cells at `Omega = 0.8` over `x in [-4, 6]`, `v in [-6, 6]`, on the default
 //! rayon pool (all cores).
 //!
-//! `cargo run --release -p gearsim --example beyond_timing -- [FREQS [NODES]]` (defaults 400, 200).
+//! `cargo run --release -p gearsim --example beyond_timing -- [FREQS [NODES [full] [capture=C]]]` (defaults 400, 200;
+//! `full` also times the grid with every cell settled in full, no capture, and checks both agree).
 
 use gearmodel::GearParams;
 use gearsim::basins::{basins, BasinGrid, BasinOptions};
@@ -34,14 +35,30 @@ fn main() -> ExitCode {
     );
     let grid = BasinGrid::position_velocity(1, (-4.0, 6.0), (-6.0, 6.0), [nodes, nodes]);
     let start = Instant::now();
-    let b = match basins(&model, 0.8, &grid, &BasinOptions::default()) {
+    let capture = std::env::args().find_map(|a| a.strip_prefix("capture=").and_then(|v| v.parse().ok()));
+    let opts = BasinOptions { capture: capture.unwrap_or(BasinOptions::default().capture), ..BasinOptions::default() };
+    let b = match basins(&model, 0.8, &grid, &opts) {
         Ok(b) => b,
         Err(e) => {
             eprintln!("basins: {e}");
             return ExitCode::from(3);
         }
     };
-    println!("basins {nodes} x {nodes} at Omega = 0.8: {:.1} s", start.elapsed().as_secs_f64());
+    let fast = start.elapsed().as_secs_f64();
+    println!("basins {nodes} x {nodes} at Omega = 0.8: {fast:.1} s (survey stride {})", b.survey_stride);
+    if std::env::args().any(|a| a == "full") {
+        let start = Instant::now();
+        let full = match basins(&model, 0.8, &grid, &BasinOptions { capture: 0.0, ..BasinOptions::default() }) {
+            Ok(b) => b,
+            Err(e) => {
+                eprintln!("basins: {e}");
+                return ExitCode::from(3);
+            }
+        };
+        let slow = start.elapsed().as_secs_f64();
+        let differ = full.cells.iter().flatten().zip(b.cells.iter().flatten()).filter(|(a, c)| a != c).count();
+        println!("  without capture: {slow:.1} s ({:.2}x), cells labelled differently: {differ}", slow / fast);
+    }
     for (a, f) in b.attractors.iter().zip(&b.fractions) {
         println!("  attractor {} P{} x_max {:.6} x_min {:.6}: {:.4}", a.id, a.period_multiple, a.x_max, a.x_min, f);
     }

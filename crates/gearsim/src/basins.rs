@@ -14,16 +14,30 @@
 //! order, into distinct attractors: a cell joins the first attractor with the
 //! same `p` and both extrema within `cluster_tol`, else founds a new one.
 //!
+//! Settling to `tol` costs most of a cell's periods: from a distance `d` a
+//! stable orbit with largest multiplier modulus `r` needs `log(tol/d)/log r`
+//! more. So a survey (every `s`-th node in both directions) is settled in
+//! full first, and every other cell is assigned to a surveyed attractor as
+//! soon as its stroboscopic state comes within the capture radius
+//! `capture (1 + max|y*|)` of the attractor's nearest point `y*` for two
+//! periods running, the distance falling at each; cells that are never captured are settled in
+//! full and clustered as above (so attractors the survey missed are found).
+//! Capture assumes the capture ball lies inside the basin, true for a stable
+//! orbit away from a bifurcation; `capture = 0` settles every cell in full.
+//!
 //! Cells run in parallel (rayon); each is a deterministic function of its
 //! initial state and the clustering is sequential, so the result is the same
 //! for any thread count.
 
-use crate::model_periodic::{steady_state_model, ModelPeriodicError};
-use crate::periodic::SteadyOptions;
+use crate::model_ode::ModelOde;
+use crate::model_periodic::ModelPeriodicError;
+use crate::model_sim::ModelSim;
+use crate::periodic::detect_period;
 use crate::sim::SimOptions;
 use gearmodel::Model;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
 use thiserror::Error;
 
 /// The cell id of a cell that did not settle within the bound.
@@ -104,6 +118,12 @@ pub struct BasinOptions {
     pub max_order: usize,
     /// Two settled cells are on the same attractor when `p` agrees and both extrema are this close.
     pub cluster_tol: f64,
+    /// Capture radius, relative to `1 + max |y*|` of the stroboscopic point
+    /// `y*` it is measured from; `0` settles every cell in full.
+    pub capture: f64,
+    /// Survey stride `s`: cells with `row % s == 0` and `column % s == 0` are
+    /// settled in full first; `0` picks `s` so the survey has about 16 x 16 cells.
+    pub survey_stride: usize,
 }
 
 impl Default for BasinOptions {
@@ -114,7 +134,18 @@ impl Default for BasinOptions {
             tol: 1e-7,
             max_order: 8,
             cluster_tol: 1e-4,
+            capture: 5e-2,
+            survey_stride: 0,
         }
+    }
+}
+
+impl BasinOptions {
+    fn stride(&self, nodes: [usize; 2]) -> usize {
+        if self.survey_stride > 0 {
+            return self.survey_stride;
+        }
+        ((nodes[0].max(nodes[1]) as f64 / 16.0).round() as usize).max(1)
     }
 }
 
@@ -128,7 +159,11 @@ pub struct Attractor {
     pub x_min: f64,
     /// The stroboscopic state `y(m T)` its first cell settled at.
     pub strobe: Vec<f64>,
+    /// All `period_multiple` stroboscopic states of the orbit, `strobe` first.
+    pub points: Vec<Vec<f64>>,
     pub cells: usize,
+    /// Of `cells`, those assigned by capture (the rest settled in full).
+    pub captured: usize,
 }
 
 /// The basins on a grid.
@@ -143,58 +178,178 @@ pub struct Basins {
     pub fractions: Vec<f64>,
     /// Share of the grid that did not settle within the bound.
     pub not_settled_fraction: f64,
+    /// The survey stride used.
+    pub survey_stride: usize,
 }
 
 /// Where one cell ended.
 #[derive(Debug, Clone, PartialEq)]
 enum CellOutcome {
-    Settled { period: usize, x_max: f64, x_min: f64, strobe: Vec<f64> },
+    Settled {
+        period: usize,
+        x_max: f64,
+        x_min: f64,
+        points: Vec<Vec<f64>>,
+    },
+    /// Came within the capture radius of this surveyed attractor, approaching it.
+    Captured(usize),
     NotSettled,
 }
 
-fn run_cell(model: &Model, omega: f64, y0: &[f64], opts: &BasinOptions) -> Result<CellOutcome, ModelPeriodicError> {
-    let so = SteadyOptions { sim: opts.sim, max_periods: opts.max_periods, tol: opts.tol, max_order: opts.max_order };
-    match steady_state_model(model, omega, y0, &so) {
-        Ok(st) => {
-            let (x_max, x_min) = match (st.u_max.first(), st.u_min.first()) {
-                (Some(a), Some(b)) => (*a, *b),
-                _ => (st.q_max[0], st.q_min[0]),
-            };
-            Ok(CellOutcome::Settled { period: st.order, x_max, x_min, strobe: st.y })
+/// An attractor a cell can be captured by: its id and stroboscopic points.
+struct Target<'a> {
+    id: usize,
+    points: &'a [Vec<f64>],
+}
+
+/// Tracks the distance of one trajectory to every target.
+struct Capture<'a> {
+    targets: &'a [Target<'a>],
+    radius: f64,
+    /// Distance to each target one and two periods before.
+    last: Vec<[f64; 2]>,
+}
+
+impl<'a> Capture<'a> {
+    fn new(targets: &'a [Target<'a>], radius: f64) -> Self {
+        Capture { targets, radius, last: vec![[f64::INFINITY; 2]; targets.len()] }
+    }
+
+    /// The target `y` is captured by: within the radius of its nearest point
+    /// for two periods running, the distance falling at both.
+    fn check(&mut self, y: &[f64]) -> Option<usize> {
+        let mut hit = None;
+        for (t, last) in self.targets.iter().zip(self.last.iter_mut()) {
+            let d = t.points.iter().map(|p| relative_distance(y, p)).fold(f64::INFINITY, f64::min);
+            if d < last[0] && last[0] < last[1] && last[0] < self.radius && hit.is_none() {
+                hit = Some(t.id);
+            }
+            *last = [d, last[0]];
         }
-        Err(ModelPeriodicError::NotPeriodic { .. }) => Ok(CellOutcome::NotSettled),
-        Err(e) => Err(e),
+        hit
     }
 }
 
-/// Basins of attraction of `model` at `omega` over `grid`, in parallel over the cells.
-pub fn basins(model: &Model, omega: f64, grid: &BasinGrid, opts: &BasinOptions) -> Result<Basins, BasinError> {
-    grid.check(model)?;
-    let [nc, nr] = grid.nodes;
-    let outcomes: Vec<Result<CellOutcome, BasinError>> = (0..nr * nc)
-        .into_par_iter()
-        .map(|k| {
-            let (row, column) = (k / nc, k % nc);
-            run_cell(model, omega, &grid.state(row, column), opts).map_err(|source| BasinError::Cell {
-                row,
-                column,
-                source,
-            })
-        })
-        .collect();
-    let mut attractors: Vec<Attractor> = Vec::new();
-    let mut cells = vec![vec![NOT_SETTLED; nc]; nr];
-    for (k, outcome) in outcomes.into_iter().enumerate() {
-        if let CellOutcome::Settled { period, x_max, x_min, strobe } = outcome? {
-            let id = cluster(&mut attractors, period, x_max, x_min, strobe, opts.cluster_tol);
-            cells[k / nc][k % nc] = id as i64;
+fn relative_distance(y: &[f64], p: &[f64]) -> f64 {
+    let scale = 1.0 + p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    y.iter().zip(p).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
+}
+
+/// Iterate the stroboscopic map from `y0` until the cell is captured by one
+/// of `targets` or settles on a period-`p` orbit (then its extrema over `p`
+/// more periods), or the period bound runs out.
+fn run_cell(
+    model: &Model,
+    omega: f64,
+    y0: &[f64],
+    targets: &[Target<'_>],
+    opts: &BasinOptions,
+) -> Result<CellOutcome, ModelPeriodicError> {
+    let mut sim = ModelSim::new(ModelOde::new(model.clone(), omega)?, opts.sim);
+    let period = TAU / omega;
+    let mut capture = Capture::new(targets, opts.capture);
+    let mut strobe: Vec<Vec<f64>> = vec![y0.to_vec()];
+    for k in 1..=opts.max_periods {
+        let t0 = (k - 1) as f64 * period;
+        let y = sim.run(t0, &strobe[strobe.len() - 1], k as f64 * period, f64::INFINITY)?.y;
+        if let Some(id) = capture.check(&y) {
+            return Ok(CellOutcome::Captured(id));
+        }
+        strobe.push(y);
+        if let (Some(p), _) = detect_period(&strobe, opts.max_order, opts.tol) {
+            let t0 = k as f64 * period;
+            let r = sim.run(t0, &strobe[strobe.len() - 1], t0 + p as f64 * period, t0)?;
+            let (x_max, x_min) = match (r.u_max.first(), r.u_min.first()) {
+                (Some(a), Some(b)) => (*a, *b),
+                _ => (r.q_max[0], r.q_min[0]),
+            };
+            let points = strobe.split_off(strobe.len() - p).into_iter().rev().collect();
+            return Ok(CellOutcome::Settled { period: p, x_max, x_min, points });
+        }
+        if strobe.len() > 2 * opts.max_order + 2 {
+            strobe.remove(0);
         }
     }
+    Ok(CellOutcome::NotSettled)
+}
+
+/// Basins of attraction of `model` at `omega` over `grid`, in parallel over the cells.
+///
+/// Two passes: a survey of every `s`-th node in both directions settled in
+/// full finds the attractors; every other cell then stops as soon as it
+/// comes within the capture radius of a surveyed attractor's stroboscopic
+/// point while approaching it, and is settled in full otherwise (which finds
+/// attractors the survey missed). Both passes are deterministic and the
+/// clustering runs in row-major order within each pass, so the result does
+/// not depend on the thread count.
+pub fn basins(model: &Model, omega: f64, grid: &BasinGrid, opts: &BasinOptions) -> Result<Basins, BasinError> {
+    grid.check(model)?;
+    if !(opts.capture >= 0.0 && opts.capture.is_finite()) {
+        return Err(BasinError::Grid {
+            field: "capture",
+            reason: format!("{}: must be finite and >= 0", opts.capture),
+        });
+    }
+    let [nc, nr] = grid.nodes;
+    let s = opts.stride(grid.nodes);
+    let (survey, rest): (Vec<usize>, Vec<usize>) = (0..nr * nc).partition(|k| (k / nc) % s == 0 && (k % nc) % s == 0);
+    let mut attractors: Vec<Attractor> = Vec::new();
+    let mut cells = vec![vec![NOT_SETTLED; nc]; nr];
+    let first = run_cells(model, omega, grid, &survey, &[], opts)?;
+    assign(&mut attractors, &mut cells, nc, first, opts.cluster_tol);
+    let points: Vec<Vec<Vec<f64>>> = attractors.iter().map(|a| a.points.clone()).collect();
+    let targets: Vec<Target<'_>> = points.iter().enumerate().map(|(id, p)| Target { id, points: p }).collect();
+    let second = run_cells(model, omega, grid, &rest, &targets, opts)?;
+    assign(&mut attractors, &mut cells, nc, second, opts.cluster_tol);
     let total = (nr * nc) as f64;
     let fractions: Vec<f64> = attractors.iter().map(|a| a.cells as f64 / total).collect();
     let settled: usize = attractors.iter().map(|a| a.cells).sum();
     let not_settled_fraction = (nr * nc - settled) as f64 / total;
-    Ok(Basins { omega, grid: grid.clone(), attractors, cells, fractions, not_settled_fraction })
+    Ok(Basins { omega, grid: grid.clone(), attractors, cells, fractions, not_settled_fraction, survey_stride: s })
+}
+
+/// The outcomes of the cells `ks` (row-major indices), in parallel, in the order of `ks`.
+fn run_cells(
+    model: &Model,
+    omega: f64,
+    grid: &BasinGrid,
+    ks: &[usize],
+    targets: &[Target<'_>],
+    opts: &BasinOptions,
+) -> Result<Vec<(usize, CellOutcome)>, BasinError> {
+    let nc = grid.nodes[0];
+    ks.par_iter()
+        .map(|&k| {
+            let (row, column) = (k / nc, k % nc);
+            run_cell(model, omega, &grid.state(row, column), targets, opts)
+                .map(|o| (k, o))
+                .map_err(|source| BasinError::Cell { row, column, source })
+        })
+        .collect()
+}
+
+/// Label the cells of `outcomes` (in their order), founding attractors as needed.
+fn assign(
+    attractors: &mut Vec<Attractor>,
+    cells: &mut [Vec<i64>],
+    nc: usize,
+    outcomes: Vec<(usize, CellOutcome)>,
+    tol: f64,
+) {
+    for (k, outcome) in outcomes {
+        let id = match outcome {
+            CellOutcome::Settled { period, x_max, x_min, points } => {
+                cluster(attractors, period, x_max, x_min, points, tol)
+            }
+            CellOutcome::Captured(id) => {
+                attractors[id].cells += 1;
+                attractors[id].captured += 1;
+                id
+            }
+            CellOutcome::NotSettled => continue,
+        };
+        cells[k / nc][k % nc] = id as i64;
+    }
 }
 
 /// The id of the attractor `(period, x_max, x_min)` belongs to, founding a new one if none is within `tol`.
@@ -203,7 +358,7 @@ fn cluster(
     period: usize,
     x_max: f64,
     x_min: f64,
-    strobe: Vec<f64>,
+    points: Vec<Vec<f64>>,
     tol: f64,
 ) -> usize {
     let same =
@@ -213,7 +368,8 @@ fn cluster(
         return a.id;
     }
     let id = attractors.len();
-    attractors.push(Attractor { id, period_multiple: period, x_max, x_min, strobe, cells: 1 });
+    let strobe = points.first().cloned().unwrap_or_default();
+    attractors.push(Attractor { id, period_multiple: period, x_max, x_min, strobe, points, cells: 1, captured: 0 });
     id
 }
 
@@ -236,7 +392,16 @@ mod tests {
     use super::*;
 
     fn attractor(p: usize, hi: f64, lo: f64) -> Attractor {
-        Attractor { id: 0, period_multiple: p, x_max: hi, x_min: lo, strobe: vec![], cells: 1 }
+        Attractor {
+            id: 0,
+            period_multiple: p,
+            x_max: hi,
+            x_min: lo,
+            strobe: vec![],
+            points: vec![],
+            cells: 1,
+            captured: 0,
+        }
     }
 
     #[test]

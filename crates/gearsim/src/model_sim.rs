@@ -62,7 +62,10 @@ struct Surfaces {
 }
 
 impl Surfaces {
-    fn new(ode: &ModelOde, track_from: f64) -> Self {
+    /// The surfaces of every gapped element, and the extremum and tracking
+    /// watches only when tracking starts before `t1` (they never alter a step,
+    /// so a transient run without them takes the same steps, faster).
+    fn new(ode: &ModelOde, track_from: f64, t1: f64) -> Self {
         let elements = ode.model().elements.clone();
         let n = ode.dof();
         let mut watch = Vec::new();
@@ -70,9 +73,11 @@ impl Surfaces {
             watch.push(Watch::Surface { element: e, level: el.gap });
             watch.push(Watch::Surface { element: e, level: -el.gap });
         }
-        watch.extend((0..elements.len()).map(Watch::ElementRate));
-        watch.extend((0..n).map(Watch::Velocity));
-        watch.push(Watch::Track);
+        if track_from <= t1 {
+            watch.extend((0..elements.len()).map(Watch::ElementRate));
+            watch.extend((0..n).map(Watch::Velocity));
+            watch.push(Watch::Track);
+        }
         Surfaces { elements, omega: ode.omega(), n, track_from, watch }
     }
 }
@@ -211,7 +216,7 @@ impl ModelSim {
         }
         let restart = self.opts.restart_at_switch;
         self.ode.piece = restart.then(|| self.initial_piece(t0, y0));
-        let mut events = Surfaces::new(&self.ode, track_from);
+        let mut events = Surfaces::new(&self.ode, track_from, t1);
         let watch = events.watch.clone();
         let mut switches = 0;
         let on_event = |hit: &crate::dopri::EventHit, ode: &mut ModelOde| match watch[hit.index] {

@@ -295,8 +295,9 @@ fn classification_by_the_largest_exponent() {
 /// (d) Basins of the baseline at `Omega = 0.8` on a 24 x 24 grid over
 /// `x in [-4, 6]`, `v in [-6, 6]`: at least two attractors (period 1, all
 /// with back-side or drive contact), fractions that sum to one with the
-/// unsettled share, every cell labelled, and the same result on one and on
-/// two threads.
+/// unsettled share, every cell labelled, the same result on one and on
+/// two threads, and the same label in every cell as without capture (every
+/// cell settled in full).
 #[test]
 fn baseline_basins_at_0_8() {
     let p = GearParams::baseline();
@@ -308,6 +309,11 @@ fn baseline_basins_at_0_8() {
     let two = pool(2).install(|| basins(&model, 0.8, &grid, &opts)).unwrap();
     assert_eq!(one, two);
     assert!(one.attractors.len() >= 2, "{:?}", one.attractors);
+    let captured: usize = one.attractors.iter().map(|a| a.captured).sum();
+    assert!(captured > 400, "only {captured} of 576 cells captured");
+    let full = pool(2).install(|| basins(&model, 0.8, &grid, &BasinOptions { capture: 0.0, ..opts })).unwrap();
+    assert_eq!(full.cells, one.cells);
+    assert!(full.attractors.iter().all(|a| a.captured == 0));
     println!("attractors {:?} fractions {:?} not settled {}", one.attractors, one.fractions, one.not_settled_fraction);
     let total: f64 = one.fractions.iter().sum::<f64>() + one.not_settled_fraction;
     assert!((total - 1.0).abs() < 1e-12, "{total}");

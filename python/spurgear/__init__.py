@@ -605,7 +605,72 @@ def load_config(path: PathLike) -> Config:
     return Config(os.fspath(path), d["model"], d["harmonics"], d["nu"], json.loads(d["studies_json"]))
 
 
-def run_config(path: PathLike, out: PathLike, quiet: bool = True, resume: bool = False) -> bool:
+# The child process of `run_config`: runs the config, writes the outcome as JSON to argv[2].
+_RUN_CHILD = """
+import json, sys
+from spurgear import _spurgear as s
+path, out, quiet, resume = json.loads(sys.argv[1])
+try:
+    res = {"ok": s.run_config_raw(path, out, quiet, resume)}
+except KeyboardInterrupt:
+    sys.exit(130)
+except s.SolverError as e:
+    res = {"error": type(e).__name__, "message": str(e)}
+except s.InputError as e:
+    res = {"error": "InputError", "message": str(e), "field": getattr(e, "field", None)}
+sys.stdout.flush()
+with open(sys.argv[2], "w") as fh:
+    json.dump(res, fh)
+"""
+
+
+def _run_config_child(path: str, out: str, quiet: bool, resume: bool) -> bool:
+    import subprocess
+    import sys
+    import tempfile
+
+    pkg_parent = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([pkg_parent] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    with tempfile.TemporaryDirectory(prefix="spurgear-run-") as tmp:
+        result = os.path.join(tmp, "result.json")
+        args = json.dumps([path, out, quiet, resume])
+        proc = subprocess.Popen([sys.executable, "-c", _RUN_CHILD, args, result], env=env)
+        try:
+            proc.wait()
+        except BaseException:
+            # Ctrl-C (or any other interruption): stop the run now
+            proc.kill()
+            proc.wait()
+            raise
+        if not os.path.exists(result):
+            raise SolverError(f"run_config: the run process ended without a result (exit status {proc.returncode})")
+        with open(result) as fh:
+            res = json.load(fh)
+    if "ok" in res:
+        return bool(res["ok"])
+    kinds = {"InputError": InputError, "ConvergenceError": ConvergenceError}
+    err = kinds.get(res["error"], SolverError)(res["message"])
+    if "field" in res:
+        err.field = res["field"]
+    raise err
+
+
+def run_config(path: PathLike, out: PathLike, quiet: bool = True, resume: bool = False,
+               in_process: bool = False) -> bool:
     """Run every study of a config into directory ``out`` (report.md, CSV, JSON, SVG),
-    as ``spurgear run PATH --out OUT``. Returns ``True`` when every validation bound holds."""
-    return _spurgear.run_config_raw(os.fspath(path), os.fspath(out), bool(quiet), bool(resume))
+    as ``spurgear run PATH --out OUT``. Returns ``True`` when every validation bound holds.
+
+    The config and ``out`` are checked here first (``InputError`` naming the
+    field). The studies then run in a child Python process (the library's
+    studies do not poll for Ctrl-C), so Ctrl-C (``KeyboardInterrupt``) stops
+    the run at once, for every model kind; the long studies keep checkpoints,
+    and ``resume=True`` continues an interrupted run with the same data files
+    as an uninterrupted one. ``in_process=True`` runs in this process instead
+    (Ctrl-C then raises at once but the run finishes in the background).
+    """
+    p, o = os.fspath(path), os.fspath(out)
+    _spurgear.check_run_config_raw(p, o)
+    if in_process:
+        return _spurgear.run_config_raw(p, o, bool(quiet), bool(resume))
+    return _run_config_child(p, o, bool(quiet), bool(resume))

@@ -30,7 +30,19 @@ pub fn load_config_raw<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'p
     Ok(d)
 }
 
+/// `run_config`'s checks, without running: the config loads and validates, and
+/// `out` is (made) a writable directory; `InputError` naming the field otherwise.
+#[pyfunction]
+pub fn check_run_config_raw(py: Python<'_>, path: PathBuf, out: PathBuf) -> PyResult<()> {
+    call(py, || {
+        validate::config::Config::load(&path).map_err(|e| config_error(e, ""))?;
+        validate::output::prepare_out_dir(&out).map_err(|e| Failure::input("out", format!("out {e}")))
+    })
+}
+
 /// `run_config(path, out)`: every study of a config, as `spurgear run CONFIG --out OUT`.
+/// The studies of the library do not check for Ctrl-C: the Python package runs
+/// this in a child process, which an interrupt kills.
 /// Returns `True` when every validation bound holds.
 #[pyfunction]
 #[pyo3(signature = (path, out, quiet=true, resume=false))]

@@ -39,6 +39,7 @@ fn _spurgear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::sweep_raw, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config_raw, m)?)?;
     m.add_function(wrap_pyfunction!(config::run_config_raw, m)?)?;
+    m.add_function(wrap_pyfunction!(config::check_run_config_raw, m)?)?;
     m.add_function(wrap_pyfunction!(run::active_jobs, m)?)?;
     m.add("POLL_SECONDS", run::POLL.as_secs_f64())?;
     Ok(())

@@ -41,7 +41,7 @@ impl Drop for Active {
 
 /// `_active_jobs()`: how many worker threads are still computing (0 once an
 /// interrupted call has stopped; the tests check that Ctrl-C stops the work).
-#[pyfunction]
+#[pyfunction(name = "_active_jobs")]
 pub fn active_jobs() -> usize {
     ACTIVE.load(Ordering::SeqCst)
 }
@@ -125,8 +125,11 @@ where
     let flag = cancel.clone();
     let (tx, rx) = channel();
     let spawned = std::thread::Builder::new().name("spurgear-worker".into()).spawn(move || {
-        let _active = Active::enter();
-        let r = guarded(|| job(&flag));
+        // counted until the result is ready (not until sent: the caller may return first)
+        let r = {
+            let _active = Active::enter();
+            guarded(|| job(&flag))
+        };
         // the caller may be gone (interrupted): nobody to tell
         let _ = tx.send(r);
     });

@@ -63,7 +63,7 @@ fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
 /// `1e-18` once `||A||_1 / 2^s <= 1/4`); 2x2 matrices in closed form.
 pub fn expm(a: &[f64], n: usize) -> Vec<f64> {
     let mut out = vec![0.0; n * n];
-    expm_into(a, n, &mut out, &mut [vec![0.0; n * n], vec![0.0; n * n]]);
+    expm_into(a, n, &mut out, &mut std::array::from_fn(|_| vec![0.0; n * n]));
     out
 }
 
@@ -80,8 +80,12 @@ fn taylor_degree(x: f64) -> usize {
     18
 }
 
-/// [`expm`] into `out` with two scratch matrices of order `n`.
-fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 2]) {
+/// [`expm`] into `out` with four scratch matrices of order `n`.
+///
+/// The Taylor polynomial by Paterson-Stockmeyer in blocks of three,
+/// `sum_i Y^i B_i` with `Y = X^3`, `B_i = c_3i I + c_3i+1 X + c_3i+2 X^2`:
+/// `2 + k / 3` products for degree `k` instead of `k`.
+fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
     if n == 2 {
         out.copy_from_slice(&expm2(a));
         return;
@@ -89,16 +93,30 @@ fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 2]) 
     let norm = (0..n).map(|j| (0..n).map(|i| a[i * n + j].abs()).sum::<f64>()).fold(0.0, f64::max);
     let s = if norm > 0.25 { (norm / 0.25).log2().ceil() as i32 } else { 0 };
     let scale = 0.5f64.powi(s);
-    let [x, t] = scratch;
+    let k = taylor_degree(norm * scale);
+    let mut c = [1.0f64; 19];
+    (1..=k).for_each(|j| c[j] = c[j - 1] / j as f64);
+    let [x, x2, x3, t] = scratch;
     x.iter_mut().zip(a).for_each(|(x, a)| *x = a * scale);
-    // Horner: I + X/1 (I + X/2 (I + ... (I + X/k)))
+    matmul_into(x, x, n, x2);
+    matmul_into(x2, x, n, x3);
+    let block = |i: usize, m: &mut [f64]| {
+        for (l, p) in [None, Some(&*x), Some(&*x2)].into_iter().enumerate() {
+            let j = 3 * i + l;
+            match p {
+                _ if j > k => {}
+                None => (0..n).for_each(|d| m[d * n + d] += c[j]),
+                Some(p) => m.iter_mut().zip(p).for_each(|(m, p)| *m += c[j] * p),
+            }
+        }
+    };
+    let blocks = k / 3 + 1;
     out.iter_mut().for_each(|v| *v = 0.0);
-    (0..n).for_each(|i| out[i * n + i] = 1.0);
-    for j in (1..=taylor_degree(norm * scale)).rev() {
-        matmul_into(x, out, n, t);
-        let inv = 1.0 / j as f64;
-        out.iter_mut().zip(t.iter()).for_each(|(o, t)| *o = t * inv);
-        (0..n).for_each(|i| out[i * n + i] += 1.0);
+    block(blocks - 1, out);
+    for i in (0..blocks - 1).rev() {
+        matmul_into(x3, out, n, t);
+        out.copy_from_slice(t);
+        block(i, out);
     }
     for _ in 0..s {
         matmul_into(out, out, n, t);
@@ -208,13 +226,13 @@ struct FlowScratch {
     om: Vec<f64>,
     e: Vec<f64>,
     tmp: Vec<f64>,
-    exp: [Vec<f64>; 2],
+    exp: [Vec<f64>; 4],
 }
 
 impl FlowScratch {
     fn new(d: usize) -> Self {
         let z = || vec![0.0; d * d];
-        FlowScratch { a1: z(), a2: z(), p: z(), q: z(), om: z(), e: z(), tmp: z(), exp: [z(), z()] }
+        FlowScratch { a1: z(), a2: z(), p: z(), q: z(), om: z(), e: z(), tmp: z(), exp: [z(), z(), z(), z()] }
     }
 
     /// `phi = e phi`.
@@ -374,4 +392,40 @@ pub fn sort_multipliers(m: &mut [(f64, f64)]) {
         let (ma, mb) = (a.0.hypot(a.1), b.0.hypot(b.1));
         mb.total_cmp(&ma).then(b.0.total_cmp(&a.0)).then(b.1.total_cmp(&a.1))
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::expm;
+
+    /// A 6x6 block-diagonal matrix with known exponential: a rotation, a Jordan
+    /// block and two real eigenvalues, at norms on both sides of the scaling threshold.
+    #[test]
+    fn expm_matches_closed_forms() {
+        for th in [1e-3f64, 0.1, 0.24, 0.3, 1.0, 7.5, 40.0] {
+            let (c, s, g) = (th.cos(), th.sin(), (-th / 3.0).exp());
+            let mut a = [0.0; 36];
+            let mut want = [0.0; 36];
+            let mut put = |m: &mut [f64; 36], i: usize, j: usize, v: f64| m[i * 6 + j] = v;
+            [
+                (0, 1, -th),
+                (1, 0, th),
+                (2, 2, -th / 3.0),
+                (2, 3, 1.0),
+                (3, 3, -th / 3.0),
+                (4, 4, th / 5.0),
+                (5, 5, -th / 7.0),
+            ]
+            .into_iter()
+            .for_each(|(i, j, v)| put(&mut a, i, j, v));
+            [(0, 0, c), (0, 1, -s), (1, 0, s), (1, 1, c), (2, 2, g), (2, 3, g), (3, 3, g)]
+                .into_iter()
+                .chain([(4, 4, (th / 5.0).exp()), (5, 5, (-th / 7.0).exp())])
+                .for_each(|(i, j, v)| put(&mut want, i, j, v));
+            let got = expm(&a, 6);
+            for (k, (x, y)) in got.iter().zip(&want).enumerate() {
+                assert!((x - y).abs() <= 1e-13 * y.abs().max(1.0), "theta {th}, entry {k}: {x} vs {y}");
+            }
+        }
+    }
 }

@@ -649,11 +649,11 @@ def _run_config_child(path: str, out: str, quiet: bool, resume: bool) -> bool:
             res = json.load(fh)
     if "ok" in res:
         return bool(res["ok"])
-    kinds = {"InputError": InputError, "ConvergenceError": ConvergenceError}
-    err = kinds.get(res["error"], SolverError)(res["message"])
-    if "field" in res:
-        err.field = res["field"]
-    raise err
+    if res["error"] == "InputError":
+        bad = InputError(res["message"])
+        bad.field = res["field"]
+        raise bad
+    raise (ConvergenceError if res["error"] == "ConvergenceError" else SolverError)(res["message"])
 
 
 def run_config(path: PathLike, out: PathLike, quiet: bool = True, resume: bool = False,

@@ -110,3 +110,21 @@ def test_run_config(tmp_path):
     assert spurgear.run_config(cfg, tmp_path / "out") is True
     report = (tmp_path / "out" / "report.md").read_text()
     assert "no_impact" in report and "small.toml" in report
+
+
+def test_run_config_child_errors_keep_their_type_and_field(tmp_path):
+    # an error inside the child process of run_config comes back as the same exception
+    from spurgear import _run_config_child
+
+    with pytest.raises(spurgear.InputError) as e:
+        _run_config_child(str(tmp_path / "missing.toml"), str(tmp_path / "out"), True, False)
+    assert e.value.field == "path" and "missing.toml" in str(e.value)
+    cfg = tmp_path / "small.toml"
+    cfg.write_text('[model]\nmu = 0.2\n[[study]]\nkind = "point"\nname = "one"\nomegas = [0.5]\n')
+    assert spurgear.run_config(cfg, tmp_path / "in", in_process=True) is True
+    assert (tmp_path / "in" / "one.csv").read_text() == _run_and_read(cfg, tmp_path / "child")
+
+
+def _run_and_read(cfg, out):
+    assert spurgear.run_config(cfg, out) is True
+    return (out / "one.csv").read_text()

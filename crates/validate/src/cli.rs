@@ -177,6 +177,29 @@ pub enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Basins of attraction over initial (x, v) of one coordinate, each cell labelled by its attractor, matched to the IHBM orbits.
+    Basins {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Forcing (mesh) frequency Omega, dimensionless, 0.01..=100 (required).
+        #[arg(long)]
+        omega: f64,
+        /// Range of the initial position A,B (required; write a leading minus as --x=-4,6).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        x: Vec<f64>,
+        /// Range of the initial velocity C,D (required; --v=-6,6).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        v: Vec<f64>,
+        /// Grid nodes NX,NV along x and v, each 2..=2000 (required).
+        #[arg(long, value_delimiter = ',')]
+        grid: Vec<usize>,
+        /// The coordinate whose position and velocity are varied; the rest of the state is the static equilibrium (default: 0).
+        #[arg(long, default_value_t = 0)]
+        coordinate: usize,
+        /// Print one JSON object instead of text (default: text).
+        #[arg(long)]
+        json: bool,
+    },
     /// RK45 time history and steady state from the static equilibrium.
     Simulate {
         #[command(flatten)]
@@ -657,6 +680,29 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 None => model.resolve()?.0.to_model(),
             };
             crate::cli_generic::bifurcation(&m, (from, to, points), samples, json)
+        }
+        Cmd::Basins { model, omega, x, v, grid, coordinate, json } => {
+            frequency("omega", omega)?;
+            let range = |flag: &str, r: &[f64]| match r {
+                [a, b] if a.is_finite() && b.is_finite() && a < b => Ok((*a, *b)),
+                _ => Err(Fail::Input(format!("--{flag} {r:?}: need two finite values A,B with A < B"))),
+            };
+            let (x, v) = (range("x", &x)?, range("v", &v)?);
+            let grid: [usize; 2] = match grid[..] {
+                [a, b] if (2..=2000).contains(&a) && (2..=2000).contains(&b) => [a, b],
+                _ => return Err(Fail::Input(format!("--grid {grid:?}: need NX,NV, each in 2..=2000"))),
+            };
+            let (m, harmonics) = match model.generic()? {
+                Some((g, o)) => (g.model, o.harmonics),
+                None => {
+                    let (p, o) = model.resolve()?;
+                    (p.to_model(), o.harmonics)
+                }
+            };
+            if coordinate >= m.dof() {
+                return Err(Fail::Input(format!("--coordinate {coordinate}: the model has {} coordinates", m.dof())));
+            }
+            crate::cli_generic::basins(&m, omega, (x, v, grid, coordinate), harmonics, json)
         }
         Cmd::Simulate { model, omega, periods, csv, json } => {
             frequency("omega", omega)?;

@@ -184,9 +184,8 @@ pub(crate) fn simulate(
     Ok(0)
 }
 
-/// The Lyapunov spectrum from the static equilibrium, and what the motion is:
-/// periodic (the stroboscopic map settles, with its period multiple) or, by
-/// the largest exponent against its error bar, quasi-periodic or chaotic.
+/// The Lyapunov spectrum from the static equilibrium, and what the motion is
+/// ([`crate::beyond::lyapunov_at`]).
 pub(crate) fn lyapunov(
     model: &gearmodel::Model,
     omega: f64,
@@ -194,37 +193,45 @@ pub(crate) fn lyapunov(
     transient: usize,
     json: bool,
 ) -> Result<u8, Fail> {
-    use gearsim::bifurcation::{classify_exponent, Classification};
-    use gearsim::lyapunov::{lyapunov_model, BenettinOptions, LyapunovOptions};
-    let n = model.dof();
-    let y0 = crate::generic::static_guess(model);
-    let opts = LyapunovOptions {
-        sim: gearsim::SimOptions::default(),
-        benettin: BenettinOptions { exponents: 2 * n, transient, intervals: periods, blocks: 10 },
-    };
-    let spec = lyapunov_model(model, omega, &y0, &opts).map_err(|e| Fail::Compute(e.to_string()))?;
-    let (lmax, err) = spec.largest();
-    // periodic when the stroboscopic map settles from the end state
-    let so = gearsim::SteadyOptions { max_periods: 400, tol: 1e-8, ..Default::default() };
-    let (class, order) = match gearsim::steady_state_model(model, omega, &spec.y_end, &so) {
-        Ok(st) => (Classification::Periodic, Some(st.order)),
-        Err(_) => (classify_exponent(lmax, err, 1e-3), None),
-    };
-    let class_name = serde_json::to_value(class).map_err(|e| Fail::Compute(e.to_string()))?;
+    let r = crate::beyond::lyapunov_at(model, omega, periods, transient).map_err(Fail::Compute)?;
     if json {
-        println!(
-            "{}",
-            json!({"omega": omega, "lambda_max": lmax, "lambda_max_error": err, "spectrum": spec.exponents,
-                   "spectrum_errors": spec.errors, "spectrum_sum": spec.spectrum_sum, "expected_sum": spec.expected_sum,
-                   "classification": class_name, "period_multiple": order})
-        );
+        println!("{}", r.json());
     } else {
+        let v = r.json();
+        let (lmax, err) = r.spectrum.largest();
         println!(
-            "Omega = {omega}: lambda_max = {lmax:.6} +- {err:.1e}, {class_name}{}",
-            order.map(|k| format!(" (period {k})")).unwrap_or_default()
+            "Omega = {omega}: lambda_max = {lmax:.6} +- {err:.1e}, {}{}",
+            v["classification"].as_str().unwrap_or("?"),
+            r.period_multiple.map(|k| format!(" (period {k})")).unwrap_or_default()
         );
-        println!("spectrum {:?}, sum {:.8} (expected {:?})", spec.exponents, spec.spectrum_sum, spec.expected_sum);
+        let s = &r.spectrum;
+        println!("spectrum {:?}, sum {:.8} (expected {:?})", s.exponents, s.spectrum_sum, s.expected_sum);
     }
+    Ok(0)
+}
+
+/// Basins of attraction over `(x, v, grid, coordinate)` at `omega`, matched to the IHBM orbits there.
+pub(crate) fn basins(
+    model: &gearmodel::Model,
+    omega: f64,
+    (x, v, grid, coordinate): ((f64, f64), (f64, f64), [usize; 2], usize),
+    harmonics: usize,
+    json: bool,
+) -> Result<u8, Fail> {
+    let r = crate::beyond::basins_at(model, omega, x, v, grid, coordinate, harmonics).map_err(Fail::Compute)?;
+    if json {
+        println!("{}", r.json());
+        return Ok(0);
+    }
+    let b = &r.basins;
+    for ((a, frac), m) in b.attractors.iter().zip(&b.fractions).zip(&r.matches) {
+        let ihbm = m.map_or("no IHBM period-1 orbit".into(), |i| format!("IHBM orbit #{i}"));
+        println!(
+            "attractor {}: period {}, x_max {:.6}, x_min {:.6}: {:.4} of the grid ({ihbm})",
+            a.id, a.period_multiple, a.x_max, a.x_min, frac
+        );
+    }
+    println!("not settled: {:.4}", b.not_settled_fraction);
     Ok(0)
 }
 

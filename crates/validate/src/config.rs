@@ -270,9 +270,84 @@ pub enum Study {
         /// Harmonics for this study (default: `solver.harmonics`).
         harmonics: Option<usize>,
     },
+    /// Bifurcation diagram: stroboscopic RK45 sweeps up and down over `points`
+    /// frequencies in `[from, to]`, each classified, with the IHBM branch drawn over it.
+    Bifurcation {
+        name: String,
+        from: f64,
+        to: f64,
+        points: usize,
+        /// Stroboscopic samples recorded per frequency.
+        #[serde(default = "default_samples")]
+        samples: usize,
+        /// Most transient periods per frequency (fewer once the map settles).
+        #[serde(default = "default_bifurcation_transient")]
+        transient: usize,
+        /// Trace the IHBM frequency response over the same range and draw it over the diagram.
+        #[serde(default = "yes")]
+        ihbm: bool,
+    },
+    /// Lyapunov spectrum (all `2n` exponents, Benettin) at listed frequencies.
+    Lyapunov {
+        name: String,
+        omegas: Vec<f64>,
+        #[serde(default = "default_lyapunov_periods")]
+        periods: usize,
+        #[serde(default = "default_lyapunov_transient")]
+        transient: usize,
+    },
+    /// Basins of attraction at `omega` over `x` (coordinate `coordinate`) and
+    /// `v` (its velocity), the rest of the state at the static equilibrium.
+    Basins {
+        name: String,
+        omega: f64,
+        x: [f64; 2],
+        v: [f64; 2],
+        /// Nodes `[along x, along v]`.
+        grid: [usize; 2],
+        #[serde(default)]
+        coordinate: usize,
+    },
+    /// Poincare section, phase portrait and amplitude spectrum of the steady response at `omega`.
+    Poincare {
+        name: String,
+        omega: f64,
+        /// Stroboscopic points of the section.
+        #[serde(default = "default_section_points")]
+        periods: usize,
+        #[serde(default = "default_lyapunov_transient")]
+        transient: usize,
+    },
+}
+
+fn default_samples() -> usize {
+    64
+}
+fn default_bifurcation_transient() -> usize {
+    600
+}
+fn yes() -> bool {
+    true
+}
+fn default_lyapunov_periods() -> usize {
+    1000
+}
+fn default_lyapunov_transient() -> usize {
+    200
+}
+fn default_section_points() -> usize {
+    1000
 }
 
 impl Study {
+    /// The kinds of [`crate::beyond`]: time-domain responses that need not be periodic.
+    pub fn beyond_periodic(&self) -> bool {
+        matches!(
+            self,
+            Study::Bifurcation { .. } | Study::Lyapunov { .. } | Study::Basins { .. } | Study::Poincare { .. }
+        )
+    }
+
     pub fn name(&self) -> &str {
         match self {
             Study::Point { name, .. }
@@ -280,7 +355,11 @@ impl Study {
             | Study::Sweep { name, .. }
             | Study::Param { name, .. }
             | Study::Map { name, .. }
-            | Study::Validate { name, .. } => name,
+            | Study::Validate { name, .. }
+            | Study::Bifurcation { name, .. }
+            | Study::Lyapunov { name, .. }
+            | Study::Basins { name, .. }
+            | Study::Poincare { name, .. } => name,
         }
     }
 }
@@ -385,6 +464,7 @@ impl Config {
         if self.studies.is_empty() {
             return Err(invalid(file, "study", "[]", "at least one [[study]] is needed"));
         }
+        let dof = generic.as_ref().map_or(1, |g| g.model.dof());
         let mut names = std::collections::HashSet::new();
         for (i, st) in self.studies.iter().enumerate() {
             let at = |f: &str| format!("study[{i}].{f}");
@@ -513,6 +593,67 @@ impl Config {
                     }
                     if !paper_max.is_empty() && paper_max.len() != omegas.len() {
                         return Err(invalid(file, &at("paper_max"), paper_max.len(), "must list one value per omega"));
+                    }
+                }
+                Study::Bifurcation { from, to, points, samples, transient, .. } => {
+                    range(*from, *to)?;
+                    omega_ok("from", *from)?;
+                    omega_ok("to", *to)?;
+                    if !(2..=2000).contains(points) {
+                        return Err(invalid(file, &at("points"), points, "must be in 2..=2000"));
+                    }
+                    if !(2..=10_000).contains(samples) {
+                        return Err(invalid(file, &at("samples"), samples, "must be in 2..=10000"));
+                    }
+                    if *transient > 1_000_000 {
+                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
+                    }
+                }
+                Study::Lyapunov { omegas, periods, transient, .. } => {
+                    if omegas.is_empty() || omegas.len() > 1000 {
+                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 1000 frequencies"));
+                    }
+                    for w in omegas {
+                        omega_ok("omegas", *w)?;
+                    }
+                    if !(20..=1_000_000).contains(periods) {
+                        return Err(invalid(file, &at("periods"), periods, "must be in 20..=1000000"));
+                    }
+                    if *transient > 1_000_000 {
+                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
+                    }
+                }
+                Study::Basins { omega, x, v, grid, coordinate, .. } => {
+                    omega_ok("omega", *omega)?;
+                    for (field, r) in [("x", x), ("v", v)] {
+                        if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                            return Err(invalid(
+                                file,
+                                &at(field),
+                                format!("{r:?}"),
+                                "need two finite values, first < second",
+                            ));
+                        }
+                    }
+                    if grid.iter().any(|k| !(2..=2000).contains(k)) {
+                        return Err(invalid(file, &at("grid"), format!("{grid:?}"), "both node counts in 2..=2000"));
+                    }
+                    if *coordinate >= dof {
+                        return Err(invalid(
+                            file,
+                            &at("coordinate"),
+                            coordinate,
+                            &format!("must be below {dof}, the model's coordinates"),
+                        ));
+                    }
+                }
+                Study::Poincare { omega, periods, transient, .. } => {
+                    omega_ok("omega", *omega)?;
+                    if !(16..=1_000_000).contains(periods) {
+                        return Err(invalid(file, &at("periods"), periods, "must be in 16..=1000000"));
+                    }
+                    if *transient > 1_000_000 {
+                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
                     }
                 }
             }

@@ -215,7 +215,7 @@ pub fn static_guess(model: &Model) -> Vec<f64> {
 }
 
 /// The coefficients of an orbit with `from` harmonics per coordinate, truncated or zero-padded to `to`.
-fn resize_coeffs(a: &[f64], n: usize, from: usize, to: usize) -> Vec<f64> {
+pub(crate) fn resize_coeffs(a: &[f64], n: usize, from: usize, to: usize) -> Vec<f64> {
     let (d0, d1) = (2 * from + 1, 2 * to + 1);
     let mut out = vec![0.0; n * d1];
     for i in 0..n {
@@ -579,6 +579,9 @@ pub fn run_study(v: &Validated, g: &GenericModel, study: &Study) -> Result<Study
         }
         Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } => {
             map_study(v, g, name, parameter, (*from, *to, *rows), (*omega_from, *omega_to, *columns))
+        }
+        Study::Bifurcation { .. } | Study::Lyapunov { .. } | Study::Basins { .. } | Study::Poincare { .. } => {
+            crate::beyond::run_study(&g.model, v.solve.harmonics, study)
         }
     }
 }

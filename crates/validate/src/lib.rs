@@ -19,6 +19,7 @@
 //! ```
 
 pub mod bench;
+pub mod beyond;
 pub mod checkpoint;
 pub mod cli;
 mod cli_generic;
@@ -28,6 +29,7 @@ pub mod map;
 pub mod output;
 pub mod paper;
 pub mod plot;
+pub mod plot_beyond;
 pub mod slurm;
 pub mod studies;
 

@@ -743,6 +743,9 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             passed = Some(all);
             files.push((format!("{name}.csv"), csv.into_bytes()));
         }
+        Study::Bifurcation { .. } | Study::Lyapunov { .. } | Study::Basins { .. } | Study::Poincare { .. } => {
+            return crate::beyond::run_study(&p.to_model(), opts.harmonics, study);
+        }
     }
     if let Some(n) = ck.map(|c| c.loaded()).filter(|&n| n > 0) {
         let _ = writeln!(

@@ -15,7 +15,9 @@ Time domain
     ``simulate`` (transient RK45 run), ``steady_state``, ``shoot``, ``sweep``
     (RK45 steady states up and down a frequency grid: hysteresis).
 Design maps
-    ``map`` (impact-regime cells over ``(parameter, omega)``, the ``map`` study).
+    ``map`` (impact-regime cells over ``(parameter, omega)``, the ``map`` study;
+    call it as ``spurgear.map``: it is left out of ``from spurgear import *``,
+    which would hide the builtin ``map``).
 Configs
     ``run_config`` (what ``spurgear run CONFIG --out DIR`` does).
 
@@ -83,7 +85,6 @@ __all__ = [
     "sweep",
     "DesignMap",
     "BoundaryPoint",
-    "map",
     "run_config",
     "InputError",
     "ConvergenceError",
@@ -527,6 +528,8 @@ class DesignMap:
             ``double_sided``, ``no_contact`` (the CLI's ``worst`` column).
         element_names: element names (``["mesh"]`` for a spur pair).
         element_worst: str ``(rows, columns, n_elements)`` worst regime per element.
+        worst_element: str ``(rows, columns)`` the (first) element whose regime is
+            ``worst`` (``""`` where there is no stable response).
         best: str ``(rows, columns)`` best regime (spur pair; ``None`` otherwise).
         max_peak_to_peak: float64 ``(rows, columns)`` largest ``x_max - x_min``
             (spur pair; ``None`` otherwise).
@@ -542,6 +545,7 @@ class DesignMap:
     worst: np.ndarray
     element_names: List[str]
     element_worst: np.ndarray
+    worst_element: np.ndarray
     best: Optional[np.ndarray]
     max_peak_to_peak: Optional[np.ndarray]
     stable_period2: Optional[np.ndarray]
@@ -578,13 +582,21 @@ def map(model: Model, parameter: str, from_: float, to: float, rows: int, omega_
     worst = np.array(d["worst"], dtype=str).reshape(r, c)
     ne = len(d["element_names"])
     bnd = [BoundaryPoint(b["row"], b["p"], b["kind"], b["detail"], b["omega"]) for b in d["boundary"]]
-    if d["kind"] == "spur":
-        return DesignMap(d["parameter"], d["p"], d["omega"], d["stable_count"], worst, d["element_names"],
-                         worst[:, :, None], np.array(d["best"], dtype=str).reshape(r, c), d["max_peak_to_peak"],
+    spur = d["kind"] == "spur"
+    per = worst[:, :, None] if spur else np.array(d["element_worst"], dtype=str).reshape(r, c, ne)
+    names = np.array(d["element_names"] + [""], dtype=str)
+    rank = np.vectorize(_MAP_RANK.__getitem__, otypes=[np.int64])(per) if per.size else np.zeros(per.shape, np.int64)
+    which = np.where(rank.max(axis=2) >= 0, rank.argmax(axis=2), ne)
+    common = (d["parameter"], d["p"], d["omega"], d["stable_count"], worst, d["element_names"], per, names[which])
+    if spur:
+        return DesignMap(*common, np.array(d["best"], dtype=str).reshape(r, c), d["max_peak_to_peak"],
                          d["stable_period2"], bnd)
-    per = np.array(d["element_worst"], dtype=str).reshape(r, c, ne)
-    return DesignMap(d["parameter"], d["p"], d["omega"], d["stable_count"], worst, d["element_names"], per,
-                     None, None, None, bnd)
+    return DesignMap(*common, None, None, None, bnd)
+
+
+# the library's order of regimes (worst last); spur and element regimes, `none` below all
+_MAP_RANK = {"none": -1, "no_impact": 0, "no_contact_loss": 0, "single_sided": 1, "double_sided": 2,
+             "no_contact": 3}
 
 
 @dataclass(frozen=True)
@@ -666,11 +678,14 @@ def run_config(path: PathLike, out: PathLike, quiet: bool = True, resume: bool =
     studies do not poll for Ctrl-C), so Ctrl-C (``KeyboardInterrupt``) stops
     the run at once, for every model kind; the long studies keep checkpoints,
     and ``resume=True`` continues an interrupted run with the same data files
-    as an uninterrupted one. ``in_process=True`` runs in this process instead
-    (Ctrl-C then raises at once but the run finishes in the background).
+    as an uninterrupted one. ``in_process=True`` (or an interpreter without
+    ``sys.executable``) runs in this process instead: Ctrl-C then raises at
+    once, but the run finishes in the background.
     """
     p, o = os.fspath(path), os.fspath(out)
     _spurgear.check_run_config_raw(p, o)
-    if in_process:
+    import sys
+
+    if in_process or not sys.executable:
         return _spurgear.run_config_raw(p, o, bool(quiet), bool(resume))
     return _run_config_child(p, o, bool(quiet), bool(resume))

@@ -100,6 +100,7 @@ def test_spur_map_equals_cli_cells(spur_run):
     assert m.stable_count.dtype == np.int64 and m.max_peak_to_peak.dtype == np.float64
     assert m.stable_period2.dtype == np.bool_ and m.worst.dtype.kind == "U"
     assert m.element_names == ["mesh"] and m.element_worst.shape == (5, 6, 1)
+    assert np.array_equal(m.worst_element == "mesh", m.worst != "none")
     want = _rows(spur_run / "m_cells.csv")
     assert len(want) == 30
     for w in want:
@@ -131,6 +132,19 @@ def test_idler_map_equals_cli_cells(idler_run):
         assert m.element_worst[i, j].tolist() == [w["mesh1_worst"], w["mesh2_worst"]]
         assert m.worst[i, j] == w["worst"]
     assert {"no_contact_loss", "single_sided", "none"} <= set(m.worst.ravel())
+    # the worst element carries the worst regime
+    for i, j in np.ndindex(*m.shape):
+        e = m.worst_element[i, j]
+        if m.worst[i, j] == "none":
+            assert e == "" and m.stable_count[i, j] == 0
+        else:
+            assert m.element_worst[i, j, m.element_names.index(e)] == m.worst[i, j]
+    assert set(m.worst_element.ravel()) >= {"mesh1", ""}
+
+
+def test_map_is_not_star_exported():
+    # `from spurgear import *` must not hide the builtin map
+    assert "map" not in spurgear.__all__ and "sweep" in spurgear.__all__ and callable(spurgear.map)
 
 
 def test_spur_sweep_equals_cli(spur_run):

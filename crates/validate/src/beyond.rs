@@ -39,6 +39,8 @@ pub struct IhbmOrbit {
     pub state0: Vec<f64>,
     /// `log(max |multiplier|) / T`: the largest Lyapunov exponent of the orbit.
     pub lambda_max: f64,
+    /// Stacked coefficients at the requested harmonics.
+    pub coeffs: Vec<f64>,
 }
 
 /// Every period-1 IHBM orbit at `omega` on the frequency-response curve
@@ -69,7 +71,7 @@ pub fn ihbm_orbits_at(model: &Model, omega: f64, harmonics: usize) -> Vec<IhbmOr
         }
         let lambda_max = p.floquet.spectral_radius.ln() * omega / (TAU * p.nu as f64);
         let state0 = state_at_zero(&p.coeffs, n, harmonics, omega, p.nu);
-        out.push(IhbmOrbit { stable: p.floquet.stable, x_max, x_min, state0, lambda_max });
+        out.push(IhbmOrbit { stable: p.floquet.stable, x_max, x_min, state0, lambda_max, coeffs: p.coeffs });
     }
     out
 }

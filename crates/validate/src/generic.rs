@@ -298,15 +298,33 @@ fn curve_study(
     range: (f64, f64),
     harmonics: Option<usize>,
     sweep_points: usize,
+    worst_stable: bool,
 ) -> Result<StudyOutput, StudyError> {
     let co = curve_opts(v, harmonics);
-    // a parameter curve starts on the response continued in frequency up to its Omega
+    let mut start_note = String::new();
+    // a parameter curve starts on the response continued in frequency up to its
+    // Omega, or with `worst_stable` on the stable orbit of largest u_max of element 0
     let guess = if parameter == ModelParam::Omega {
         None
     } else {
         let mut start = g.model.clone();
         start.set(parameter, range.0);
-        continued_guess(&start, omega, co.harmonics, co.nu)
+        if worst_stable {
+            let orbits = crate::beyond::ihbm_orbits_at(&start, omega, co.harmonics);
+            let worst = orbits.into_iter().filter(|o| o.stable).max_by(|a, b| a.x_max.total_cmp(&b.x_max));
+            let Some(w) = worst else {
+                return Err(StudyError::Map {
+                    study: name.into(),
+                    message: format!("start = \"worst_stable\": no stable period-1 orbit at Omega = {omega}"),
+                });
+            };
+            let el = &g.model.elements[0].name;
+            start_note =
+                format!("Started on the stable orbit of largest {el} u_max = {:.6} at Omega = {omega}.\n\n", w.x_max);
+            Some(w.coeffs)
+        } else {
+            continued_guess(&start, omega, co.harmonics, co.nu)
+        }
     };
     let trace = |from: f64, to: f64, guess: Option<&[f64]>| {
         trace_model(&g.model, parameter, omega, from, to, guess, &co)
@@ -347,6 +365,7 @@ fn curve_study(
     if parameter != ModelParam::Omega {
         let _ = writeln!(md, "At Omega = {omega}.\n");
     }
+    md.push_str(&start_note);
     md_contact_findings(&mut md, &g.model, &branches, &pname);
     md_events(&mut md, &branches, &pname);
     let mut files = vec![
@@ -566,12 +585,12 @@ pub fn run_study(v: &Validated, g: &GenericModel, study: &Study) -> Result<Study
     match study {
         Study::Point { name, omegas } => point_study(v, g, name, omegas),
         Study::Frc { name, from, to, sweep_points, harmonics } => {
-            curve_study(v, g, name, ModelParam::Omega, f64::NAN, (*from, *to), *harmonics, *sweep_points)
+            curve_study(v, g, name, ModelParam::Omega, f64::NAN, (*from, *to), *harmonics, *sweep_points, false)
         }
-        Study::Param { name, parameter, omega, from, to, .. } => {
+        Study::Param { name, parameter, omega, from, to, start } => {
             let par = ModelParam::parse(parameter, &g.model)
                 .map_err(|e| StudyError::Map { study: name.clone(), message: e.to_string() })?;
-            curve_study(v, g, name, par, *omega, (*from, *to), None, 0)
+            curve_study(v, g, name, par, *omega, (*from, *to), None, 0, start == "worst_stable")
         }
         Study::Sweep { name, from, to, points } => sweep_study(g, name, *from, *to, *points),
         Study::Validate { name, omegas, rel_error, harmonics, .. } => {

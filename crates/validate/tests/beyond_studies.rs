@@ -217,3 +217,29 @@ fn beyond_study_kinds_reject_bad_fields() {
         assert!(err.contains(field), "{study}: {err}");
     }
 }
+
+/// `start = "worst_stable"` on the generic path: the baseline pair as a
+/// generic model at `Omega = 0.8` starts its `mu` curve on the double-sided
+/// orbit (the stable one of largest x_max, 5.0721), as the spur path does.
+#[test]
+fn generic_param_study_starts_on_the_worst_stable_orbit() {
+    let text = "[model]\nmu = 0.2\n\n[[study]]\nkind = \"param\"\nname = \"p\"\nparameter = \"mu\"\nomega = 0.8\nfrom = 0.2\nto = 0.21\nstart = \"worst_stable\"\n";
+    let mut v = validate::config::Config::parse(text, "t.toml").unwrap();
+    let spur = validate::studies::run_study(&v, &v.config.studies[0]).unwrap();
+    let model = v.params.to_model();
+    v.generic = Some(validate::config::GenericModel { kind: "general", model, mapping: vec![] });
+    let g = validate::studies::run_study(&v, &v.config.studies[0]).unwrap();
+    assert!(g.markdown.contains("Started on the stable orbit of largest mesh u_max = 5.07"), "{}", g.markdown);
+    let first_x_max = |csv: &[u8]| -> f64 {
+        let text = String::from_utf8_lossy(csv).to_string();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "x_max" || *h == "mesh_u_max").unwrap();
+        lines.next().unwrap().split(',').nth(col).unwrap().parse().unwrap()
+    };
+    let file = |out: &validate::studies::StudyOutput, suffix: &str| {
+        out.files.iter().find(|(n, _)| n.ends_with(suffix)).map(|(_, b)| b.clone()).unwrap()
+    };
+    let (a, b) = (first_x_max(&file(&spur, "_points.csv")), first_x_max(&file(&g, "p.csv")));
+    assert!((a - 5.0721).abs() < 1e-3 && (a - b).abs() < 1e-8, "spur {a} generic {b}");
+}

@@ -1,10 +1,16 @@
-//! The generic path: point solve and whole curve for n = 1, 2, 3 coordinates at N = 11 and 32.
+//! The generic path: point solve and whole curve for n = 1, 2, 3 coordinates at
+//! N = 11 and 32 (group `generic`), and the issue 19 items (group `issue19`):
+//! the baseline spur curve through the generic path, the 3-DOF curve at N = 32,
+//! and the kernels of one continuation point (evaluation, bare LU of the
+//! bordered system, Floquet multipliers, element extrema).
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use gearmodel::{Element, Model, StiffnessHarmonic};
+use ihbm::dense::DenseLu;
 use ihbm::frc::CurveOptions;
-use ihbm::mdof::{solve_model, ModelSolveOptions};
+use ihbm::mdof::{solve_model, ModelHb, ModelSolveOptions};
+use ihbm::mdof_floquet::floquet_multipliers;
 use ihbm::mdof_frc::trace_model;
-use ihbm::{GearParams, ModelParam};
+use ihbm::{GearParams, HbSystem, ModelParam, MonodromyOptions};
 
 fn element(name: &str, w: Vec<f64>, gap: f64, eps: f64, phase: f64) -> Element {
     Element {
@@ -47,7 +53,7 @@ fn models() -> Vec<(usize, Model)> {
     vec![(1, GearParams::baseline().to_model()), (2, two), (3, three)]
 }
 
-fn bench(c: &mut Criterion) {
+fn generic(c: &mut Criterion) {
     let mut g = c.benchmark_group("generic");
     g.sample_size(10);
     for (n, m) in models() {
@@ -65,5 +71,75 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// Kernels of one continuation point of `model` at `omega` (a point with contact loss).
+fn kernels(c: &mut Criterion, label: &str, model: &Model, nh: usize, omega: f64) {
+    let so = ModelSolveOptions { harmonics: nh, ..Default::default() };
+    let point = solve_model(model, omega, None, &so).unwrap();
+    let mut sys = ModelHb::new(model.clone(), nh, 1).unwrap();
+    let dim = sys.dim();
+    // two nearby iterates taken in turn, so no evaluation repeats the previous one
+    let a0 = point.coeffs.clone();
+    let a1: Vec<f64> = a0.iter().map(|v| v * (1.0 + 1e-9)).collect();
+    let (mut r, mut jac, mut rl) = (vec![0.0; dim], vec![0.0; dim * dim], vec![0.0; dim]);
+    let mut flip = false;
+    c.bench_function(&format!("{label}: residual + Jacobian + dr/dOmega"), |b| {
+        b.iter(|| {
+            flip = !flip;
+            let a = if flip { &a0 } else { &a1 };
+            sys.evaluate(black_box(a), omega, &mut r, Some(&mut jac), Some(&mut rl)).unwrap()
+        })
+    });
+    // the bordered system of the continuation corrector, order dim + 1
+    let m = dim + 1;
+    let mut big = vec![0.0; m * m];
+    for j in 0..dim {
+        big[j * m..j * m + dim].copy_from_slice(&jac[j * dim..(j + 1) * dim]);
+        big[j * m + dim] = 1.0 / (1.0 + j as f64);
+    }
+    big[dim * m..dim * m + dim].copy_from_slice(&rl);
+    big[dim * m + dim] = 1.0;
+    let mut lu = DenseLu::new(m);
+    let rhs: Vec<f64> = (0..m).map(|i| 1.0 + i as f64).collect();
+    let mut x = rhs.clone();
+    c.bench_function(&format!("{label}: bare LU solve, order {m}"), |b| {
+        b.iter(|| {
+            x.copy_from_slice(&rhs);
+            lu.solve(black_box(&big), &mut x, 1e-15).unwrap()
+        })
+    });
+    let model = &model.clone().validated().unwrap();
+    let ivs: Vec<&[backlash::ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
+    c.bench_function(&format!("{label}: Floquet multipliers"), |b| {
+        b.iter(|| floquet_multipliers(model, black_box(omega), 1, &ivs, MonodromyOptions::default()).unwrap())
+    });
+    c.bench_function(&format!("{label}: element extrema"), |b| {
+        b.iter(|| {
+            point
+                .elements
+                .iter()
+                .map(|e| fourier::SeriesView::new(black_box(&e.deflection)).unwrap().extrema().max)
+                .sum::<f64>()
+        })
+    });
+}
+
+fn issue19(c: &mut Criterion) {
+    let spur = GearParams::baseline().to_model();
+    let rotor = models().remove(2).1;
+    kernels(c, "spur pair N = 11", &spur, 11, 1.0);
+    kernels(c, "3-DOF N = 32", &rotor, 32, 1.3);
+    let mut g = c.benchmark_group("issue19");
+    g.sample_size(10);
+    let co = CurveOptions::default();
+    g.bench_function("baseline curve Omega 0.2 .. 2.0, spur pair as a generic model, N = 11", |b| {
+        b.iter(|| trace_model(&spur, ModelParam::Omega, f64::NAN, black_box(0.2), 2.0, None, &co).unwrap())
+    });
+    let co = CurveOptions { harmonics: 32, ..Default::default() };
+    g.bench_function("3-DOF curve Omega 0.5 .. 2.0, N = 32", |b| {
+        b.iter(|| trace_model(&rotor, ModelParam::Omega, f64::NAN, black_box(0.5), 2.0, None, &co).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, generic, issue19);
 criterion_main!(benches);

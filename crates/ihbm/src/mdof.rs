@@ -33,6 +33,7 @@ use backlash::{Backlash, ContactInterval, ContactState};
 use fourier::{add_gram_from_weighted, add_projection_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
 use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The contact intervals of `u` against `±b`: [`backlash::ContactFinder`]
 /// with the same certified roots, except that a level `c` with
@@ -130,6 +131,11 @@ pub struct ModelHb {
     /// stale): an evaluation at the same point reuses them.
     elements_at: Option<(Vec<f64>, Assembly)>,
 }
+
+/// Evaluations with a Jacobian by any [`ModelHb`] in this process (each is
+/// followed by one LU solve in the Newton and continuation drivers): a
+/// diagnostic for benchmarks that state the linear-algebra cost per point.
+pub static JACOBIAN_EVALUATIONS: AtomicU64 = AtomicU64::new(0);
 
 fn element_terms(e: &gearmodel::Element, nu: usize) -> Vec<WeightTerm> {
     e.stiffness_harmonics.iter().map(|h| WeightTerm::new(h.harmonic * nu, h.eps, h.phase)).collect()
@@ -642,6 +648,7 @@ impl HbSystem for ModelHb {
         }
         self.residual_into(a, omega, r)?;
         if let Some(jac) = jac {
+            JACOBIAN_EVALUATIONS.fetch_add(1, Ordering::Relaxed);
             self.fill_jacobian(omega, jac);
         }
         Ok(())

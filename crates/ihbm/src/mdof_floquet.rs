@@ -43,17 +43,38 @@ pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
     c
 }
 
-/// `c = a b` (row-major, order `n`) into a caller buffer.
+/// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
+/// to four coordinates with their sizes known at compile time.
 fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    match n {
+        2 => matmul_fixed::<2>(a, b, c),
+        4 => matmul_fixed::<4>(a, b, c),
+        6 => matmul_fixed::<6>(a, b, c),
+        8 => matmul_fixed::<8>(a, b, c),
+        _ => matmul_dyn(a, b, n, c),
+    }
+}
+
+fn matmul_fixed<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
+    let (a, b, c) = (&a[..N * N], &b[..N * N], &mut c[..N * N]);
+    for i in 0..N {
+        let mut row = [0.0; N];
+        for k in 0..N {
+            let aik = a[i * N + k];
+            for j in 0..N {
+                row[j] += aik * b[k * N + j];
+            }
+        }
+        c[i * N..(i + 1) * N].copy_from_slice(&row);
+    }
+}
+
+fn matmul_dyn(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     c.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..n {
-        let ci = &mut c[i * n..(i + 1) * n];
-        for k in 0..n {
-            let aik = a[i * n + k];
+    for (ci, ai) in c.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
+        for (&aik, bk) in ai.iter().zip(b.chunks_exact(n)) {
             if aik != 0.0 {
-                for (cij, bkj) in ci.iter_mut().zip(&b[k * n..(k + 1) * n]) {
-                    *cij += aik * bkj;
-                }
+                ci.iter_mut().zip(bk).for_each(|(cij, bkj)| *cij += aik * bkj);
             }
         }
     }
@@ -406,7 +427,7 @@ mod tests {
             let (c, s, g) = (th.cos(), th.sin(), (-th / 3.0).exp());
             let mut a = [0.0; 36];
             let mut want = [0.0; 36];
-            let mut put = |m: &mut [f64; 36], i: usize, j: usize, v: f64| m[i * 6 + j] = v;
+            let put = |m: &mut [f64; 36], i: usize, j: usize, v: f64| m[i * 6 + j] = v;
             [
                 (0, 1, -th),
                 (1, 0, th),

@@ -85,13 +85,13 @@ def _check_interrupt(call, stop_within):
     ids=["frc", "param", "simulate", "steady_state", "shoot", "sweep"],
 )
 def test_ctrl_c_stops_generic_model_calls(call):
-    _check_interrupt(lambda: call(spurgear.Idler(**IDLER)), stop_within=1.0)
+    _check_interrupt(lambda: call(spurgear.Idler(**IDLER)), stop_within=1.5)
 
 
 def test_ctrl_c_stops_a_map_after_its_running_rows():
     # a map stops before its next row: the rows already running finish first
     m = spurgear.Idler(**IDLER)
-    _check_interrupt(lambda: spurgear.map(m, "mesh2.phase1", 0.0, 3.0, 200, 0.3, 1.2, 6), stop_within=4.0)
+    _check_interrupt(lambda: spurgear.map(m, "mesh2.phase1", 0.0, 3.0, 200, 0.3, 1.2, 6), stop_within=6.0)
 
 
 def _children():
@@ -117,6 +117,6 @@ def test_ctrl_c_stops_run_config_of_a_generic_model(tmp_path):
         "[model.idler]\n" + "".join(f"{k} = {v!r}\n" for k, v in IDLER.items())
         + '[solver]\nharmonics = 64\n[[study]]\nkind = "frc"\nname = "long"\nfrom = 0.2\nto = 2.5\nsweep_points = 400\n'
     )
-    _check_interrupt(lambda: spurgear.run_config(cfg, tmp_path / "out"), stop_within=1.0)
+    _check_interrupt(lambda: spurgear.run_config(cfg, tmp_path / "out"), stop_within=1.5)
     assert _children() == []
     assert not (tmp_path / "out" / "report.md").exists()

@@ -317,7 +317,8 @@ def param(model: Model, parameter: str, omega: float, from_: float, to: float, h
     ``parameter``: for a ``SpurPair`` ``mu``, ``f0``, ``eps``, ``backlash``,
     ``ste1``..; for a ``GeneralModel`` any addressable name (``load[0]``,
     ``mesh1.gap``, ``mass[0][1]``, ``ste.mesh.cos1``, ...). Both range ends must
-    be valid values (``InputError`` naming ``from_`` or ``to`` otherwise).
+    be valid values (``InputError`` naming ``from_`` or ``to`` otherwise). Ctrl-C stops the
+    continuation at its next point.
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, str(parameter), float(omega), float(from_), float(to), int(harmonics),
@@ -385,6 +386,7 @@ def steady_state(model: Model, omega: float, periods: int = 2000, rtol: float = 
     """Integrate until the stroboscopic map repeats (a period-``order`` orbit), as ``spurgear simulate``.
 
     Raises ``ConvergenceError`` when no periodic orbit is found within ``periods``.
+    For a general model Ctrl-C stops the integration between two periods.
     """
     y = None if y0 is None else [float(v) for v in y0]
     d = _spurgear.steady_state_raw(model, float(omega), int(periods), float(rtol), float(atol), y)
@@ -419,7 +421,9 @@ class Orbit:
 
 def shoot(model: Model, omega: float, nu: int = 1, y0: Optional[Sequence[float]] = None, harmonics: int = 32,
           rtol: float = 1e-12, atol: float = 1e-13) -> Orbit:
-    """Newton shooting for a period-``nu`` orbit from ``y0`` (default: the steady state's state)."""
+    """Newton shooting for a period-``nu`` orbit from ``y0`` (default: the steady state's state).
+
+    For a general model Ctrl-C stops the steady-state search between two periods."""
     y = None if y0 is None else [float(v) for v in y0]
     d = _spurgear.shoot_raw(model, float(omega), int(nu), y, int(harmonics), float(rtol), float(atol))
     x_max = d["x_max"] if "x_max" in d else float(d["u_max"][0])

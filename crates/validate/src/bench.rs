@@ -2,9 +2,12 @@
 //!
 //! Ratios, not absolute times, are the result: the machines are shared.
 
+use gearmodel::{Element, Model, StiffnessHarmonic};
 use gearsim::sweep::sweep;
 use gearsim::SteadyOptions;
-use ihbm::{Assembly, CurveOptions, GearHb, GearParams, HbSystem, SolveOptions};
+use ihbm::mdof::JACOBIAN_EVALUATIONS;
+use ihbm::mdof_frc::{trace_model, ModelCurve};
+use ihbm::{Assembly, CurveOptions, GearHb, GearParams, HbSystem, ModelHb, ModelParam, SolveOptions};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -49,10 +52,137 @@ pub struct BenchReport {
     /// `(N, seconds)` for a converged solve at Omega = 1 from the linear guess.
     pub solve_vs_n: Vec<(usize, f64)>,
     pub solve_exponent: f64,
+    /// The generic path (its fields at the top level of the JSON).
+    #[serde(flatten)]
+    pub generic: GenericReport,
+}
+
+/// The generic path (issue 19): cost per continuation point against the bare
+/// LU solves it takes, and the 3-DOF curve at N = 32.
+#[derive(Debug, Serialize)]
+pub struct GenericReport {
+    /// Baseline curve, Omega 0.2 .. 2.0, N = 11, stability and events.
+    pub generic_frc_s: f64,
+    pub generic_frc_points: usize,
+    pub generic_frc_events: usize,
+    /// `frc_s / frc_points` in microseconds.
+    pub per_point_us: f64,
+    /// LU solves (Jacobian evaluations) per point, event location included.
+    pub lu_solves_per_point: f64,
+    /// One bare LU solve of the bordered system (order 24), microseconds.
+    pub lu_solve_us: f64,
+    /// `lu_solves_per_point * lu_solve_us`.
+    pub lu_per_point_us: f64,
+    /// `per_point_us / lu_per_point_us`.
+    pub per_point_over_lu: f64,
+    /// The 3-DOF model (two bearings with clearance, a mesh), Omega 0.5 .. 2.0, N = 32.
+    pub mdof3_n32_curve_s: f64,
+    pub mdof3_n32_points: usize,
+    pub mdof3_n32_events: usize,
 }
 
 fn residual_and_jac(sys: &mut GearHb, a: &[f64], omega: f64, r: &mut [f64], j: &mut [f64]) {
     sys.evaluate(a, omega, r, Some(j), None).expect("evaluation");
+}
+
+fn element(name: &str, direction: Vec<f64>, gap: f64, eps: f64) -> Element {
+    Element {
+        name: name.into(),
+        direction,
+        stiffness: 1.0,
+        gap,
+        damping: 0.02,
+        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase: 0.0 }],
+        ste: vec![],
+    }
+}
+
+/// The 3-DOF model of `crates/ihbm/benches/mdof.rs`: a rotor on two bearings with clearance and a mesh.
+fn rotor() -> Model {
+    Model {
+        mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
+        damping: vec![],
+        stiffness: vec![],
+        load: vec![0.0, 0.0, 0.05],
+        forcing: vec![],
+        elements: vec![
+            element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0),
+            element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0),
+            element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1),
+        ],
+        spur_mu: None,
+    }
+}
+
+fn curve(model: &Model, from: f64, to: f64, harmonics: usize) -> ModelCurve {
+    let co = CurveOptions { harmonics, ..Default::default() };
+    trace_model(model, ModelParam::Omega, f64::NAN, from, to, None, &co).expect("generic curve")
+}
+
+/// One bare LU solve of the bordered continuation system of order `2N + 2` at
+/// a converged point of `model`.
+fn bordered_lu_s(model: &Model, harmonics: usize, omega: f64, reps: usize) -> f64 {
+    let so = ihbm::mdof::ModelSolveOptions { harmonics, ..Default::default() };
+    let point = ihbm::mdof::solve_model(model, omega, None, &so).expect("solve");
+    let mut sys = ModelHb::new(model.clone(), harmonics, 1).expect("system");
+    let dim = sys.dim();
+    let (mut r, mut jac, mut rl) = (vec![0.0; dim], vec![0.0; dim * dim], vec![0.0; dim]);
+    sys.evaluate(&point.coeffs, omega, &mut r, Some(&mut jac), Some(&mut rl)).expect("evaluation");
+    let m = dim + 1;
+    let mut big = vec![0.0; m * m];
+    for j in 0..dim {
+        big[j * m..j * m + dim].copy_from_slice(&jac[j * dim..(j + 1) * dim]);
+        big[j * m + dim] = 1.0 / (1.0 + j as f64);
+    }
+    big[dim * m..dim * m + dim].copy_from_slice(&rl);
+    big[dim * m + dim] = 1.0;
+    let mut lu = ihbm::dense::DenseLu::new(m);
+    let rhs: Vec<f64> = (0..m).map(|i| 1.0 + i as f64).collect();
+    let mut x = rhs.clone();
+    time(
+        || {
+            x.copy_from_slice(&rhs);
+            lu.solve(&big, &mut x, 1e-15).expect("lu");
+        },
+        reps,
+    )
+}
+
+/// The generic-path items: the baseline curve per point against its LU solves, the 3-DOF curve.
+pub fn run_generic(quick: bool) -> GenericReport {
+    let reps = if quick { 1 } else { 3 };
+    let spur = GearParams::baseline().to_model();
+    let before = JACOBIAN_EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed);
+    let c = curve(&spur, 0.2, 2.0, 11);
+    let solves = JACOBIAN_EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed) - before;
+    let frc_s = time(
+        || {
+            curve(&spur, 0.2, 2.0, 11);
+        },
+        reps,
+    );
+    let points = c.points.len();
+    let lu_solve_s = bordered_lu_s(&spur, 11, 1.0, reps);
+    let lu_solves_per_point = solves as f64 / points as f64;
+    let per_point_us = frc_s / points as f64 * 1e6;
+    let lu_per_point_us = lu_solves_per_point * lu_solve_s * 1e6;
+    let model3 = rotor();
+    let mut c3 = None;
+    let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), 1);
+    let c3 = c3.expect("3-DOF curve");
+    GenericReport {
+        generic_frc_s: frc_s,
+        generic_frc_points: points,
+        generic_frc_events: c.events.len(),
+        per_point_us,
+        lu_solves_per_point,
+        lu_solve_us: lu_solve_s * 1e6,
+        lu_per_point_us,
+        per_point_over_lu: per_point_us / lu_per_point_us,
+        mdof3_n32_curve_s: mdof3_s,
+        mdof3_n32_points: c3.points.len(),
+        mdof3_n32_events: c3.events.len(),
+    }
 }
 
 pub fn run(quick: bool) -> BenchReport {
@@ -166,6 +296,7 @@ pub fn run(quick: bool) -> BenchReport {
         assembly: rows,
         solve_vs_n,
         solve_exponent: exponent,
+        generic: run_generic(quick),
     }
 }
 
@@ -202,5 +333,18 @@ pub fn table(r: &BenchReport) -> String {
         s.push_str(&format!("  N = {n:>4}: {:>10.1} us\n", t * 1e6));
     }
     s.push_str(&format!("  observed cost exponent (first to last): {:.2}\n", r.solve_exponent));
+    let g = &r.generic;
+    s.push_str(&format!(
+        "5. generic path, baseline curve (spur pair as a model, N = 11): {:.4} s, {} points, {} events\n",
+        g.generic_frc_s, g.generic_frc_points, g.generic_frc_events
+    ));
+    s.push_str(&format!(
+        "   per point {:.1} us; {:.2} LU solves per point x {:.2} us bare LU (order 24) = {:.1} us: ratio {:.2}\n",
+        g.per_point_us, g.lu_solves_per_point, g.lu_solve_us, g.lu_per_point_us, g.per_point_over_lu
+    ));
+    s.push_str(&format!(
+        "6. 3-DOF model (two bearings with clearance, a mesh), N = 32, Omega 0.5 .. 2.0: {:.3} s, {} points, {} events\n",
+        g.mdof3_n32_curve_s, g.mdof3_n32_points, g.mdof3_n32_events
+    ));
     s
 }

@@ -227,12 +227,10 @@ struct Tangent<'a> {
     model: &'a Model,
     n: usize,
     omega: f64,
-    /// `M^-1 K`, row-major `n x n`.
-    mk: Vec<f64>,
-    /// `M^-1 w_e` for every element.
-    mw: Vec<Vec<f64>>,
-    /// `-M^-1 C_total`, row-major `n x n`.
-    damp: Vec<f64>,
+    /// `A` without the elements: `[[0, I], [-M^-1 K, -M^-1 C_total]]`, row-major `2n x 2n`.
+    base: Vec<f64>,
+    /// `(M^-1 w_e) w_e^T` for every element, row-major `n x n`.
+    mww: Vec<Vec<f64>>,
     /// Elements whose stiffness varies in time (a harmonic with `eps != 0`).
     varying: Vec<bool>,
 }
@@ -269,37 +267,37 @@ impl<'a> Tangent<'a> {
         let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let minv = inverse(&m, n);
         let k: Vec<f64> = model.stiffness.iter().flatten().copied().collect();
-        let mk = matmul(&minv, &k, n);
-        let mw = model
+        let (mk, mc) = (matmul(&minv, &k, n), matmul(&minv, &model.total_damping(), n));
+        let d = 2 * n;
+        let mut base = vec![0.0; d * d];
+        for i in 0..n {
+            base[i * d + n + i] = 1.0;
+            for j in 0..n {
+                base[(n + i) * d + j] = -mk[i * n + j];
+                base[(n + i) * d + n + j] = -mc[i * n + j];
+            }
+        }
+        let mww = model
             .elements
             .iter()
-            .map(|e| (0..n).map(|i| (0..n).map(|j| minv[i * n + j] * e.direction[j]).sum()).collect())
+            .map(|e| {
+                let mw: Vec<f64> = (0..n).map(|i| (0..n).map(|j| minv[i * n + j] * e.direction[j]).sum()).collect();
+                (0..n * n).map(|ij| mw[ij / n] * e.direction[ij % n]).collect()
+            })
             .collect();
-        let ct = model.total_damping();
-        let mut damp = matmul(&minv, &ct, n);
-        damp.iter_mut().for_each(|v| *v = -*v);
         let varying = model.elements.iter().map(|e| e.stiffness_harmonics.iter().any(|h| h.eps != 0.0)).collect();
-        Tangent { model, n, omega, mk, mw, damp, varying }
+        Tangent { model, n, omega, base, mww, varying }
     }
 
     /// `A(t)` for the contact set `active` into `a` (row-major `2n x 2n`):
     /// `-M^-1 K(t) = -M^-1 K - sum_e g_e(t) (M^-1 w_e) w_e^T`.
     fn matrix_into(&self, t: f64, active: &[bool], a: &mut [f64]) {
         let (n, d) = (self.n, 2 * self.n);
-        a.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..n {
-            a[i * d + n + i] = 1.0;
-            for j in 0..n {
-                a[(n + i) * d + j] = -self.mk[i * n + j];
-                a[(n + i) * d + n + j] = self.damp[i * n + j];
-            }
-        }
-        for ((e, mw), _) in self.model.elements.iter().zip(&self.mw).zip(active).filter(|(_, &on)| on) {
+        a.copy_from_slice(&self.base);
+        for ((e, mww), _) in self.model.elements.iter().zip(&self.mww).zip(active).filter(|(_, &on)| on) {
             let g = e.stiffness_at(self.omega * t);
-            for i in 0..n {
-                for j in 0..n {
-                    a[(n + i) * d + j] -= g * mw[i] * e.direction[j];
-                }
+            for (row, m) in a[n * d..].chunks_exact_mut(d).zip(mww.chunks_exact(n)) {
+                row[..n].iter_mut().zip(m).for_each(|(a, m)| *a -= g * m);
             }
         }
     }

@@ -30,6 +30,7 @@ pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod plot_beyond;
+pub mod seed;
 pub mod slurm;
 pub mod studies;
 

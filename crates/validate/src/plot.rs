@@ -1,5 +1,6 @@
 //! SVG plots (plotters, pure Rust, no system libraries).
 
+use crate::plot_beyond::{legend_strip, Mark};
 use ihbm::Curve;
 use plotters::prelude::*;
 
@@ -37,9 +38,12 @@ pub fn curve_svg(
     sweep: Option<SweepOverlay<'_>>,
 ) -> Result<String, String> {
     let mut svg = String::new();
+    let mut legend: Vec<(String, Mark)> = Vec::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (900, 600)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let canvas = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (root, strip) = canvas.split_vertically(600);
+        legend.push(("IHBM: solid stable, dashed unstable".into(), Mark::Line { colour: BLACK, dashed: true }));
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let (mut ymin, mut ymax) = (-b * 1.2, b * 1.2);
         // the y range follows the main curve and the sweep; extra branches that run
@@ -76,7 +80,11 @@ pub fn curve_svg(
         }
         let all: Vec<&Curve> = std::iter::once(curve).chain(extra.iter().copied()).collect();
         for (ci, c) in all.iter().enumerate() {
-            let (cmax, cmin) = if ci == 0 { (BLUE, RED) } else { (RGBColor(120, 0, 160), RGBColor(230, 120, 0)) };
+            let (cmax, cmin) = match ci {
+                0 => (BLUE, RED),
+                1 => (RGBColor(120, 0, 160), RGBColor(230, 120, 0)),
+                _ => (RGBColor(0, 140, 140), RGBColor(140, 90, 40)),
+            };
             for (value, color, label) in [(0usize, cmax, "x_max"), (1, cmin, "x_min")] {
                 let f = move |p: &ihbm::CurvePoint| if value == 0 { p.x_max } else { p.x_min };
                 let mut first = true;
@@ -84,10 +92,13 @@ pub fn curve_svg(
                     let pts: Vec<(f64, f64)> = pts.into_iter().filter(|q| q.1 >= ymin && q.1 <= ymax).collect();
                     let style = color.stroke_width(2);
                     if stable {
-                        let s = chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
+                        chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
                         if first {
-                            s.label(format!("{label} (IHBM, period {}; dashed: unstable)", c.nu))
-                                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                            let what = if ci == 0 { String::new() } else { format!(" branch {}", ci + 1) };
+                            legend.push((
+                                format!("{label}{what} (period {})", c.nu),
+                                Mark::Line { colour: color, dashed: false },
+                            ));
                             first = false;
                         }
                     } else {
@@ -103,13 +114,12 @@ pub fn curve_svg(
         for c in all.iter().filter(|c| c.stop == ihbm::StopReason::NormLimit) {
             if let Some(p) = c.points.last() {
                 let y = p.x_max.clamp(ymin, ymax);
-                let s = chart
+                chart
                     .draw_series(std::iter::once(TriangleMarker::new((p.lambda, y), 8, BLACK.filled())))
                     .map_err(|e| e.to_string())?;
                 if !cut_labelled {
                     cut_labelled = true;
-                    s.label("branch cut at the amplitude limit (it goes on)")
-                        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLACK.filled()));
+                    legend.push(("branch cut at the amplitude limit (it goes on)".into(), Mark::Triangle(BLACK)));
                 }
             }
         }
@@ -125,22 +135,26 @@ pub fn curve_svg(
             for (pts, color, label) in
                 [(sw.up, RGBColor(0, 150, 0), "RK45 sweep up"), (sw.down, RGBColor(200, 120, 0), "RK45 sweep down")]
             {
-                let s = chart
+                chart
                     .draw_series(
                         pts.iter()
                             .flat_map(|&(w, mx, mn)| [Cross::new((w, mx), 4, color), Cross::new((w, mn), 4, color)]),
                     )
                     .map_err(|e| e.to_string())?;
-                s.label(label).legend(move |(x, y)| Cross::new((x + 10, y), 4, color));
+                legend.push((label.into(), Mark::Cross(color)));
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
+        for (kind, label, colour) in [
+            (ihbm::EventKind::Fold, "fold", BLACK),
+            (ihbm::EventKind::PeriodDoubling, "period doubling", MAGENTA),
+            (ihbm::EventKind::Grazing, "grazing", GREEN),
+        ] {
+            if all.iter().flat_map(|c| c.events.iter()).any(|e| e.kind == kind) {
+                legend.push((label.to_string(), Mark::Dot(colour)));
+            }
+        }
+        legend_strip(&strip, &legend)?;
+        canvas.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
 }
@@ -237,9 +251,11 @@ pub fn map_svg(
     curves: &[crate::map::BoundaryCurve],
 ) -> Result<String, String> {
     let mut svg = String::new();
+    let mut legend: Vec<(String, Mark)> = Vec::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1000, 650)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let canvas = SVGBackend::with_string(&mut svg, (1000, 720)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (root, strip) = canvas.split_vertically(650);
         let cells: Vec<&crate::map::Cell> = rows.iter().flat_map(|r| r.cells.iter()).collect();
         if cells.is_empty() {
             return Err("empty map".into());
@@ -277,37 +293,33 @@ pub fn map_svg(
             .draw_series(
                 cells.iter().filter(|c| c.stable_count > 1).map(|c| Circle::new((c.omega, c.p), 2, BLACK.filled())),
             )
-            .map_err(|e| e.to_string())?
-            .label("coexisting stable responses")
-            .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+            .map_err(|e| e.to_string())?;
+        legend.push(("coexisting stable responses".into(), Mark::Dot(BLACK)));
         chart
             .draw_series(
                 rows.iter()
                     .flat_map(|r| r.boundary.iter())
                     .map(|b| Cross::new((b.omega, b.p), 4, BLUE.stroke_width(2))),
             )
-            .map_err(|e| e.to_string())?
-            .label("fold / grazing (located)")
-            .legend(|(x, y)| Cross::new((x + 10, y), 4, BLUE));
+            .map_err(|e| e.to_string())?;
+        legend.push(("fold / grazing (located)".into(), Mark::Cross(BLUE)));
         let fold_colour = RGBColor(120, 0, 160);
         let (mut fold_labelled, mut grazing_labelled) = (false, false);
         for c in curves {
             let pts = c.points.iter().map(|q| (q.omega, q.p));
             if c.kind == "fold" {
-                let s = chart
+                chart
                     .draw_series(DashedLineSeries::new(pts, 7, 4, fold_colour.stroke_width(2)))
                     .map_err(|e| e.to_string())?;
                 if !fold_labelled {
                     fold_labelled = true;
-                    s.label("fold (jump) curves")
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], fold_colour.stroke_width(2)));
+                    legend.push(("fold (jump) curves".into(), Mark::Line { colour: fold_colour, dashed: true }));
                 }
             } else {
-                let s = chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
                 if !grazing_labelled {
                     grazing_labelled = true;
-                    s.label("grazing curves (x_min = +-b)")
-                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+                    legend.push(("grazing curves (x_min = +-b)".into(), Mark::Line { colour: BLACK, dashed: false }));
                 }
             }
         }
@@ -317,21 +329,10 @@ pub fn map_svg(
             (Some(ihbm::Regime::SingleSided), "worst: single-sided"),
             (Some(ihbm::Regime::DoubleSided), "worst: double-sided"),
         ] {
-            let c = colour(r);
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(|e| e.to_string())?
-                .label(label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+            legend.push((label.into(), Mark::Square(colour(r))));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())?;
+        legend_strip(&strip, &legend)?;
+        canvas.present().map_err(|e| e.to_string())?;
     }
     Ok(svg)
 }

@@ -77,44 +77,74 @@ pub fn cloud_svg(axes: &Axes<'_>, dots: &[Dots<'_>], lines: &[Line<'_>]) -> Resu
     Ok(svg)
 }
 
-/// One row of legend entries (each label once) in its own strip under the plot.
+/// How a legend entry is drawn.
+#[derive(Clone, Copy)]
+pub enum Mark {
+    Line { colour: RGBColor, dashed: bool },
+    Dot(RGBColor),
+    Cross(RGBColor),
+    Triangle(RGBColor),
+    Square(RGBColor),
+}
+
+/// Legend entries (each label once, in order) in rows of their own strip
+/// under the plot, so no entry hides data.
+pub fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(String, Mark)],
+) -> Result<(), String> {
+    let width = area.dim_in_pixel().0 as i32;
+    let font = ("sans-serif", 15).into_font();
+    let (mut x, mut y) = (60, 18);
+    let mut seen: Vec<&str> = Vec::new();
+    for (label, mark) in entries {
+        if label.is_empty() || seen.contains(&label.as_str()) {
+            continue;
+        }
+        seen.push(label);
+        let w = 44 + 9 * label.chars().count() as i32;
+        if x + w > width - 20 && x > 60 {
+            (x, y) = (60, y + 24);
+        }
+        draw_mark(area, *mark, x, y).map_err(|e| e.to_string())?;
+        area.draw(&Text::new(label.clone(), (x + 28, y - 8), font.clone())).map_err(|e| e.to_string())?;
+        x += w;
+    }
+    Ok(())
+}
+
+fn draw_mark<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    mark: Mark,
+    x: i32,
+    y: i32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    match mark {
+        Mark::Line { colour, dashed: false } => {
+            area.draw(&PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2)))
+        }
+        Mark::Line { colour, dashed: true } => {
+            area.draw(&PathElement::new(vec![(x, y), (x + 8, y)], colour.stroke_width(2)))?;
+            area.draw(&PathElement::new(vec![(x + 14, y), (x + 22, y)], colour.stroke_width(2)))
+        }
+        Mark::Dot(c) => area.draw(&Circle::new((x + 10, y), 4, c.filled())),
+        Mark::Cross(c) => area.draw(&Cross::new((x + 10, y), 4, c)),
+        Mark::Triangle(c) => area.draw(&TriangleMarker::new((x + 10, y), 6, c.filled())),
+        Mark::Square(c) => area.draw(&Rectangle::new([(x + 3, y - 6), (x + 17, y + 6)], c.filled())),
+    }
+}
+
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     dots: &[Dots<'_>],
     lines: &[Line<'_>],
 ) -> Result<(), String> {
-    let mut seen: Vec<String> = Vec::new();
-    let mut x = 80;
-    let font = ("sans-serif", 15).into_font();
-    let mut entry = |label: &str, draw: &dyn Fn(i32) -> Result<(), String>| -> Result<(), String> {
-        if label.is_empty() || seen.iter().any(|s| s == label) {
-            return Ok(());
-        }
-        seen.push(label.to_string());
-        draw(x)?;
-        area.draw(&Text::new(label.to_string(), (x + 28, 22), font.clone())).map_err(|e| e.to_string())?;
-        x += 40 + 8 * label.len() as i32;
-        Ok(())
-    };
-    for d in dots {
-        let c = d.colour;
-        entry(d.label, &|x| area.draw(&Circle::new((x + 10, 30), 4, c.filled())).map_err(|e| e.to_string()))?;
-    }
-    for l in lines {
-        let (c, dashed) = (l.colour, l.dashed);
-        entry(l.label, &|x| {
-            let pts = if dashed {
-                vec![vec![(x, 30), (x + 8, 30)], vec![(x + 14, 30), (x + 22, 30)]]
-            } else {
-                vec![vec![(x, 30), (x + 22, 30)]]
-            };
-            for p in pts {
-                area.draw(&PathElement::new(p, c.stroke_width(2))).map_err(|e| e.to_string())?;
-            }
-            Ok(())
-        })?;
-    }
-    Ok(())
+    let entries: Vec<(String, Mark)> = dots
+        .iter()
+        .map(|d| (d.label.to_string(), Mark::Dot(d.colour)))
+        .chain(lines.iter().map(|l| (l.label.to_string(), Mark::Line { colour: l.colour, dashed: l.dashed })))
+        .collect();
+    legend_strip(area, &entries)
 }
 
 /// A basin image: cell `(row, column)` of `ids` at `(xs[column], vs[row])`

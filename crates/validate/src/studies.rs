@@ -261,6 +261,8 @@ fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
 }
 
 type SweepRows = Vec<(f64, f64, f64)>;
+/// The sweep points up and down.
+type SweepPoints = (Vec<gearsim::sweep::SweepPoint>, Vec<gearsim::sweep::SweepPoint>);
 
 /// One finished sweep frequency and the state the next one starts from (a checkpoint unit).
 #[derive(Serialize, Deserialize)]
@@ -308,6 +310,53 @@ fn sweep_direction(
     Ok(points)
 }
 
+/// The markdown of a branch seeded from a sweep attractor.
+fn md_seeded(md: &mut String, s: &crate::seed::Seeded) {
+    let _ = writeln!(
+        md,
+        "### Period-{} branch seeded from the RK45 sweep {} at Omega = {:.6} (x_max {:.6}), on no traced branch\n",
+        s.period, s.direction, s.omega, s.x_max
+    );
+    for c in &s.curves {
+        let (lo, hi) =
+            c.points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| (a.min(q.omega), b.max(q.omega)));
+        let end = c.points.last().map_or(f64::NAN, |q| q.omega);
+        let stable: Vec<(f64, f64)> = stable_runs(c);
+        let runs: Vec<String> = stable.iter().map(|(x, y)| format!("{x:.4} .. {y:.4}")).collect();
+        let _ = writeln!(
+            md,
+            "- continued over Omega {lo:.6} .. {hi:.6} (last point at {end:.6}): {} points, {}; stable over {}",
+            c.points.len(),
+            stop_sentence(c),
+            if runs.is_empty() { "none of it".into() } else { runs.join(", ") }
+        );
+    }
+    md.push('\n');
+}
+
+/// Omega ranges of consecutive stable points of a curve.
+fn stable_runs(c: &Curve) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut prev_stable = false;
+    for q in &c.points {
+        match (q.stable, prev_stable, out.last_mut()) {
+            (true, true, Some(r)) => r.1 = q.omega,
+            (true, _, _) => out.push((q.omega, q.omega)),
+            _ => {}
+        }
+        prev_stable = q.stable;
+    }
+    out
+}
+
+fn seeded_csv(c: &Curve) -> Vec<u8> {
+    let mut pts = Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
+    for q in &c.points {
+        pts.row(&[f(q.omega), f(q.x_max), f(q.x_min), f(q.a0), q.stable.to_string(), q.regime.as_str().into()]);
+    }
+    pts.into_bytes()
+}
+
 fn run_sweeps(
     study: &str,
     p: &GearParams,
@@ -315,7 +364,7 @@ fn run_sweeps(
     to: f64,
     n: usize,
     ck: Option<&Checkpoint>,
-) -> Result<(SweepRows, SweepRows, Vec<u8>), StudyError> {
+) -> Result<(SweepRows, SweepRows, Vec<u8>, SweepPoints), StudyError> {
     let (lo, hi) = (from.min(to), from.max(to));
     let up_w = linspace(lo, hi, n);
     let down_w: Vec<f64> = up_w.iter().rev().cloned().collect();
@@ -348,7 +397,7 @@ fn run_sweeps(
     };
     let u = rows("up", &up);
     let d = rows("down", &down);
-    Ok((u, d, csv.into_bytes()))
+    Ok((u, d, csv.into_bytes(), (up, down)))
 }
 
 /// The stable periodic response of largest `x_max` at `omega` among all those on
@@ -499,7 +548,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             }
             let overlay_data = if *sweep_points >= 2 {
                 let t1 = std::time::Instant::now();
-                let (u, d, csv) = run_sweeps(&name, p, *from, *to, *sweep_points, ck)?;
+                let (u, d, csv, points) = run_sweeps(&name, p, *from, *to, *sweep_points, ck)?;
                 let _ = writeln!(
                     md,
                     "RK45 brute-force sweep up and down, {} frequencies each: {:.3} s ({:.0}x the continuation).\n",
@@ -508,7 +557,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
                     t1.elapsed().as_secs_f64() / dt
                 );
                 files.push((format!("{name}_sweep.csv"), csv));
-                Some((u, d))
+                Some((u, d, points))
             } else {
                 None
             };
@@ -550,13 +599,31 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
                     }
                 }
             }
+            if let Some((_, _, (up, down))) = &overlay_data {
+                let sweep: Vec<(&'static str, &gearsim::sweep::SweepPoint)> =
+                    down.iter().map(|q| ("down", q)).chain(up.iter().map(|q| ("up", q))).collect();
+                let traced: Vec<&Curve> = std::iter::once(&curve).chain(&extra).collect();
+                let range = (from.min(*to), from.max(*to));
+                let (seeded, notes) = crate::seed::seed_branches(p, &sweep, &traced, range, &curve_opts, 3);
+                for (i, s) in seeded.into_iter().enumerate() {
+                    md_seeded(&mut md, &s);
+                    for (j, c) in s.curves.iter().enumerate() {
+                        files
+                            .push((format!("{name}_seed{}_{}_points.csv", i + 1, ["a", "b"][j.min(1)]), seeded_csv(c)));
+                    }
+                    extra.extend(s.curves);
+                }
+                for n in notes {
+                    let _ = writeln!(md, "Note: {n}.\n");
+                }
+            }
             let extra_refs: Vec<&Curve> = extra.iter().collect();
-            let overlay = overlay_data.as_ref().map(|(u, d)| SweepOverlay { up: u, down: d });
+            let overlay = overlay_data.as_ref().map(|(u, d, _)| SweepOverlay { up: u, down: d });
             files.extend(curve_files(&name, &curve, &extra_refs, p.backlash, "Omega", overlay)?);
             let _ = writeln!(md, "![{name}]({name}.svg)\n");
         }
         Study::Sweep { from, to, points, .. } => {
-            let (u, d, csv) = run_sweeps(&name, p, *from, *to, *points, ck)?;
+            let (u, d, csv, _) = run_sweeps(&name, p, *from, *to, *points, ck)?;
             let _ = writeln!(md, "## {name}: RK45 sweep up and down, Omega {from} .. {to}\n");
             md.push_str("| Omega | x_max up | x_min up | x_max down | x_min down |\n|---|---|---|---|---|\n");
             for (a, b) in u.iter().zip(d.iter().rev()) {

@@ -41,8 +41,10 @@ def _interrupt_after(seconds):
     [
         lambda: spurgear.frc(spurgear.SpurPair(), 0.2, 2.0, harmonics=200),
         lambda: spurgear.simulate(spurgear.SpurPair(), 1.0, periods=100_000, samples_per_period=1),
+        # the chaos set at 1.1 never settles: only Ctrl-C ends it early
+        lambda: spurgear.steady_state(spurgear.SpurPair(mu=0.5, f0=0.1, ste=[0.2]), 1.1, periods=100_000),
     ],
-    ids=["frc", "simulate"],
+    ids=["frc", "simulate", "steady_state"],
 )
 def test_ctrl_c_interrupts(call):
     _check_interrupt(call, stop_within=1.5)

@@ -54,7 +54,12 @@ pub mod sweep;
 pub use dopri::{Dopri5, Dopri5Options, OdeError, OdeSystem, Stats};
 pub use model::GearOde;
 pub use model_ode::{ModelOde, ModelOdeError};
-pub use model_periodic::{shoot_model, steady_state_model, ModelOrbit, ModelPeriodicError, ModelSteadyState};
+pub use model_periodic::{
+    shoot_model, steady_state_model, steady_state_model_observed, ModelOrbit, ModelPeriodicError, ModelSteadyState,
+};
 pub use model_sim::{ModelRun, ModelSim};
-pub use periodic::{shoot, steady_state, PeriodicError, ShootingOptions, ShootingResult, SteadyOptions, SteadyState};
+pub use periodic::{
+    shoot, steady_state, steady_state_observed, PeriodicError, ShootingOptions, ShootingResult, SteadyOptions,
+    SteadyState,
+};
 pub use sim::{GearSim, RunResult, SimOptions};

@@ -99,6 +99,19 @@ pub fn steady_state_model(
     y0: &[f64],
     opts: &SteadyOptions,
 ) -> Result<ModelSteadyState, ModelPeriodicError> {
+    steady_state_model_observed(model, omega, y0, opts, |_| {})
+}
+
+/// [`steady_state_model`], calling `before_period(k)` before forcing period
+/// `k` is integrated (to report progress, or to stop: a callback that unwinds
+/// ends the run). With a no-op callback the result is [`steady_state_model`]'s.
+pub fn steady_state_model_observed(
+    model: &Model,
+    omega: f64,
+    y0: &[f64],
+    opts: &SteadyOptions,
+    mut before_period: impl FnMut(usize),
+) -> Result<ModelSteadyState, ModelPeriodicError> {
     let ode = ModelOde::new(model.clone(), omega)?;
     check_state(y0, &ode)?;
     let mut sim = ModelSim::new(ode, opts.sim);
@@ -109,6 +122,7 @@ pub fn steady_state_model(
     let ne = model.elements.len();
     let (mut env_max, mut env_min) = (vec![f64::NEG_INFINITY; ne], vec![f64::INFINITY; ne]);
     for k in 1..=opts.max_periods {
+        before_period(k);
         let t0 = (k - 1) as f64 * period;
         let track = if k + opts.max_order > opts.max_periods { t0 } else { f64::INFINITY };
         let r = sim.run(t0, &y, k as f64 * period, track)?;

@@ -76,6 +76,19 @@ pub fn steady_state(
     y0: [f64; 2],
     opts: &SteadyOptions,
 ) -> Result<SteadyState, PeriodicError> {
+    steady_state_observed(params, omega, y0, opts, |_| {})
+}
+
+/// [`steady_state`], calling `before_period(k)` before forcing period `k` is
+/// integrated (a callback that unwinds ends the run). With a no-op callback
+/// the result is [`steady_state`]'s.
+pub fn steady_state_observed(
+    params: &GearParams,
+    omega: f64,
+    y0: [f64; 2],
+    opts: &SteadyOptions,
+    mut before_period: impl FnMut(usize),
+) -> Result<SteadyState, PeriodicError> {
     let mut sim = GearSim::new(GearOde::new(params.clone(), omega), opts.sim)?;
     let period = TAU / omega;
     let mut strobe: Vec<[f64; 2]> = vec![y0];
@@ -83,6 +96,7 @@ pub fn steady_state(
     let mut last_change = f64::INFINITY;
     let (mut env_max, mut env_min) = (f64::NEG_INFINITY, f64::INFINITY);
     for k in 1..=opts.max_periods {
+        before_period(k);
         let t0 = (k - 1) as f64 * period;
         let track = if k + opts.max_order > opts.max_periods { t0 } else { f64::INFINITY };
         let r = sim.run(t0, &y, k as f64 * period, track, &[])?;

@@ -5,12 +5,11 @@
 //! samples are the steady-state search's own, and it checks for Ctrl-C
 //! between periods.
 //!
-//! The generic model's steady state ([`steady_state_model`], used by
-//! `steady_state`, `shoot` and the generic `sweep`) is
-//! `gearsim::steady_state_model`'s loop run here, period by period with the
-//! same simulator and the same period detection, so that Ctrl-C stops it
-//! between two periods; its results are the library's bit for bit (the tests
-//! compare the generic sweep with `validate::generic::sweep_model`).
+//! Steady states (`steady_state`, `shoot`'s start, the generic `sweep`) run
+//! the library's own loops with a callback before every forcing period
+//! ([`steady_state_model`], `gearsim::steady_state_observed`) that stops them
+//! once Ctrl-C was pressed; with the callback idle the results are the
+//! library's bit for bit.
 
 use crate::arrays::{arr1, arr2, C};
 use crate::errors::{model_periodic_error, ode_error, periodic_error, Failure};
@@ -19,7 +18,7 @@ use crate::run::{call, interruptible, Cancel};
 use crate::solve::check_omega;
 use gearmodel::{GearParams, Model};
 use gearsim::{
-    GearOde, GearSim, ModelOde, ModelOdeError, ModelPeriodicError, ModelSim, ModelSteadyState, ShootingOptions,
+    GearOde, GearSim, ModelOde, ModelPeriodicError, ModelSim, ModelSteadyState, ShootingOptions,
     SimOptions, SteadyOptions,
 };
 use pyo3::prelude::*;
@@ -218,7 +217,9 @@ pub fn steady_state_raw<'py>(
         AnyModel::Spur(p) => {
             let b = p.backlash;
             let st =
-                interruptible(py, move |_| gearsim::steady_state(&p, omega, [y[0], y[1]], &o).map_err(periodic_error))?;
+                interruptible(py, move |c| {
+                    gearsim::steady_state_observed(&p, omega, [y[0], y[1]], &o, |_| c.check()).map_err(periodic_error)
+                })?;
             d.set_item("order", st.order)?;
             d.set_item("periods_integrated", st.periods_integrated)?;
             d.set_item("y", arr1(py, &st.y)?)?;
@@ -332,10 +333,8 @@ fn model_start(g: &Model, omega: f64, guess: Result<Vec<f64>, Vec<f64>>, c: &Can
     }
 }
 
-/// `gearsim::steady_state_model`, stopping between two periods once `c` is
-/// set ([`Cancel::check`] unwinds to [`interruptible`]). The same operations in the same order:
-/// one simulator, one `run` per forcing period, the library's period
-/// detection ([`detect_period`], a copy of `gearsim::periodic::detect_period`).
+/// `gearsim::steady_state_model`, stopping between two forcing periods once
+/// `c` is set ([`Cancel::check`] unwinds to [`interruptible`]).
 pub fn steady_state_model(
     model: &Model,
     omega: f64,
@@ -343,65 +342,5 @@ pub fn steady_state_model(
     opts: &SteadyOptions,
     c: &Cancel,
 ) -> Result<ModelSteadyState, ModelPeriodicError> {
-    let ode = ModelOde::new(model.clone(), omega)?;
-    let want = 2 * ode.dof();
-    if y0.len() != want {
-        return Err(ModelOdeError::StateLength { got: y0.len(), want }.into());
-    }
-    let mut sim = ModelSim::new(ode, opts.sim);
-    let period = TAU / omega;
-    let mut strobe: Vec<Vec<f64>> = vec![y0.to_vec()];
-    let mut y = y0.to_vec();
-    let mut last_change = f64::INFINITY;
-    let ne = model.elements.len();
-    let (mut env_max, mut env_min) = (vec![f64::NEG_INFINITY; ne], vec![f64::INFINITY; ne]);
-    for k in 1..=opts.max_periods {
-        c.check();
-        let t0 = (k - 1) as f64 * period;
-        let track = if k + opts.max_order > opts.max_periods { t0 } else { f64::INFINITY };
-        let r = sim.run(t0, &y, k as f64 * period, track)?;
-        if track.is_finite() {
-            env_max.iter_mut().zip(&r.u_max).for_each(|(m, v)| *m = m.max(*v));
-            env_min.iter_mut().zip(&r.u_min).for_each(|(m, v)| *m = m.min(*v));
-        }
-        y = r.y;
-        strobe.push(y.clone());
-        let (order, change1) = detect_period(&strobe, opts.max_order, opts.tol);
-        last_change = change1.unwrap_or(last_change);
-        if let Some(p) = order {
-            let t0 = k as f64 * period;
-            let r = sim.run(t0, &y, t0 + p as f64 * period, t0)?;
-            let strobe = strobe[strobe.len() - p..].to_vec();
-            let (u_max, u_min, q_max, q_min) = (r.u_max, r.u_min, r.q_max, r.q_min);
-            return Ok(ModelSteadyState { order: p, periods_integrated: k, y, u_max, u_min, q_max, q_min, strobe });
-        }
-        if strobe.len() > 2 * opts.max_order + 2 {
-            strobe.remove(0);
-        }
-    }
-    Err(ModelPeriodicError::NotPeriodic { periods: opts.max_periods, last_change, y, u_max: env_max, u_min: env_min })
-}
-
-fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).reduce(f64::max).unwrap_or(0.0)
-}
-
-/// `gearsim::periodic::detect_period` (crate-private there): the smallest
-/// period `p <= max_order` whose last `p` stroboscopic points repeat the `p`
-/// before them to `tol` and are clearly distinct, and the period-1 change.
-fn detect_period(strobe: &[Vec<f64>], max_order: usize, tol: f64) -> (Option<usize>, Option<f64>) {
-    let len = strobe.len();
-    let at = |i: usize| strobe[len - 1 - i].as_slice();
-    let mut change1 = None;
-    for p in 1..=max_order.min(len / 2) {
-        let change = (0..p).map(|i| distance(at(i), at(i + p))).fold(0.0f64, f64::max);
-        if p == 1 {
-            change1 = Some(change);
-        }
-        let distinct = p == 1 || (0..p).all(|i| (i + 1..p).all(|j| distance(at(i), at(j)) > 1e3 * tol));
-        if change < tol && distinct {
-            return (Some(p), change1);
-        }
-    }
-    (None, change1)
+    gearsim::steady_state_model_observed(model, omega, y0, opts, |_| c.check())
 }

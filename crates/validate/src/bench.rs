@@ -168,7 +168,7 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let lu_per_point_us = lu_solves_per_point * lu_solve_s * 1e6;
     let model3 = rotor();
     let mut c3 = None;
-    let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), 1);
+    let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), reps);
     let c3 = c3.expect("3-DOF curve");
     GenericReport {
         generic_frc_s: frc_s,

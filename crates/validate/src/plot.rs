@@ -460,3 +460,135 @@ pub fn elements_svg(
     }
     Ok(svg)
 }
+
+/// The regime colour of an element cell (grey: no stable period-1 response).
+fn element_colour(r: Option<ihbm::mdof::ElementRegime>) -> RGBColor {
+    use ihbm::mdof::ElementRegime as R;
+    match r {
+        None => RGBColor(220, 220, 220),
+        Some(R::NoContactLoss) => RGBColor(120, 200, 120),
+        Some(R::SingleSided) => RGBColor(250, 210, 90),
+        Some(R::DoubleSided) => RGBColor(220, 80, 70),
+        Some(R::NoContact) => RGBColor(110, 150, 220),
+    }
+}
+
+/// A generic design map: one panel per element (the worst regime of its
+/// stable responses in each cell) and one for the worst over the elements;
+/// `cells[row][column] = (stable count, worst regime per element)`.
+pub fn element_map_svg(
+    title: &str,
+    pname: &str,
+    (ws, ps): (&[f64], &[f64]),
+    cells: &[&crate::generic::MapRow],
+    names: &[String],
+) -> Result<String, String> {
+    use ihbm::mdof::ElementRegime as R;
+    let panels = names.len() + 1;
+    let cols = if panels > 2 { 2 } else { 1 };
+    let prow = panels.div_ceil(cols);
+    let mut svg = String::new();
+    {
+        let canvas = SVGBackend::with_string(&mut svg, (560 * cols as u32, 380 * prow as u32 + 90)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (root, strip) = canvas.split_vertically(380 * prow as u32 + 40);
+        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+        let step = |v: &[f64]| if v.len() > 1 { v[1] - v[0] } else { 1.0 };
+        let (dw, dp) = (step(ws), step(ps));
+        let (wlo, whi) = (ws[0] - dw / 2.0, ws[ws.len() - 1] + dw / 2.0);
+        let (plo, phi) = (ps[0].min(ps[ps.len() - 1]) - dp.abs() / 2.0, ps[0].max(ps[ps.len() - 1]) + dp.abs() / 2.0);
+        for (k, panel) in root.split_evenly((prow, cols)).iter().enumerate().take(panels) {
+            let label = names.get(k).map_or("worst over the elements".to_string(), |n| format!("element {n}"));
+            let mut chart = ChartBuilder::on(panel)
+                .caption(label, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(50)
+                .build_cartesian_2d(wlo..whi, plo..phi)
+                .map_err(|e| e.to_string())?;
+            chart.configure_mesh().disable_mesh().x_desc("Omega").y_desc(pname).draw().map_err(|e| e.to_string())?;
+            let rects = cells.iter().zip(ps).flat_map(|(row, p)| {
+                row.iter().zip(ws).map(move |((_, worst), w)| {
+                    let r = if k < worst.len() { worst[k] } else { worst.iter().flatten().max().copied() };
+                    let (x0, y0) = (w - dw / 2.0, p - dp / 2.0);
+                    Rectangle::new([(x0, y0), (x0 + dw, y0 + dp)], element_colour(r).filled())
+                })
+            });
+            chart.draw_series(rects).map_err(|e| e.to_string())?;
+        }
+        let legend: Vec<(String, Mark)> = [
+            (None, "no stable period-1 response"),
+            (Some(R::NoContactLoss), "no contact loss"),
+            (Some(R::SingleSided), "single-sided"),
+            (Some(R::DoubleSided), "double-sided"),
+            (Some(R::NoContact), "no contact"),
+        ]
+        .into_iter()
+        .map(|(r, l)| (l.to_string(), Mark::Square(element_colour(r))))
+        .collect();
+        legend_strip(&strip, &legend)?;
+        canvas.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// Samples `(t, q, q')` of one coordinate over one orbit period.
+pub type Trace = Vec<(f64, f64, f64)>;
+
+/// Time history (left) and phase portrait (right) of every coordinate of
+/// one orbit: the IHBM series as lines, the RK45 samples as crosses.
+pub fn orbit_svg(title: &str, ihbm: &[Trace], rk45: &[Trace]) -> Result<String, String> {
+    let n = ihbm.len();
+    let mut svg = String::new();
+    {
+        let canvas = SVGBackend::with_string(&mut svg, (1000, 280 * n as u32 + 90)).into_drawing_area();
+        canvas.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (root, strip) = canvas.split_vertically(280 * n as u32 + 50);
+        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
+        let panels = root.split_evenly((n, 2));
+        for (i, (ih, rk)) in ihbm.iter().zip(rk45).enumerate() {
+            let all = || ih.iter().chain(rk.iter());
+            let range = |f: &dyn Fn(&(f64, f64, f64)) -> f64| {
+                let (a, b) = all().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(f(s)), b.max(f(s))));
+                let pad = 0.06 * (b - a).max(1e-9);
+                (a - pad)..(b + pad)
+            };
+            let (tr, qr, vr) = (range(&|s| s.0), range(&|s| s.1), range(&|s| s.2));
+            let blue = RGBColor(30, 90, 200);
+            let orange = RGBColor(230, 120, 20);
+            let mut left = ChartBuilder::on(&panels[2 * i])
+                .margin(10)
+                .x_label_area_size(32)
+                .y_label_area_size(55)
+                .build_cartesian_2d(tr, qr.clone())
+                .map_err(|e| e.to_string())?;
+            left.configure_mesh().x_desc("t").y_desc(format!("q{i}")).draw().map_err(|e| e.to_string())?;
+            left.draw_series(LineSeries::new(ih.iter().map(|s| (s.0, s.1)), blue.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+            left.draw_series(rk.iter().map(|s| Cross::new((s.0, s.1), 3, orange))).map_err(|e| e.to_string())?;
+            let mut right = ChartBuilder::on(&panels[2 * i + 1])
+                .margin(10)
+                .x_label_area_size(32)
+                .y_label_area_size(55)
+                .build_cartesian_2d(qr, vr)
+                .map_err(|e| e.to_string())?;
+            right
+                .configure_mesh()
+                .x_desc(format!("q{i}"))
+                .y_desc(format!("q{i}'"))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            right
+                .draw_series(LineSeries::new(ih.iter().map(|s| (s.1, s.2)), blue.stroke_width(2)))
+                .map_err(|e| e.to_string())?;
+            right.draw_series(rk.iter().map(|s| Cross::new((s.1, s.2), 3, orange))).map_err(|e| e.to_string())?;
+        }
+        let legend = [
+            ("IHBM series".to_string(), Mark::Line { colour: RGBColor(30, 90, 200), dashed: false }),
+            ("RK45 from the IHBM state at t = 0".to_string(), Mark::Cross(RGBColor(230, 120, 20))),
+        ];
+        legend_strip(&strip, &legend)?;
+        canvas.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}

@@ -243,3 +243,45 @@ fn generic_param_study_starts_on_the_worst_stable_orbit() {
     let (a, b) = (first_x_max(&file(&spur, "_points.csv")), first_x_max(&file(&g, "p.csv")));
     assert!((a - 5.0721).abs() < 1e-3 && (a - b).abs() < 1e-8, "spur {a} generic {b}");
 }
+
+/// Generic point and map studies draw what issue 14 asks for: every
+/// coordinate's time history and phase portrait (IHBM against RK45 from the
+/// IHBM state, their largest difference stated), and a map panel per element
+/// plus the worst over the elements.
+#[test]
+fn generic_point_and_map_studies_plot_every_coordinate_and_element() {
+    let studies = r#"
+[solver]
+harmonics = 32
+
+[[study]]
+kind = "point"
+name = "pts"
+omegas = [0.6]
+
+[[study]]
+kind = "map"
+name = "m"
+parameter = "load[1]"
+from = 0.6
+to = 0.9
+rows = 2
+omega_from = 0.4
+omega_to = 1.2
+columns = 5
+"#;
+    let (out, report) = run(&format!("{TWO_DOF}{studies}"), "plots");
+    let svg = std::fs::read_to_string(out.join("pts_point0.svg")).unwrap();
+    // plotters writes a text element's content on a line of its own
+    let texts: Vec<&str> = svg.lines().map(str::trim).collect();
+    for label in ["q0", "q1", "q0&apos;", "q1&apos;"] {
+        assert!(texts.contains(&label), "{label} missing from the orbit plot");
+    }
+    let line = report.lines().find(|l| l.starts_with("- Omega = 0.6: largest |q_IHBM - q_RK45|")).expect(&report);
+    let dev: f64 = line.rsplit(": ").next().unwrap().parse().unwrap();
+    assert!(dev < 1e-5, "{line}");
+    let map = std::fs::read_to_string(out.join("m.svg")).unwrap();
+    for panel in ["element mesh", "element support", "worst over the elements"] {
+        assert!(map.contains(panel), "{panel} missing from the map plot");
+    }
+}

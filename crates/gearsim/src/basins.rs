@@ -48,6 +48,8 @@ pub const NOT_SETTLED: i64 = -1;
 pub enum BasinError {
     #[error("basin grid `{field}`: {reason}")]
     Grid { field: &'static str, reason: String },
+    #[error("basin option `{field}`: {reason}")]
+    Option { field: &'static str, reason: String },
     #[error("cell (row {row}, column {column}): {source}")]
     Cell { row: usize, column: usize, source: ModelPeriodicError },
 }
@@ -141,6 +143,20 @@ impl Default for BasinOptions {
 }
 
 impl BasinOptions {
+    fn check(&self) -> Result<(), BasinError> {
+        let bad = |field, reason: String| Err(BasinError::Option { field, reason });
+        if !(self.capture >= 0.0 && self.capture.is_finite()) {
+            return bad("capture", format!("{}: must be finite and >= 0", self.capture));
+        }
+        if !(self.tol > 0.0 && self.tol.is_finite() && self.cluster_tol > 0.0 && self.cluster_tol.is_finite()) {
+            return bad("tol", format!("tol {} and cluster_tol {} must be finite and > 0", self.tol, self.cluster_tol));
+        }
+        if self.max_order == 0 || self.max_periods == 0 {
+            return bad("max_order", "max_order and max_periods must be at least 1".into());
+        }
+        Ok(())
+    }
+
     fn stride(&self, nodes: [usize; 2]) -> usize {
         if self.survey_stride > 0 {
             return self.survey_stride;
@@ -248,6 +264,8 @@ fn run_cell(
     let mut sim = ModelSim::new(ModelOde::new(model.clone(), omega)?, opts.sim);
     let period = TAU / omega;
     let mut capture = Capture::new(targets, opts.capture);
+    // the distance of the start itself, so a capture needs two falls seen after it
+    let _ = capture.check(y0);
     let mut strobe: Vec<Vec<f64>> = vec![y0.to_vec()];
     for k in 1..=opts.max_periods {
         let t0 = (k - 1) as f64 * period;
@@ -284,12 +302,7 @@ fn run_cell(
 /// not depend on the thread count.
 pub fn basins(model: &Model, omega: f64, grid: &BasinGrid, opts: &BasinOptions) -> Result<Basins, BasinError> {
     grid.check(model)?;
-    if !(opts.capture >= 0.0 && opts.capture.is_finite()) {
-        return Err(BasinError::Grid {
-            field: "capture",
-            reason: format!("{}: must be finite and >= 0", opts.capture),
-        });
-    }
+    opts.check()?;
     let [nc, nr] = grid.nodes;
     let s = opts.stride(grid.nodes);
     let (survey, rest): (Vec<usize>, Vec<usize>) = (0..nr * nc).partition(|k| (k / nc) % s == 0 && (k % nc) % s == 0);

@@ -310,7 +310,8 @@ fn baseline_basins_at_0_8() {
     assert_eq!(one, two);
     assert!(one.attractors.len() >= 2, "{:?}", one.attractors);
     let captured: usize = one.attractors.iter().map(|a| a.captured).sum();
-    assert!(captured > 400, "only {captured} of 576 cells captured");
+    // the 12 x 12 survey (stride 2) is settled in full; most of the other 432 cells are captured
+    assert!(captured > 400, "only {captured} of the 432 non-survey cells captured");
     let full = pool(2).install(|| basins(&model, 0.8, &grid, &BasinOptions { capture: 0.0, ..opts })).unwrap();
     assert_eq!(full.cells, one.cells);
     assert!(full.attractors.iter().all(|a| a.captured == 0));

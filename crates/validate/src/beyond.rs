@@ -25,10 +25,13 @@ use serde_json::{json, Value};
 use std::f64::consts::TAU;
 use std::fmt::Write as _;
 
-/// Two orbits with extrema this close are one (IHBM dedupe and basin matching).
+/// An attractor is an IHBM orbit when the period agrees and both extrema are this close.
 const MATCH_TOL: f64 = 1e-3;
 
-/// A period-1 IHBM orbit at one frequency.
+/// Two IHBM solutions at one frequency with extrema this close are one orbit.
+const SAME_ORBIT_TOL: f64 = 1e-7;
+
+/// A period-`nu` IHBM orbit at one frequency.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IhbmOrbit {
     pub stable: bool,
@@ -43,17 +46,21 @@ pub struct IhbmOrbit {
     pub coeffs: Vec<f64>,
 }
 
-/// Every period-1 IHBM orbit at `omega` on the frequency-response curve
+/// Every period-`nu` IHBM orbit at `omega` on the frequency-response curve
 /// traced from `omega / 4` to `2 omega` (N = 11), each crossing of `omega`
 /// solved at `harmonics`; orbits on branches not connected to that curve are
-/// not found.
-pub fn ihbm_orbits_at(model: &Model, omega: f64, harmonics: usize) -> Vec<IhbmOrbit> {
-    let co = CurveOptions { harmonics: 11, ..Default::default() };
+/// not found. A curve that cannot be traced is an error; a crossing whose
+/// solve does not converge is left out.
+pub fn ihbm_orbits_at(
+    model: &Model,
+    omega: f64,
+    harmonics: usize,
+    nu: usize,
+) -> Result<Vec<IhbmOrbit>, ihbm::continuation::ContinuationError> {
+    let co = CurveOptions { harmonics: 11, nu, ..Default::default() };
     let (lo, hi) = ((0.25 * omega).max(crate::config::OMEGA_MIN), (2.0 * omega).min(crate::config::OMEGA_MAX));
-    let Ok(curve) = trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, &co) else {
-        return Vec::new();
-    };
-    let opts = ModelSolveOptions { harmonics, ..Default::default() };
+    let curve = trace_model(model, ModelParam::Omega, f64::NAN, lo, hi, None, &co)?;
+    let opts = ModelSolveOptions { harmonics, nu, ..Default::default() };
     let n = model.dof();
     let mut out: Vec<IhbmOrbit> = Vec::new();
     for w in curve.points.windows(2) {
@@ -66,14 +73,15 @@ pub fn ihbm_orbits_at(model: &Model, omega: f64, harmonics: usize) -> Vec<IhbmOr
         let guess = crate::generic::resize_coeffs(&guess11, n, 11, harmonics);
         let Ok(p) = solve_model(model, omega, Some(&guess), &opts) else { continue };
         let (x_max, x_min) = (p.elements[0].u_max, p.elements[0].u_min);
-        if out.iter().any(|o| (o.x_max - x_max).abs() < 1e-7 && (o.x_min - x_min).abs() < 1e-7) {
+        let same = |o: &IhbmOrbit| (o.x_max - x_max).abs() < SAME_ORBIT_TOL && (o.x_min - x_min).abs() < SAME_ORBIT_TOL;
+        if out.iter().any(same) {
             continue;
         }
         let lambda_max = p.floquet.spectral_radius.ln() * omega / (TAU * p.nu as f64);
         let state0 = state_at_zero(&p.coeffs, n, harmonics, omega, p.nu);
         out.push(IhbmOrbit { stable: p.floquet.stable, x_max, x_min, state0, lambda_max, coeffs: p.coeffs });
     }
-    out
+    Ok(out)
 }
 
 fn name_of(c: Classification) -> String {
@@ -81,7 +89,7 @@ fn name_of(c: Classification) -> String {
 }
 
 fn map_err(study: &str) -> impl Fn(String) -> StudyError + '_ {
-    move |message| StudyError::Map { study: study.into(), message }
+    move |message| StudyError::Compute { study: study.into(), message }
 }
 
 fn plot_err(study: &str) -> impl Fn(String) -> StudyError + '_ {
@@ -184,7 +192,7 @@ fn lyapunov_study(
         rows.iter().filter(|r| r.classification == Classification::Chaotic).map(|r| r.omega.to_string()).collect();
     let _ = writeln!(
         md,
-        "\nChaotic (largest exponent above three error bars) at: {}.\n",
+        "\nChaotic (largest exponent above three error bars and above 1e-3) at: {}.\n",
         if chaotic.is_empty() { "none of these frequencies".into() } else { chaotic.join(", ") }
     );
     let json = Value::Array(rows.iter().map(LyapunovResult::json).collect());
@@ -447,6 +455,8 @@ pub struct BasinResult {
     /// `matches[i]`: the index in `orbits` of attractor `i`.
     pub matches: Vec<Option<usize>>,
     pub coordinate: usize,
+    /// Why there are no IHBM orbits to match against, when the curve failed.
+    pub ihbm_note: Option<String>,
 }
 
 /// Basins at `omega` over `(q_c, q_c')` in `x` x `v` on `grid = [nx, nv]` nodes,
@@ -463,10 +473,13 @@ pub fn basins_at(
     let n = model.dof();
     let g = BasinGrid { base: static_guess(model), axes: [coordinate, n + coordinate], ranges: [x, v], nodes: grid };
     let b = basins(model, omega, &g, &BasinOptions::default()).map_err(|e| e.to_string())?;
-    let orbits = ihbm_orbits_at(model, omega, harmonics);
+    let (orbits, ihbm_note) = match ihbm_orbits_at(model, omega, harmonics, 1) {
+        Ok(o) => (o, None),
+        Err(e) => (Vec::new(), Some(format!("the IHBM curve through Omega = {omega} could not be traced ({e})"))),
+    };
     let cands: Vec<(usize, f64, f64)> = orbits.iter().map(|o| (1, o.x_max, o.x_min)).collect();
     let matches = b.attractors.iter().map(|a| match_attractor(a, &cands, MATCH_TOL)).collect();
-    Ok(BasinResult { basins: b, orbits, matches, coordinate })
+    Ok(BasinResult { basins: b, orbits, matches, coordinate, ihbm_note })
 }
 
 impl BasinResult {
@@ -476,7 +489,7 @@ impl BasinResult {
         let attractors: Vec<Value> = b.attractors.iter().zip(&self.matches).map(|(a, m)| json!({"id": a.id, "period_multiple": a.period_multiple, "x_max": a.x_max, "x_min": a.x_min, "ihbm_match": m, "strobe": a.strobe, "cells": a.cells, "captured": a.captured})).collect();
         let orbits: Vec<Value> = self.orbits.iter().enumerate().map(|(i, o)| json!({"index": i, "stable": o.stable, "x_max": o.x_max, "x_min": o.x_min, "state0": o.state0, "lambda_max": o.lambda_max})).collect();
         json!({"omega": b.omega, "coordinate": self.coordinate, "x": b.grid.ranges[0], "v": b.grid.ranges[1], "grid": b.grid.nodes,
-               "attractors": attractors, "cells": b.cells, "fractions": b.fractions, "not_settled_fraction": b.not_settled_fraction, "ihbm_orbits": orbits})
+               "attractors": attractors, "cells": b.cells, "fractions": b.fractions, "not_settled_fraction": b.not_settled_fraction, "ihbm_orbits": orbits, "ihbm_note": self.ihbm_note})
     }
 
     fn markdown(&self, name: &str) -> String {
@@ -497,6 +510,10 @@ impl BasinResult {
             );
         }
         let _ = writeln!(md, "\nDid not settle within the bound: {:.4} of the grid.", b.not_settled_fraction);
+        if let Some(note) = &self.ihbm_note {
+            let _ = writeln!(md, "No attractor is matched: {note}.\n");
+            return md;
+        }
         let stable: Vec<usize> = (0..self.orbits.len()).filter(|&i| self.orbits[i].stable).collect();
         let missing: Vec<String> =
             stable.iter().filter(|i| !self.matches.contains(&Some(**i))).map(|i| format!("#{i}")).collect();
@@ -528,7 +545,8 @@ impl BasinResult {
         let marks: Vec<(f64, f64, bool)> =
             self.orbits.iter().map(|o| (o.state0[c], o.state0[n + c], o.stable)).collect();
         let title = format!("{name}: basins at Omega = {}", self.basins.omega);
-        basins_svg(&Axes { title: &title, x: "x(0)", y: "v(0)" }, &xs, &vs, &self.basins.cells, &labels, &marks)
+        let (xl, vl) = (format!("q{c}(0)"), format!("q{c}'(0)"));
+        basins_svg(&Axes { title: &title, x: &xl, y: &vl }, &xs, &vs, &self.basins.cells, &labels, &marks)
     }
 }
 
@@ -571,18 +589,12 @@ fn basins_study(
 
 // --------------------------------------------------------------- Poincare
 
-/// The number of distinct points of a section (to `tol`, max norm).
-fn distinct(points: &[Vec<f64>], tol: f64) -> usize {
-    let mut reps: Vec<&Vec<f64>> = Vec::new();
-    for p in points {
-        if !reps.iter().any(|r| r.iter().zip(p).all(|(a, b)| (a - b).abs() < tol)) {
-            reps.push(p);
-            if reps.len() > 64 {
-                break;
-            }
-        }
-    }
-    reps.len()
+/// The smallest period `k <= max_k` with which the whole section repeats
+/// (`|p_i - p_{i-k}| <= tol (1 + |p_i|)` for every `i >= k`, max norm); the
+/// section must hold at least two periods, so `2 k <= points`.
+fn section_period(points: &[Vec<f64>], max_k: usize, tol: f64) -> Option<usize> {
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol * (1.0 + x.abs()));
+    (1..=max_k.min(points.len() / 2)).find(|&k| (k..points.len()).all(|i| close(&points[i], &points[i - k])))
 }
 
 fn poincare_study(
@@ -599,16 +611,14 @@ fn poincare_study(
     let portrait = phase_portrait(model, omega, &y0, transient, 20, 200, sim).map_err(|x| e(x.to_string()))?;
     let spectrum = amplitude_spectrum(model, omega, &y0, transient, 64, 64, sim).map_err(|x| e(x.to_string()))?;
     let mut md = format!("## {name}: Poincare section, phase portrait and spectrum at Omega = {omega}\n\n");
-    let k = distinct(&section.points, 1e-6);
-    let _ = writeln!(
-        md,
-        "- section: {periods} stroboscopic points after {transient} periods, {}",
-        if k <= 64 {
-            format!("{k} distinct (to 1e-6): a period-{k} response")
-        } else {
-            "more than 64 distinct: not periodic of period <= 64".into()
-        }
-    );
+    let max_k = 64.min(periods / 2);
+    let shape = match section_period(&section.points, max_k, 1e-6) {
+        Some(k) => format!("repeating with period {k} (to 1e-6 relative): a period-{k} response"),
+        None => format!(
+            "no repetition of period <= {max_k} (to 1e-6 relative): not periodic of period <= {max_k}, or not settled"
+        ),
+    };
+    let _ = writeln!(md, "- section: {periods} stroboscopic points after {transient} periods, {shape}");
     let amp = &spectrum.coordinates[0];
     let mut lines: Vec<usize> = (1..amp.len()).collect();
     lines.sort_by(|a, b| amp[*b].total_cmp(&amp[*a]));
@@ -652,7 +662,7 @@ fn poincare_study(
     Ok(output(name, md, files))
 }
 
-/// Run a beyond-periodic study ([`crate::config::Study::beyond_periodic`]) on `model`.
+/// Run a beyond-periodic study (`bifurcation`, `lyapunov`, `basins`, `poincare`) on `model`.
 pub fn run_study(model: &Model, harmonics: usize, study: &crate::config::Study) -> Result<StudyOutput, StudyError> {
     use crate::config::Study;
     match study {
@@ -700,7 +710,7 @@ mod tests {
         let xs = branch_at(&c, 0.7, 1);
         let best = xs.iter().filter(|x| x.1).map(|x| (x.0 - st.y[0]).abs()).fold(f64::INFINITY, f64::min);
         assert!(best < 1e-2, "branch x(0) {xs:?} vs RK45 {}", st.y[0]);
-        let orbits = ihbm_orbits_at(&model, 0.7, 32);
+        let orbits = ihbm_orbits_at(&model, 0.7, 32, 1).unwrap();
         let near = orbits.iter().find(|o| (o.state0[0] - st.y[0]).abs() < 1e-4 && (o.state0[1] - st.y[1]).abs() < 1e-4);
         assert!(near.is_some_and(|o| o.stable), "{orbits:?} vs {:?}", st.y);
     }

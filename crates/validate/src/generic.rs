@@ -358,10 +358,11 @@ fn curve_study(
         let mut start = g.model.clone();
         start.set(parameter, range.0);
         if worst_stable {
-            let orbits = crate::beyond::ihbm_orbits_at(&start, omega, co.harmonics);
+            let orbits = crate::beyond::ihbm_orbits_at(&start, omega, co.harmonics, co.nu)
+                .map_err(|source| StudyError::Continuation { study: name.into(), source })?;
             let worst = orbits.into_iter().filter(|o| o.stable).max_by(|a, b| a.x_max.total_cmp(&b.x_max));
             let Some(w) = worst else {
-                return Err(StudyError::Map {
+                return Err(StudyError::Compute {
                     study: name.into(),
                     message: format!("start = \"worst_stable\": no stable period-1 orbit at Omega = {omega}"),
                 });

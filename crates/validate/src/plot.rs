@@ -94,7 +94,12 @@ pub fn curve_svg(
                     if stable {
                         chart.draw_series(LineSeries::new(pts, style)).map_err(|e| e.to_string())?;
                         if first {
-                            let what = if ci == 0 { String::new() } else { format!(" branch {}", ci + 1) };
+                            // every branch after the period-doubling one is a seeded half: one label for all
+                            let what = match ci {
+                                0 => String::new(),
+                                1 => " branch 2".to_string(),
+                                _ => " seeded branches".to_string(),
+                            };
                             legend.push((
                                 format!("{label}{what} (period {})", c.nu),
                                 Mark::Line { colour: color, dashed: false },

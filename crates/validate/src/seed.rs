@@ -1,5 +1,5 @@
 //! IHBM branches seeded from the attractors an RK45 sweep reaches
-//! (docs/theory.md 5.5).
+//! (docs/theory.md 8.1: every sweep point should lie on a branch).
 //!
 //! A sweep point settled on a period-`k` orbit (`k` forcing periods) lies on a
 //! traced branch when a branch of the same period crosses its frequency with
@@ -66,8 +66,10 @@ pub fn seed_branches(
 ) -> (Vec<Seeded>, Vec<String>) {
     let mut seeded: Vec<Seeded> = Vec::new();
     let mut notes = Vec::new();
+    // a period whose seeding failed once is not retried at every later point of its family
+    let mut failed: Vec<usize> = Vec::new();
     for &(direction, q) in sweep {
-        let Some(k) = q.order.filter(|k| *k <= MAX_SEED_PERIOD) else { continue };
+        let Some(k) = q.order.filter(|k| *k <= MAX_SEED_PERIOD && !failed.contains(k)) else { continue };
         let mut all: Vec<&Curve> = traced.to_vec();
         all.extend(seeded.iter().flat_map(|s| s.curves.iter()));
         if on_branch(&all, q.omega, k, q.x_max) {
@@ -82,10 +84,13 @@ pub fn seed_branches(
         }
         match seed_one(p, q, k, (lo, hi), opts) {
             Ok(curves) => seeded.push(Seeded { direction, omega: q.omega, period: k, x_max: q.x_max, curves }),
-            Err(e) => notes.push(format!(
-                "the sweep {direction} reaches a period-{k} response at Omega = {:.6} (x_max {:.6}) on no traced branch; seeding failed: {e}",
-                q.omega, q.x_max
-            )),
+            Err(e) => {
+                failed.push(k);
+                notes.push(format!(
+                    "the sweep {direction} reaches a period-{k} response at Omega = {:.6} (x_max {:.6}) on no traced branch; seeding failed ({e}), so no other period-{k} point is seeded",
+                    q.omega, q.x_max
+                ));
+            }
         }
     }
     (seeded, notes)

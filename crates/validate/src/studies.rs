@@ -25,6 +25,8 @@ pub enum StudyError {
     ModelSimulation { study: String, source: gearsim::ModelPeriodicError },
     #[error("study `{study}`: map failed: {message}")]
     Map { study: String, message: String },
+    #[error("study `{study}`: {message}")]
+    Compute { study: String, message: String },
     #[error("study `{study}`: plot failed: {message}")]
     Plot { study: String, message: String },
     #[error("study `{study}`: {source}")]
@@ -607,9 +609,10 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
                 let (seeded, notes) = crate::seed::seed_branches(p, &sweep, &traced, range, &curve_opts, 3);
                 for (i, s) in seeded.into_iter().enumerate() {
                     md_seeded(&mut md, &s);
-                    for (j, c) in s.curves.iter().enumerate() {
-                        files
-                            .push((format!("{name}_seed{}_{}_points.csv", i + 1, ["a", "b"][j.min(1)]), seeded_csv(c)));
+                    for c in &s.curves {
+                        // the half continued towards the lower or the upper end of the range
+                        let end = if c.points.last().is_some_and(|q| q.omega < s.omega) { "lower" } else { "upper" };
+                        files.push((format!("{name}_seed{}_{end}_points.csv", i + 1), seeded_csv(c)));
                     }
                     extra.extend(s.curves);
                 }

@@ -145,9 +145,10 @@ transient = 100
     }
     assert!(report.contains("- sweep up: period 1 at 0.7000; period 2 at 0.7875; chaotic at 0.8750"), "{report}");
     assert!(
-        report.contains("| 1.1 |") && report.contains("Chaotic (largest exponent above three error bars) at: 1.1.")
+        report.contains("| 1.1 |")
+            && report.contains("Chaotic (largest exponent above three error bars and above 1e-3) at: 1.1.")
     );
-    assert!(report.contains("more than 64 distinct: not periodic"), "{report}");
+    assert!(report.contains("no repetition of period <= 64 (to 1e-6 relative)"), "{report}");
     let cells = std::fs::read_to_string(out.join("bas_cells.csv")).unwrap();
     assert_eq!(cells.lines().count(), 1 + 20);
     let b: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("bas.json")).unwrap()).unwrap();

@@ -340,14 +340,6 @@ fn default_section_points() -> usize {
 }
 
 impl Study {
-    /// The kinds of [`crate::beyond`]: time-domain responses that need not be periodic.
-    pub fn beyond_periodic(&self) -> bool {
-        matches!(
-            self,
-            Study::Bifurcation { .. } | Study::Lyapunov { .. } | Study::Basins { .. } | Study::Poincare { .. }
-        )
-    }
-
     pub fn name(&self) -> &str {
         match self {
             Study::Point { name, .. }

@@ -634,7 +634,12 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 writes.extend(files);
                 writes.push((format!("{}_merged.md", st.name()), md.into_bytes()));
             }
-            for (file, bytes) in &writes {
+            let pngs: Vec<(String, Vec<u8>)> = writes
+                .iter()
+                .filter_map(|(file, bytes)| crate::png::companion(file, bytes))
+                .collect::<Result<_, _>>()
+                .map_err(Fail::Compute)?;
+            for (file, bytes) in writes.iter().chain(&pngs) {
                 let path = out.join(file);
                 crate::output::write_atomic(&path, bytes)
                     .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;

@@ -30,6 +30,7 @@ pub mod output;
 pub mod paper;
 pub mod plot;
 pub mod plot_beyond;
+pub mod png;
 pub mod seed;
 pub mod slurm;
 pub mod studies;
@@ -109,6 +110,10 @@ pub fn run_config_with(
         }
         for (name, bytes) in &out.files {
             output::write_atomic(&out_dir.join(name), bytes)?;
+            if let Some(png) = png::companion(name, bytes) {
+                let (png_name, png_bytes) = png.map_err(std::io::Error::other)?;
+                output::write_atomic(&out_dir.join(png_name), &png_bytes)?;
+            }
         }
         if let Some(ck) = out.checkpoint {
             ck.remove()?;

@@ -40,7 +40,7 @@ pub fn curve_svg(
     let mut svg = String::new();
     let mut legend: Vec<(String, Mark)> = Vec::new();
     {
-        let canvas = SVGBackend::with_string(&mut svg, (900, 700)).into_drawing_area();
+        let canvas = SVGBackend::with_string(&mut svg, (900, 740)).into_drawing_area();
         canvas.fill(&WHITE).map_err(|e| e.to_string())?;
         let (root, strip) = canvas.split_vertically(600);
         legend.push(("IHBM: solid stable, dashed unstable".into(), Mark::Line { colour: BLACK, dashed: true }));

@@ -7,7 +7,7 @@
 //! classification, the distance of the IHBM branch to the periodic samples,
 //! basin fractions and matches, the distinct points of a section.
 
-use crate::generic::{state_at_zero, static_guess};
+use crate::generic::{linspace, state_at_zero, static_guess};
 use crate::output::{f, Csv};
 use crate::plot_beyond::{basins_svg, cloud_svg, Axes, Dots, Line};
 use crate::studies::{StudyError, StudyOutput};
@@ -98,10 +98,6 @@ fn plot_err(study: &str) -> impl Fn(String) -> StudyError + '_ {
 
 fn output(name: &str, markdown: String, files: Vec<(String, Vec<u8>)>) -> StudyOutput {
     StudyOutput { name: name.into(), markdown, files, passed: None, checkpoint: None }
-}
-
-fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-    (0..n).map(|i| a + (b - a) * i as f64 / (n.max(2) - 1) as f64).collect()
 }
 
 // ---------------------------------------------------------------- Lyapunov

@@ -250,7 +250,8 @@ pub fn orbit_at(model: &Model, omega: f64, opts: &ModelSolveOptions) -> Result<M
     }
 }
 
-fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
+/// `n` equally spaced values from `a` to `b` (both included; `a` alone for `n = 1`).
+pub(crate) fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| a + (b - a) * i as f64 / (n.max(2) - 1) as f64).collect()
 }
 

@@ -25,6 +25,7 @@ pub mod cli;
 mod cli_generic;
 pub mod config;
 pub mod generic;
+mod generic_map;
 pub mod map;
 pub mod output;
 pub mod paper;

@@ -31,6 +31,10 @@
 use crate::series::SeriesView;
 use crate::TWO_PI;
 
+pub mod tracking;
+
+pub use tracking::{RootTracker, TrackingStats};
+
 /// How the graph of `x` meets the level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RootKind {
@@ -74,6 +78,34 @@ pub struct RootFinder {
     opts: RootOptions,
     stack: Vec<Cell>,
     raw: Vec<Root>,
+    /// When set, every final cell of the subdivision and what decided it is
+    /// kept in `leaves` (the certificate [`tracking::RootTracker`] reuses).
+    record: bool,
+    leaves: Vec<Leaf>,
+}
+
+/// What decided a final cell of the subdivision (values `p, p', p''` at the ends kept in [`Leaf`]).
+#[derive(Debug, Clone, Copy)]
+enum Shape {
+    /// Test 1: `p` keeps its sign.
+    NoRoot,
+    /// Test 2: `p'` keeps its sign; `root` is the crossing if `p` changes sign.
+    Monotone { root: Option<f64> },
+    /// Test 3 with `p'` changing sign: the critical point `ts`, `p, p', p''` there.
+    Unimodal { ts: f64, at: [f64; 3], roots: [Option<f64>; 2] },
+    /// Test 3 with `p'` of one sign at both ends (may vanish at an end).
+    UnimodalMonotone { root: Option<f64> },
+    /// A tangency, a root exactly on a cell end, or the minimal width.
+    Other,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Leaf {
+    l: f64,
+    r: f64,
+    pl: [f64; 3],
+    pr: [f64; 3],
+    shape: Shape,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -94,7 +126,20 @@ struct Problem<'a> {
     tangent_abs: f64,
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    /// `bound = [sum r_n, L_1, L_2, L_3]`.
+    fn new(x: SeriesView<'a>, level: f64, bound: [f64; 4], tangent_tol: f64) -> Self {
+        let scale = (x.a0() - level).abs() + bound[0];
+        let ulp = f64::EPSILON * (x.harmonics() as f64 + 2.0) * 4.0;
+        Problem {
+            x,
+            level,
+            bound,
+            slack: [ulp * scale, ulp * bound[1], ulp * bound[2]],
+            tangent_abs: tangent_tol * scale,
+        }
+    }
+
     #[inline]
     fn eval(&self, t: f64) -> [f64; 3] {
         let mut v = self.x.eval_derivs(t);
@@ -109,9 +154,24 @@ impl Problem<'_> {
     }
 }
 
+/// `[sum r_n, L_1, L_2, L_3]` with `L_k = sum_n n^k r_n`, from one pass over the amplitudes.
+fn derivative_bounds(x: SeriesView<'_>) -> [f64; 4] {
+    let mut bound = [0.0f64; 4];
+    for k in 1..=x.harmonics() {
+        let (a, b) = (x.cos_coeff(k), x.sin_coeff(k));
+        let r = (a * a + b * b).sqrt();
+        let kf = k as f64;
+        bound[0] += r;
+        bound[1] += kf * r;
+        bound[2] += kf * kf * r;
+        bound[3] += kf * kf * kf * r;
+    }
+    bound
+}
+
 impl RootFinder {
     pub fn new(opts: RootOptions) -> Self {
-        RootFinder { opts, stack: Vec::new(), raw: Vec::new() }
+        RootFinder { opts, stack: Vec::new(), raw: Vec::new(), record: false, leaves: Vec::new() }
     }
 
     pub fn options(&self) -> RootOptions {
@@ -123,32 +183,15 @@ impl RootFinder {
         out.clear();
         self.raw.clear();
         self.stack.clear();
+        self.leaves.clear();
         let n = x.harmonics();
-        // L_k = sum_n n^k r_n, all four from one pass over the amplitudes
-        let mut bound = [0.0f64; 4];
-        for k in 1..=n {
-            let (a, b) = (x.cos_coeff(k), x.sin_coeff(k));
-            let r = (a * a + b * b).sqrt();
-            let kf = k as f64;
-            bound[0] += r;
-            bound[1] += kf * r;
-            bound[2] += kf * kf * r;
-            bound[3] += kf * kf * kf * r;
-        }
+        let bound = derivative_bounds(x);
         let amp_sum = bound[0];
-        let scale = (x.a0() - level).abs() + amp_sum;
         if n == 0 || amp_sum == 0.0 {
             // A constant: roots only if identically equal, which has no isolated roots.
             return;
         }
-        let ulp = f64::EPSILON * (n as f64 + 2.0) * 4.0;
-        let prob = Problem {
-            x,
-            level,
-            bound,
-            slack: [ulp * scale, ulp * bound[1], ulp * bound[2]],
-            tangent_abs: self.opts.tangent_tol * scale,
-        };
+        let prob = Problem::new(x, level, bound, self.opts.tangent_tol);
         let cells = 2 * n + 2;
         let h = TWO_PI / cells as f64;
         let mut prev = prob.eval(0.0);
@@ -168,9 +211,9 @@ impl RootFinder {
     }
 
     fn process(&mut self, prob: &Problem<'_>, c: Cell) {
-        let h = c.r - c.l;
         let (pl, pr) = (c.pl, c.pr);
-        if pl[0] == 0.0 {
+        let on_end = pl[0] == 0.0;
+        if on_end {
             let kind = if pl[1] > 0.0 {
                 RootKind::Rising
             } else if pl[1] < 0.0 {
@@ -180,16 +223,25 @@ impl RootFinder {
             };
             self.raw.push(Root { tau: c.l, kind });
         }
+        let Some(shape) = self.decide(prob, c) else { return };
+        if self.record {
+            let shape = if on_end || pr[0] == 0.0 { Shape::Other } else { shape };
+            self.leaves.push(Leaf { l: c.l, r: c.r, pl, pr, shape });
+        }
+    }
+
+    /// The three tests on one cell: its shape (roots pushed), or `None` after bisecting it.
+    fn decide(&mut self, prob: &Problem<'_>, c: Cell) -> Option<Shape> {
+        let h = c.r - c.l;
+        let (pl, pr) = (c.pl, c.pr);
         // 1. no root
         if prob.keeps_sign(0, pl[0], pr[0], h) {
-            return;
+            return Some(Shape::NoRoot);
         }
         // 2. monotone
         if prob.keeps_sign(1, pl[1], pr[1], h) {
-            if pl[0] * pr[0] < 0.0 {
-                self.push_crossing(prob, c.l, c.r, pl[0]);
-            }
-            return;
+            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0]));
+            return Some(Shape::Monotone { root });
         }
         // 3. unimodal: p' monotone, so at most one critical point
         if prob.keeps_sign(2, pl[2], pr[2], h) {
@@ -204,22 +256,19 @@ impl RootFinder {
                     pl[1],
                     prob.slack[1],
                 );
-                let ps = prob.eval(ts)[0];
+                let at = prob.eval(ts);
+                let ps = at[0];
                 if ps.abs() <= prob.tangent_abs {
                     self.raw.push(Root { tau: ts, kind: RootKind::Tangent });
-                    return;
+                    return Some(Shape::Other);
                 }
-                if pl[0] * ps < 0.0 {
-                    self.push_crossing(prob, c.l, ts, pl[0]);
-                }
-                if ps * pr[0] < 0.0 {
-                    self.push_crossing(prob, ts, c.r, ps);
-                }
-            } else if pl[0] * pr[0] < 0.0 {
-                // p' has one sign (it may vanish at an end): p is monotone
-                self.push_crossing(prob, c.l, c.r, pl[0]);
+                let left = (pl[0] * ps < 0.0).then(|| self.push_crossing(prob, c.l, ts, pl[0]));
+                let right = (ps * pr[0] < 0.0).then(|| self.push_crossing(prob, ts, c.r, ps));
+                return Some(Shape::Unimodal { ts, at, roots: [left, right] });
             }
-            return;
+            // p' has one sign (it may vanish at an end): p is monotone
+            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0]));
+            return Some(Shape::UnimodalMonotone { root });
         }
         // 4. bisect, or give up gracefully on a cell too narrow to split
         if h <= self.opts.min_width {
@@ -229,15 +278,17 @@ impl RootFinder {
             } else if prob.eval(m)[0].abs() <= prob.tangent_abs {
                 self.raw.push(Root { tau: m, kind: RootKind::Tangent });
             }
-            return;
+            return Some(Shape::Other);
         }
         let m = 0.5 * (c.l + c.r);
         let pm = prob.eval(m);
         self.stack.push(Cell { l: m, r: c.r, pl: pm, pr });
         self.stack.push(Cell { l: c.l, r: m, pl, pr: pm });
+        None
     }
 
-    fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64) {
+    /// Polish the crossing bracketed by `[l, r]`, push it and return it.
+    fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64) -> f64 {
         let t = polish(
             |t| {
                 let v = prob.eval(t);
@@ -250,6 +301,7 @@ impl RootFinder {
         );
         let kind = if pl < 0.0 { RootKind::Rising } else { RootKind::Falling };
         self.raw.push(Root { tau: t, kind });
+        t
     }
 
     /// Wrap to `[0, 2 pi)`, sort, drop duplicates, merge unresolvable pairs into tangencies.
@@ -340,14 +392,19 @@ impl RootFinder {
 /// Root of `g` in `[l, r]` where `g(l)` has sign `gl` and `g(r)` the opposite
 /// one: Newton's method on `(g, g')` kept inside the shrinking bracket.
 /// Stops early once `|g| <= vtol` (the rounding level of `g`) after a Newton step.
-fn polish(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64, vtol: f64) -> f64 {
-    let left_negative = gl < 0.0;
+fn polish(mut g: impl FnMut(f64) -> (f64, f64), l: f64, r: f64, gl: f64, vtol: f64) -> f64 {
     // start from the regula-falsi point of the bracket, not its midpoint: Newton
     // then stays inside and converges in a few steps
-    let mut t = match (g(l).0, g(r).0) {
+    let t = match (g(l).0, g(r).0) {
         (a, b) if a != b && a * b < 0.0 => (l - a * (r - l) / (b - a)).clamp(l, r),
         _ => 0.5 * (l + r),
     };
+    polish_from(g, l, r, gl, t, vtol)
+}
+
+/// [`polish`] from the start `t` in `[l, r]` (e.g. the root of a nearby function).
+fn polish_from(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl: f64, mut t: f64, vtol: f64) -> f64 {
+    let left_negative = gl < 0.0;
     for _ in 0..200 {
         let (v, d) = g(t);
         if v == 0.0 {

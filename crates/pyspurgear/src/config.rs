@@ -55,14 +55,7 @@ pub fn run_config_raw(py: Python<'_>, path: PathBuf, out: PathBuf, quiet: bool, 
     let source = path.display().to_string();
     interruptible(py, move |_| {
         validate::run_config_with(&v, &source, &out, quiet, resume).map_err(|e| {
-            let mismatch = matches!(
-                e.downcast_ref::<validate::studies::StudyError>(),
-                Some(validate::studies::StudyError::Checkpoint {
-                    source: validate::checkpoint::CheckpointError::Mismatch { .. },
-                    ..
-                })
-            );
-            if mismatch {
+            if e.is_input() {
                 Failure::input("resume", e.to_string())
             } else {
                 Failure::Solver(e.to_string())

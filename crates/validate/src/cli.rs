@@ -438,327 +438,374 @@ fn slurm_cmd(
 
 fn run(cli: Cli) -> Result<u8, Fail> {
     match cli.cmd {
-        Cmd::Run { config, out, quiet, shard, shard_from_env, mut resume } => {
-            let env = |k: &str| std::env::var(k).ok();
-            let cpus = crate::slurm::cpus_per_task(&env).map_err(|e| Fail::Input(e.to_string()))?;
-            let from_env = if shard_from_env {
-                Some(crate::slurm::shard_from_env(&env).map_err(|e| Fail::Input(e.to_string()))?)
-            } else {
-                None
-            };
-            if let (Some(c), None) = (cpus, std::env::var_os("RAYON_NUM_THREADS")) {
-                // before any parallel work; fails only if the pool already exists (in-process callers)
-                let _ = rayon::ThreadPoolBuilder::new().num_threads(c).build_global();
-            }
-            let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
-            if let Some(kn) = from_env {
-                v.shard = kn;
-                // a requeued array task continues from its own (per-shard) checkpoints
-                resume = true;
-            }
-            if let Some(sh) = shard {
-                let parsed =
-                    sh.split_once('/').and_then(|(k, n)| Some((k.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
-                match parsed {
-                    Some((k, n)) if (1..=10_000).contains(&n) && (1..=n).contains(&k) => v.shard = (k, n),
-                    _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
-                }
-            }
-            crate::output::prepare_out_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
-            let left = out.join(".checkpoint");
-            if !resume && left.exists() {
-                eprintln!(
-                    "note: {} holds the checkpoints of an interrupted run; starting over (pass --resume to continue it)",
-                    left.display()
-                );
-            }
-            let ok = crate::run_config_with(&v, &config.display().to_string(), &out, quiet, resume).map_err(|e| {
-                // a checkpoint of another config is the user's input, not a failed computation
-                let mismatch = matches!(
-                    e.downcast_ref::<crate::studies::StudyError>(),
-                    Some(crate::studies::StudyError::Checkpoint {
-                        source: crate::checkpoint::CheckpointError::Mismatch { .. },
-                        ..
-                    })
-                );
-                if mismatch {
-                    Fail::Input(e.to_string())
-                } else {
-                    Fail::Compute(e.to_string())
-                }
-            })?;
-            eprintln!("wrote {}", out.join(crate::report_name(v.shard)).display());
-            Ok(if ok { 0 } else { 1 })
+        Cmd::Run { config, out, quiet, shard, shard_from_env, resume } => {
+            run_cmd(config, out, quiet, shard, shard_from_env, resume)
         }
-        Cmd::Solve { model, omega, json } => {
-            if let Some((g, o)) = model.generic()? {
-                frequency("omega", omega)?;
-                return crate::cli_generic::solve(&g, &o, omega, json);
-            }
-            let (p, o) = model.resolve()?;
-            frequency("omega", omega)?;
-            let r = ihbm::solve_point(&p, omega, &o).map_err(|e| Fail::Compute(e.to_string()))?;
-            let s = &r.solution;
-            let n = s.harmonics;
-            if json {
-                let v = serde_json::json!({
-                    "omega": omega, "nu": s.nu, "harmonics": n, "a0": s.coeffs[0],
-                    "a": &s.coeffs[1..=n], "b": &s.coeffs[n + 1..],
-                    "x_max": s.x_max(), "x_min": s.x_min(), "mean": s.summary.mean,
-                    "half_peak_to_peak": s.summary.half_peak_to_peak,
-                    "harmonic_amplitudes": &s.summary.harmonic_amplitudes,
-                    "response_type": s.summary.response_type(s.nu),
-                    "stable": r.floquet.stable,
-                    "floquet_multipliers": [pair(r.floquet.multipliers[0]), pair(r.floquet.multipliers[1])],
-                    "regime": s.regime().as_str(), "iterations": s.report.iterations, "residual": s.report.final_residual,
-                });
-                println!("{v}");
-            } else {
-                println!(
-                    "Omega = {omega}: x_max = {:.10}, x_min = {:.10}, mean = {:.10}, half p-p = {:.10}\nregime {}, {}, stable {}, multipliers {:?}\n{} iterations, residual {:.2e}",
-                    s.x_max(),
-                    s.x_min(),
-                    s.summary.mean,
-                    s.summary.half_peak_to_peak,
-                    s.regime().as_str(),
-                    s.summary.response_type(s.nu),
-                    r.floquet.stable,
-                    r.floquet.multipliers,
-                    s.report.iterations,
-                    s.report.final_residual
-                );
-            }
-            Ok(0)
-        }
-        Cmd::Frc { model, from, to, csv, json } => {
-            frequency("from", from)?;
-            frequency("to", to)?;
-            if from == to {
-                return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
-            }
-            csv_target(csv.as_deref())?;
-            if let Some((g, o)) = model.generic()? {
-                return crate::cli_generic::frc(&g, &o, from, to, csv.as_deref(), json);
-            }
-            let (p, o) = model.resolve()?;
-            let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
-            let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
-            if let Some(path) = csv {
-                let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
-                for q in &c.points {
-                    t.row(&[
-                        q.omega.to_string(),
-                        q.x_max.to_string(),
-                        q.x_min.to_string(),
-                        q.a0.to_string(),
-                        q.stable.to_string(),
-                        q.regime.as_str().into(),
-                    ]);
-                }
-                crate::output::write_atomic(&path, &t.into_bytes())
-                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
-            }
-            if json {
-                let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
-                let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
-                println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
-            } else {
-                println!("{} points, stop {:?}", c.points.len(), c.stop);
-                for e in &c.events {
-                    println!(
-                        "{:?} {} at Omega = {:.10}: x_max {:.6}, x_min {:.6}",
-                        e.kind, e.detail, e.omega, e.x_max, e.x_min
-                    );
-                }
-            }
-            Ok(0)
-        }
-        Cmd::Merge { config, out, name, shards } => {
-            if shards == 0 || shards > 10_000 {
-                return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
-            }
-            let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
-            crate::output::check_writable_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
-            let maps: Vec<_> = v
-                .config
-                .studies
-                .iter()
-                .filter(|s| matches!(s, crate::config::Study::Map { .. }))
-                .filter(|s| name.as_deref().is_none_or(|n| n == s.name()))
-                .collect();
-            if maps.is_empty() {
-                return Err(Fail::Input(match name {
-                    Some(n) => format!("{}: no map study named `{n}`", config.display()),
-                    None => format!("{}: no map study", config.display()),
-                }));
-            }
-            // read and check every shard of every map first: nothing is written unless all merge
-            let mut missing = Vec::new();
-            let mut read_all = Vec::new();
-            for st in &maps {
-                let mut texts: [Vec<String>; 2] = [Vec::new(), Vec::new()];
-                for k in 1..=shards {
-                    for (i, kind) in ["cells", "boundary"].iter().enumerate() {
-                        let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
-                        match std::fs::read_to_string(&path) {
-                            Ok(t) => texts[i].push(t),
-                            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                                missing.push((st.name().to_string(), k, path))
-                            }
-                            Err(e) => return Err(Fail::Input(format!("{}: {e}", path.display()))),
-                        }
-                    }
-                }
-                read_all.push((*st, texts));
-            }
-            if !missing.is_empty() {
-                let mut ks: Vec<usize> = missing.iter().map(|m| m.1).collect();
-                ks.dedup();
-                let files: Vec<String> = missing.iter().map(|m| m.2.display().to_string()).collect();
-                return Err(Fail::Input(format!(
-                    "{} of {shards} shards missing (shard {}): {} not found; nothing was written \
-                     (run them with `spurgear run {} --out {} --shard K/{shards}`)",
-                    ks.len(),
-                    ks.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
-                    files.join(", "),
-                    config.display(),
-                    out.display()
-                )));
-            }
-            let mut writes = Vec::new();
-            for (st, [cells, boundary]) in &read_all {
-                // shards of another config or version do not stitch: bad input
-                let (md, files) = crate::studies::merge_map(&v, st, cells, boundary).map_err(|e| {
-                    Fail::Input(format!("{e} (were the shards in {} run with {}?)", out.display(), config.display()))
-                })?;
-                writes.extend(files);
-                writes.push((format!("{}_merged.md", st.name()), md.into_bytes()));
-            }
-            let pngs: Vec<(String, Vec<u8>)> = writes
-                .iter()
-                .filter_map(|(file, bytes)| crate::png::companion(file, bytes))
-                .collect::<Result<_, _>>()
-                .map_err(Fail::Compute)?;
-            for (file, bytes) in writes.iter().chain(&pngs) {
-                let path = out.join(file);
-                crate::output::write_atomic(&path, bytes)
-                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
-                eprintln!("wrote {}", path.display());
-            }
-            Ok(0)
-        }
+        Cmd::Solve { model, omega, json } => solve_cmd(model, omega, json),
+        Cmd::Frc { model, from, to, csv, json } => frc_cmd(model, from, to, csv, json),
+        Cmd::Merge { config, out, name, shards } => merge_cmd(config, out, name, shards),
         Cmd::Slurm { config, shards, out, partition, time, cpus_per_task, mem, submit } => {
             slurm_cmd(&config, shards, &out, partition, time, cpus_per_task, mem, submit)
         }
-        Cmd::Bench { json, quick } => {
-            let r = crate::bench::run(quick);
-            if json {
-                println!("{}", serde_json::to_string(&r).map_err(|e| Fail::Compute(e.to_string()))?);
-            } else {
-                print!("{}", crate::bench::table(&r));
-            }
-            Ok(0)
-        }
+        Cmd::Bench { json, quick } => bench_cmd(json, quick),
         Cmd::Lyapunov { model, omega, periods, transient, json } => {
-            frequency("omega", omega)?;
-            if !(20..=1_000_000).contains(&periods) || transient > 1_000_000 {
-                return Err(Fail::Input(format!(
-                    "--periods {periods} --transient {transient}: periods must be in 20..=1000000, transient in 0..=1000000"
-                )));
-            }
-            let m = match model.generic()? {
-                Some((g, _)) => g.model,
-                None => model.resolve()?.0.to_model(),
-            };
-            crate::cli_generic::lyapunov(&m, omega, periods, transient, json)
+            lyapunov_cmd(model, omega, periods, transient, json)
         }
         Cmd::Bifurcation { model, from, to, points, samples, json } => {
-            frequency("from", from)?;
-            frequency("to", to)?;
-            if from == to || !(2..=2000).contains(&points) || !(2..=10_000).contains(&samples) {
-                return Err(Fail::Input(format!(
-                    "--from {from} --to {to} --points {points} --samples {samples}: need a non-empty range, points in 2..=2000, samples in 2..=10000"
-                )));
-            }
-            let m = match model.generic()? {
-                Some((g, _)) => g.model,
-                None => model.resolve()?.0.to_model(),
-            };
-            crate::cli_generic::bifurcation(&m, (from, to, points), samples, json)
+            bifurcation_cmd(model, from, to, points, samples, json)
         }
         Cmd::Basins { model, omega, x, v, grid, coordinate, json } => {
-            frequency("omega", omega)?;
-            let range = |flag: &str, r: &[f64]| match r {
-                [a, b] if a.is_finite() && b.is_finite() && a < b => Ok((*a, *b)),
-                _ => Err(Fail::Input(format!("--{flag} {r:?}: need two finite values A,B with A < B"))),
-            };
-            let (x, v) = (range("x", &x)?, range("v", &v)?);
-            let grid: [usize; 2] = match grid[..] {
-                [a, b] if (2..=2000).contains(&a) && (2..=2000).contains(&b) => [a, b],
-                _ => return Err(Fail::Input(format!("--grid {grid:?}: need NX,NV, each in 2..=2000"))),
-            };
-            let (m, harmonics) = match model.generic()? {
-                Some((g, o)) => (g.model, o.harmonics),
-                None => {
-                    let (p, o) = model.resolve()?;
-                    (p.to_model(), o.harmonics)
-                }
-            };
-            if coordinate >= m.dof() {
-                return Err(Fail::Input(format!("--coordinate {coordinate}: the model has {} coordinates", m.dof())));
-            }
-            crate::cli_generic::basins(&m, omega, (x, v, grid, coordinate), harmonics, json)
+            basins_cmd(model, omega, x, v, grid, coordinate, json)
         }
-        Cmd::Simulate { model, omega, periods, csv, json } => {
-            frequency("omega", omega)?;
-            if periods == 0 || periods > 100_000 {
-                return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
-            }
-            csv_target(csv.as_deref())?;
-            if let Some((g, _)) = model.generic()? {
-                return crate::cli_generic::simulate(&g, omega, periods, csv.as_deref(), json);
-            }
-            let (p, _) = model.resolve()?;
-            let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
-            let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so).map_err(|e| match e {
-                gearsim::PeriodicError::NotPeriodic { .. } => {
-                    Fail::Compute(format!("{e}; a lightly damped transient may need more --periods (now {periods})"))
-                }
-                e => Fail::Compute(e.to_string()),
-            })?;
-            let regime = ihbm::Regime::classify(st.x_min, p.backlash);
-            if let Some(path) = csv {
-                let mut sim =
-                    gearsim::GearSim::new(gearsim::GearOde::new(p.clone(), omega), gearsim::SimOptions::default())
-                        .map_err(|e| Fail::Compute(e.to_string()))?;
-                let t = std::f64::consts::TAU / omega * st.order as f64;
-                let times: Vec<f64> = (0..=400).map(|i| t * i as f64 / 400.0).collect();
-                let r = sim.run(0.0, &st.y, t, 0.0, &times).map_err(|e| Fail::Compute(e.to_string()))?;
-                let mut c = crate::output::Csv::new(&["t", "x", "v"]);
-                for s in &r.samples {
-                    c.row(&[s[0].to_string(), s[1].to_string(), s[2].to_string()]);
-                }
-                crate::output::write_atomic(&path, &c.into_bytes())
-                    .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
-            }
-            if json {
-                println!(
-                    "{}",
-                    serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe})
-                );
-            } else {
-                println!(
-                    "period-{} orbit after {} periods: x_max = {:.10}, x_min = {:.10}, regime {}",
-                    st.order,
-                    st.periods_integrated,
-                    st.x_max,
-                    st.x_min,
-                    regime.as_str()
-                );
-            }
-            Ok(0)
+        Cmd::Simulate { model, omega, periods, csv, json } => simulate_cmd(model, omega, periods, csv, json),
+    }
+}
+
+/// `spurgear run`: every study of a config into `--out`.
+fn run_cmd(
+    config: PathBuf,
+    out: PathBuf,
+    quiet: bool,
+    shard: Option<String>,
+    shard_from_env: bool,
+    mut resume: bool,
+) -> Result<u8, Fail> {
+    let env = |k: &str| std::env::var(k).ok();
+    let cpus = crate::slurm::cpus_per_task(&env).map_err(|e| Fail::Input(e.to_string()))?;
+    let from_env = if shard_from_env {
+        Some(crate::slurm::shard_from_env(&env).map_err(|e| Fail::Input(e.to_string()))?)
+    } else {
+        None
+    };
+    if let (Some(c), None) = (cpus, std::env::var_os("RAYON_NUM_THREADS")) {
+        // before any parallel work; fails only if the pool already exists (in-process callers)
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(c).build_global();
+    }
+    let mut v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+    if let Some(kn) = from_env {
+        v.shard = kn;
+        // a requeued array task continues from its own (per-shard) checkpoints
+        resume = true;
+    }
+    if let Some(sh) = shard {
+        let parsed = sh.split_once('/').and_then(|(k, n)| Some((k.parse::<usize>().ok()?, n.parse::<usize>().ok()?)));
+        match parsed {
+            Some((k, n)) if (1..=10_000).contains(&n) && (1..=n).contains(&k) => v.shard = (k, n),
+            _ => return Err(Fail::Input(format!("--shard {sh}: expected K/N with 1 <= K <= N"))),
         }
     }
+    crate::output::prepare_out_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
+    let left = out.join(".checkpoint");
+    if !resume && left.exists() {
+        eprintln!(
+            "note: {} holds the checkpoints of an interrupted run; starting over (pass --resume to continue it)",
+            left.display()
+        );
+    }
+    let ok = crate::run_config_with(&v, &config.display().to_string(), &out, quiet, resume).map_err(|e| {
+        // a checkpoint of another config is the user's input, not a failed computation
+        if e.is_input() {
+            Fail::Input(e.to_string())
+        } else {
+            Fail::Compute(e.to_string())
+        }
+    })?;
+    eprintln!("wrote {}", out.join(crate::report_name(v.shard)).display());
+    Ok(if ok { 0 } else { 1 })
+}
+
+/// `spurgear solve`: one periodic solution.
+fn solve_cmd(model: ModelArgs, omega: f64, json: bool) -> Result<u8, Fail> {
+    if let Some((g, o)) = model.generic()? {
+        frequency("omega", omega)?;
+        return crate::cli_generic::solve(&g, &o, omega, json);
+    }
+    let (p, o) = model.resolve()?;
+    frequency("omega", omega)?;
+    let r = ihbm::solve_point(&p, omega, &o).map_err(|e| Fail::Compute(e.to_string()))?;
+    let s = &r.solution;
+    let n = s.harmonics;
+    if json {
+        let v = serde_json::json!({
+            "omega": omega, "nu": s.nu, "harmonics": n, "a0": s.coeffs[0],
+            "a": &s.coeffs[1..=n], "b": &s.coeffs[n + 1..],
+            "x_max": s.x_max(), "x_min": s.x_min(), "mean": s.summary.mean,
+            "half_peak_to_peak": s.summary.half_peak_to_peak,
+            "harmonic_amplitudes": &s.summary.harmonic_amplitudes,
+            "response_type": s.summary.response_type(s.nu),
+            "stable": r.floquet.stable,
+            "floquet_multipliers": [pair(r.floquet.multipliers[0]), pair(r.floquet.multipliers[1])],
+            "regime": s.regime().as_str(), "iterations": s.report.iterations, "residual": s.report.final_residual,
+        });
+        println!("{v}");
+    } else {
+        println!(
+                "Omega = {omega}: x_max = {:.10}, x_min = {:.10}, mean = {:.10}, half p-p = {:.10}\nregime {}, {}, stable {}, multipliers {:?}\n{} iterations, residual {:.2e}",
+                s.x_max(),
+                s.x_min(),
+                s.summary.mean,
+                s.summary.half_peak_to_peak,
+                s.regime().as_str(),
+                s.summary.response_type(s.nu),
+                r.floquet.stable,
+                r.floquet.multipliers,
+                s.report.iterations,
+                s.report.final_residual
+            );
+    }
+    Ok(0)
+}
+
+/// `spurgear frc`: a frequency-response curve.
+fn frc_cmd(model: ModelArgs, from: f64, to: f64, csv: Option<PathBuf>, json: bool) -> Result<u8, Fail> {
+    frequency("from", from)?;
+    frequency("to", to)?;
+    if from == to {
+        return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
+    }
+    csv_target(csv.as_deref())?;
+    if let Some((g, o)) = model.generic()? {
+        return crate::cli_generic::frc(&g, &o, from, to, csv.as_deref(), json);
+    }
+    let (p, o) = model.resolve()?;
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+    let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
+    if let Some(path) = csv {
+        let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);
+        for q in &c.points {
+            t.row(&[
+                q.omega.to_string(),
+                q.x_max.to_string(),
+                q.x_min.to_string(),
+                q.a0.to_string(),
+                q.stable.to_string(),
+                q.regime.as_str().into(),
+            ]);
+        }
+        crate::output::write_atomic(&path, &t.into_bytes())
+            .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+    }
+    if json {
+        let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
+        let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
+        println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+    } else {
+        println!("{} points, stop {:?}", c.points.len(), c.stop);
+        for e in &c.events {
+            println!(
+                "{:?} {} at Omega = {:.10}: x_max {:.6}, x_min {:.6}",
+                e.kind, e.detail, e.omega, e.x_max, e.x_min
+            );
+        }
+    }
+    Ok(0)
+}
+
+/// `spurgear merge`: the shards of the map studies into the files of an unsharded run; every shard is read and checked before anything is written.
+fn merge_cmd(config: PathBuf, out: PathBuf, name: Option<String>, shards: usize) -> Result<u8, Fail> {
+    if shards == 0 || shards > 10_000 {
+        return Err(Fail::Input(format!("--shards {shards}: must be in 1..=10000")));
+    }
+    let v = Config::load(&config).map_err(|e| Fail::Input(e.to_string()))?;
+    crate::output::check_writable_dir(&out).map_err(|e| Fail::Input(format!("--out {e}")))?;
+    let maps: Vec<_> = v
+        .config
+        .studies
+        .iter()
+        .filter(|s| matches!(s, crate::config::Study::Map { .. }))
+        .filter(|s| name.as_deref().is_none_or(|n| n == s.name()))
+        .collect();
+    if maps.is_empty() {
+        return Err(Fail::Input(match name {
+            Some(n) => format!("{}: no map study named `{n}`", config.display()),
+            None => format!("{}: no map study", config.display()),
+        }));
+    }
+    // read and check every shard of every map first: nothing is written unless all merge
+    let mut missing = Vec::new();
+    let mut read_all = Vec::new();
+    for st in &maps {
+        let mut texts: [Vec<String>; 2] = [Vec::new(), Vec::new()];
+        for k in 1..=shards {
+            for (i, kind) in ["cells", "boundary"].iter().enumerate() {
+                let path = out.join(format!("{}_{kind}.shard{k}of{shards}.csv", st.name()));
+                match std::fs::read_to_string(&path) {
+                    Ok(t) => texts[i].push(t),
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                        missing.push((st.name().to_string(), k, path))
+                    }
+                    Err(e) => return Err(Fail::Input(format!("{}: {e}", path.display()))),
+                }
+            }
+        }
+        read_all.push((*st, texts));
+    }
+    if !missing.is_empty() {
+        let mut ks: Vec<usize> = missing.iter().map(|m| m.1).collect();
+        ks.dedup();
+        let files: Vec<String> = missing.iter().map(|m| m.2.display().to_string()).collect();
+        return Err(Fail::Input(format!(
+            "{} of {shards} shards missing (shard {}): {} not found; nothing was written \
+                 (run them with `spurgear run {} --out {} --shard K/{shards}`)",
+            ks.len(),
+            ks.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+            files.join(", "),
+            config.display(),
+            out.display()
+        )));
+    }
+    let mut writes = Vec::new();
+    for (st, [cells, boundary]) in &read_all {
+        // shards of another config or version do not stitch: bad input
+        let (md, files) = crate::studies::merge_map(&v, st, cells, boundary).map_err(|e| {
+            Fail::Input(format!("{e} (were the shards in {} run with {}?)", out.display(), config.display()))
+        })?;
+        writes.extend(files);
+        writes.push((format!("{}_merged.md", st.name()), md.into_bytes()));
+    }
+    let pngs: Vec<(String, Vec<u8>)> = writes
+        .iter()
+        .filter_map(|(file, bytes)| crate::png::companion(file, bytes))
+        .collect::<Result<_, _>>()
+        .map_err(Fail::Compute)?;
+    for (file, bytes) in writes.iter().chain(&pngs) {
+        let path = out.join(file);
+        crate::output::write_atomic(&path, bytes).map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(0)
+}
+
+/// `spurgear bench`.
+fn bench_cmd(json: bool, quick: bool) -> Result<u8, Fail> {
+    let r = crate::bench::run(quick);
+    if json {
+        println!("{}", serde_json::to_string(&r).map_err(|e| Fail::Compute(e.to_string()))?);
+    } else {
+        print!("{}", crate::bench::table(&r));
+    }
+    Ok(0)
+}
+
+/// `spurgear lyapunov`: the Lyapunov spectrum at one frequency.
+fn lyapunov_cmd(model: ModelArgs, omega: f64, periods: usize, transient: usize, json: bool) -> Result<u8, Fail> {
+    frequency("omega", omega)?;
+    if !(20..=1_000_000).contains(&periods) || transient > 1_000_000 {
+        return Err(Fail::Input(format!(
+            "--periods {periods} --transient {transient}: periods must be in 20..=1000000, transient in 0..=1000000"
+        )));
+    }
+    let m = match model.generic()? {
+        Some((g, _)) => g.model,
+        None => model.resolve()?.0.to_model(),
+    };
+    crate::cli_generic::lyapunov(&m, omega, periods, transient, json)
+}
+
+/// `spurgear bifurcation`: stroboscopic sweeps up and down.
+fn bifurcation_cmd(
+    model: ModelArgs,
+    from: f64,
+    to: f64,
+    points: usize,
+    samples: usize,
+    json: bool,
+) -> Result<u8, Fail> {
+    frequency("from", from)?;
+    frequency("to", to)?;
+    if from == to || !(2..=2000).contains(&points) || !(2..=10_000).contains(&samples) {
+        return Err(Fail::Input(format!(
+                "--from {from} --to {to} --points {points} --samples {samples}: need a non-empty range, points in 2..=2000, samples in 2..=10000"
+            )));
+    }
+    let m = match model.generic()? {
+        Some((g, _)) => g.model,
+        None => model.resolve()?.0.to_model(),
+    };
+    crate::cli_generic::bifurcation(&m, (from, to, points), samples, json)
+}
+
+/// `spurgear basins`: basins of attraction on a grid.
+fn basins_cmd(
+    model: ModelArgs,
+    omega: f64,
+    x: Vec<f64>,
+    v: Vec<f64>,
+    grid: Vec<usize>,
+    coordinate: usize,
+    json: bool,
+) -> Result<u8, Fail> {
+    frequency("omega", omega)?;
+    let range = |flag: &str, r: &[f64]| match r {
+        [a, b] if a.is_finite() && b.is_finite() && a < b => Ok((*a, *b)),
+        _ => Err(Fail::Input(format!("--{flag} {r:?}: need two finite values A,B with A < B"))),
+    };
+    let (x, v) = (range("x", &x)?, range("v", &v)?);
+    let grid: [usize; 2] = match grid[..] {
+        [a, b] if (2..=2000).contains(&a) && (2..=2000).contains(&b) => [a, b],
+        _ => return Err(Fail::Input(format!("--grid {grid:?}: need NX,NV, each in 2..=2000"))),
+    };
+    let (m, harmonics) = match model.generic()? {
+        Some((g, o)) => (g.model, o.harmonics),
+        None => {
+            let (p, o) = model.resolve()?;
+            (p.to_model(), o.harmonics)
+        }
+    };
+    if coordinate >= m.dof() {
+        return Err(Fail::Input(format!("--coordinate {coordinate}: the model has {} coordinates", m.dof())));
+    }
+    crate::cli_generic::basins(&m, omega, (x, v, grid, coordinate), harmonics, json)
+}
+
+/// `spurgear simulate`: RK45 to a steady state.
+fn simulate_cmd(model: ModelArgs, omega: f64, periods: usize, csv: Option<PathBuf>, json: bool) -> Result<u8, Fail> {
+    frequency("omega", omega)?;
+    if periods == 0 || periods > 100_000 {
+        return Err(Fail::Input(format!("--periods {periods}: must be in 1..=100000")));
+    }
+    csv_target(csv.as_deref())?;
+    if let Some((g, _)) = model.generic()? {
+        return crate::cli_generic::simulate(&g, omega, periods, csv.as_deref(), json);
+    }
+    let (p, _) = model.resolve()?;
+    let so = gearsim::SteadyOptions { max_periods: periods, ..Default::default() };
+    let st = gearsim::steady_state(&p, omega, [p.backlash + p.f0, 0.0], &so).map_err(|e| match e {
+        gearsim::PeriodicError::NotPeriodic { .. } => {
+            Fail::Compute(format!("{e}; a lightly damped transient may need more --periods (now {periods})"))
+        }
+        e => Fail::Compute(e.to_string()),
+    })?;
+    let regime = ihbm::Regime::classify(st.x_min, p.backlash);
+    if let Some(path) = csv {
+        let mut sim = gearsim::GearSim::new(gearsim::GearOde::new(p.clone(), omega), gearsim::SimOptions::default())
+            .map_err(|e| Fail::Compute(e.to_string()))?;
+        let t = std::f64::consts::TAU / omega * st.order as f64;
+        let times: Vec<f64> = (0..=400).map(|i| t * i as f64 / 400.0).collect();
+        let r = sim.run(0.0, &st.y, t, 0.0, &times).map_err(|e| Fail::Compute(e.to_string()))?;
+        let mut c = crate::output::Csv::new(&["t", "x", "v"]);
+        for s in &r.samples {
+            c.row(&[s[0].to_string(), s[1].to_string(), s[2].to_string()]);
+        }
+        crate::output::write_atomic(&path, &c.into_bytes())
+            .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe})
+        );
+    } else {
+        println!(
+            "period-{} orbit after {} periods: x_max = {:.10}, x_min = {:.10}, regime {}",
+            st.order,
+            st.periods_integrated,
+            st.x_max,
+            st.x_min,
+            regime.as_str()
+        );
+    }
+    Ok(0)
 }
 
 /// Parse `args` (the first is the program name) and run the command; returns the exit code.

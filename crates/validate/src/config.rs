@@ -160,8 +160,8 @@ pub struct SolverConfig {
     #[serde(default = "one")]
     pub nu: usize,
     /// `"closed_form"` (default) or `"aft"` with `aft_samples`.
-    #[serde(default = "closed_form")]
-    pub assembly: String,
+    #[serde(default)]
+    pub assembly: AssemblyKind,
     #[serde(default = "default_aft")]
     pub aft_samples: usize,
     #[serde(default = "default_step_tol")]
@@ -176,17 +176,32 @@ pub struct SolverConfig {
     pub amplitude_limit: Option<f64>,
 }
 
-fn linear_start() -> String {
-    "linear".into()
+/// Where a `param` study's continuation starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// From the linear guess at the first parameter value.
+    #[default]
+    Linear,
+    /// From the stable response of largest x_max among all coexisting ones.
+    WorstStable,
+}
+
+/// How the nonlinear Galerkin terms are assembled (`[solver] assembly`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AssemblyKind {
+    /// Closed-form integrals over the contact intervals.
+    #[default]
+    ClosedForm,
+    /// Alternating frequency-time on `aft_samples` points (the cross-check).
+    Aft,
 }
 fn default_harmonics() -> usize {
     11
 }
 fn one() -> usize {
     1
-}
-fn closed_form() -> String {
-    "closed_form".into()
 }
 fn default_aft() -> usize {
     256
@@ -206,7 +221,7 @@ impl Default for SolverConfig {
         SolverConfig {
             harmonics: 11,
             nu: 1,
-            assembly: closed_form(),
+            assembly: AssemblyKind::ClosedForm,
             aft_samples: 256,
             step_tol: 1e-7,
             residual_tol: 1e-10,
@@ -243,8 +258,8 @@ pub enum Study {
         omega: f64,
         from: f64,
         to: f64,
-        #[serde(default = "linear_start")]
-        start: String,
+        #[serde(default)]
+        start: Start,
     },
     /// Design map over `columns` frequencies in `[omega_from, omega_to]` and `rows`
     /// values of `parameter` in `[from, to]` (see [`crate::map`]).
@@ -425,9 +440,9 @@ impl Config {
         if s.nu == 0 || s.nu > MAX_NU {
             return Err(invalid(file, "solver.nu", s.nu, &format!("must be in 1..={MAX_NU}")));
         }
-        let assembly = match s.assembly.as_str() {
-            "closed_form" => Assembly::ClosedForm,
-            "aft" => {
+        let assembly = match s.assembly {
+            AssemblyKind::ClosedForm => Assembly::ClosedForm,
+            AssemblyKind::Aft => {
                 if s.aft_samples < 4 || s.aft_samples > MAX_AFT_SAMPLES {
                     return Err(invalid(
                         file,
@@ -438,7 +453,6 @@ impl Config {
                 }
                 Assembly::Aft { samples: s.aft_samples }
             }
-            other => return Err(invalid(file, "solver.assembly", other, "expected \"closed_form\" or \"aft\"")),
         };
         for (name, v) in [("solver.step_tol", s.step_tol), ("solver.residual_tol", s.residual_tol)] {
             if !(v.is_finite() && v > 0.0) {
@@ -546,10 +560,7 @@ impl Config {
                         return Err(invalid(file, &at("points"), points, "must be in 2..=2000"));
                     }
                 }
-                Study::Param { parameter, omega, from, to, start, .. } => {
-                    if start != "linear" && start != "worst_stable" {
-                        return Err(invalid(file, &at("start"), start, "expected \"linear\" or \"worst_stable\""));
-                    }
+                Study::Param { parameter, omega, from, to, .. } => {
                     param_range(parameter, *from, *to)?;
                     omega_ok("omega", *omega)?;
                 }

@@ -36,7 +36,32 @@ pub mod seed;
 pub mod slurm;
 pub mod studies;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// Why a run of a config stopped.
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Study(#[from] studies::StudyError),
+    #[error("{}: {source}", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+    #[error("{file}: PNG copy failed: {message}")]
+    Png { file: String, message: String },
+    #[error("removing the finished checkpoint: {0}")]
+    Checkpoint(#[from] checkpoint::CheckpointError),
+}
+
+impl RunError {
+    /// The run was refused because of what the user gave (exit 2), not because a computation failed.
+    pub fn is_input(&self) -> bool {
+        matches!(self, RunError::Study(e) if e.is_input())
+    }
+}
+
+fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), RunError> {
+    output::write_atomic(&path, bytes).map_err(|source| RunError::Write { path, source })
+}
 
 /// Run every study of a validated config into `out_dir`; returns whether every
 /// validation bound held. Files are written atomically; `report.md` last.
@@ -45,7 +70,7 @@ pub fn run_config(
     source: &str,
     out_dir: &Path,
     quiet: bool,
-) -> Result<bool, Box<dyn std::error::Error>> {
+) -> Result<bool, RunError> {
     run_config_with(v, source, out_dir, quiet, false)
 }
 
@@ -59,7 +84,7 @@ pub fn run_config_with(
     out_dir: &Path,
     quiet: bool,
     resume: bool,
-) -> Result<bool, Box<dyn std::error::Error>> {
+) -> Result<bool, RunError> {
     if v.shard.1 == 1 {
         // shards of a job array share the directory: another task's temporaries are live
         output::remove_stale_temporaries(out_dir);
@@ -110,10 +135,10 @@ pub fn run_config_with(
             ctx.progress.suspend(|| println!("{}", out.markdown));
         }
         for (name, bytes) in &out.files {
-            output::write_atomic(&out_dir.join(name), bytes)?;
+            write_file(out_dir.join(name), bytes)?;
             if let Some(png) = png::companion(name, bytes) {
-                let (png_name, png_bytes) = png.map_err(std::io::Error::other)?;
-                output::write_atomic(&out_dir.join(png_name), &png_bytes)?;
+                let (png_name, png_bytes) = png.map_err(|message| RunError::Png { file: name.clone(), message })?;
+                write_file(out_dir.join(png_name), &png_bytes)?;
             }
         }
         if let Some(ck) = out.checkpoint {
@@ -130,7 +155,7 @@ pub fn run_config_with(
     } else {
         "\n**At least one validation bound failed** (see the tables).\n"
     });
-    output::write_atomic(&out_dir.join(report_name(v.shard)), report.as_bytes())?;
+    write_file(out_dir.join(report_name(v.shard)), report.as_bytes())?;
     Ok(all_pass)
 }
 

@@ -470,196 +470,11 @@ impl Config {
         if self.studies.is_empty() {
             return Err(invalid(file, "study", "[]", "at least one [[study]] is needed"));
         }
-        let dof = generic.as_ref().map_or(1, |g| g.model.dof());
+        let checker = StudyChecker { file, params: &params, generic: generic.as_ref() };
         let mut names = std::collections::HashSet::new();
         for (i, st) in self.studies.iter().enumerate() {
-            let at = |f: &str| format!("study[{i}].{f}");
-            let name = st.name();
-            if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-                return Err(invalid(
-                    file,
-                    &at("name"),
-                    format!("{name:?}"),
-                    "must be non-empty, letters, digits, '_' or '-'",
-                ));
-            }
-            if !names.insert(name.to_string()) {
-                return Err(invalid(file, &at("name"), name, "study names must be unique"));
-            }
-            let omega_ok = |f: &str, v: f64| {
-                if (OMEGA_MIN..=OMEGA_MAX).contains(&v) {
-                    Ok(())
-                } else {
-                    Err(invalid(file, &at(f), v, &format!("frequency must be in {OMEGA_MIN}..={OMEGA_MAX}")))
-                }
-            };
-            let range = |from: f64, to: f64| -> Result<(), ConfigError> {
-                if !(from.is_finite() && to.is_finite()) {
-                    return Err(invalid(file, &at("from/to"), format!("{from} .. {to}"), "must be finite"));
-                }
-                if from == to {
-                    return Err(invalid(file, &at("from/to"), format!("{from} .. {to}"), "the range is empty"));
-                }
-                Ok(())
-            };
-            // a model parameter to vary, with both range ends valid values of it
-            let param_range = |parameter: &str, from: f64, to: f64| -> Result<Parameter, ConfigError> {
-                if let Some(g) = &generic {
-                    generic_param_range(g, parameter, from, to, file, &at)?;
-                    return Ok(Parameter::Omega);
-                }
-                let par = match parse_parameter(parameter) {
-                    Some(Parameter::Omega) | None => {
-                        return Err(invalid(
-                            file,
-                            &at("parameter"),
-                            parameter,
-                            "expected mu, f0, eps, backlash or steJ",
-                        ));
-                    }
-                    Some(p) => p,
-                };
-                range(from, to)?;
-                for (name, v) in [("from", from), ("to", to)] {
-                    let mut q = params.clone();
-                    q.set(par, v);
-                    check_params(&q, file)
-                        .map_err(|_| invalid(file, &at(name), v, &format!("not a valid value of {parameter}")))?;
-                }
-                Ok(par)
-            };
-            let harmonics_ok = |harmonics: &Option<usize>| match harmonics {
-                Some(n) if *n == 0 || *n > MAX_HARMONICS => {
-                    Err(invalid(file, &at("harmonics"), n, &format!("must be in 1..={MAX_HARMONICS}")))
-                }
-                _ => Ok(()),
-            };
-            match st {
-                Study::Point { omegas, .. } => {
-                    if omegas.is_empty() || omegas.len() > MAX_POINTS {
-                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 100000 frequencies"));
-                    }
-                    for w in omegas {
-                        omega_ok("omegas", *w)?;
-                    }
-                }
-                Study::Frc { from, to, sweep_points, harmonics, .. } => {
-                    harmonics_ok(harmonics)?;
-                    range(*from, *to)?;
-                    omega_ok("from", *from)?;
-                    omega_ok("to", *to)?;
-                    if *sweep_points == 1 || *sweep_points > 2000 {
-                        return Err(invalid(file, &at("sweep_points"), sweep_points, "0 (no sweep) or 2..=2000"));
-                    }
-                }
-                Study::Sweep { from, to, points, .. } => {
-                    range(*from, *to)?;
-                    omega_ok("from", *from)?;
-                    omega_ok("to", *to)?;
-                    if *points < 2 || *points > 2000 {
-                        return Err(invalid(file, &at("points"), points, "must be in 2..=2000"));
-                    }
-                }
-                Study::Param { parameter, omega, from, to, .. } => {
-                    param_range(parameter, *from, *to)?;
-                    omega_ok("omega", *omega)?;
-                }
-                Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
-                    param_range(parameter, *from, *to)?;
-                    omega_ok("omega_from", *omega_from)?;
-                    omega_ok("omega_to", *omega_to)?;
-                    if !(omega_from < omega_to) {
-                        return Err(invalid(
-                            file,
-                            &at("omega_from/omega_to"),
-                            format!("{omega_from} .. {omega_to}"),
-                            "need omega_from < omega_to",
-                        ));
-                    }
-                    if *rows == 0 || *rows > 1000 {
-                        return Err(invalid(file, &at("rows"), rows, "must be in 1..=1000"));
-                    }
-                    if *columns < 2 || *columns > 4000 {
-                        return Err(invalid(file, &at("columns"), columns, "must be in 2..=4000"));
-                    }
-                }
-                Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
-                    harmonics_ok(harmonics)?;
-                    if omegas.is_empty() || omegas.len() > 1000 {
-                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 1000 frequencies"));
-                    }
-                    for w in omegas {
-                        omega_ok("omegas", *w)?;
-                    }
-                    if !(rel_error.is_finite() && *rel_error > 0.0) {
-                        return Err(invalid(file, &at("rel_error"), rel_error, "must be finite and > 0"));
-                    }
-                    if !paper_max.is_empty() && paper_max.len() != omegas.len() {
-                        return Err(invalid(file, &at("paper_max"), paper_max.len(), "must list one value per omega"));
-                    }
-                }
-                Study::Bifurcation { from, to, points, samples, transient, .. } => {
-                    range(*from, *to)?;
-                    omega_ok("from", *from)?;
-                    omega_ok("to", *to)?;
-                    if !(2..=2000).contains(points) {
-                        return Err(invalid(file, &at("points"), points, "must be in 2..=2000"));
-                    }
-                    if !(2..=10_000).contains(samples) {
-                        return Err(invalid(file, &at("samples"), samples, "must be in 2..=10000"));
-                    }
-                    if *transient > 1_000_000 {
-                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
-                    }
-                }
-                Study::Lyapunov { omegas, periods, transient, .. } => {
-                    if omegas.is_empty() || omegas.len() > 1000 {
-                        return Err(invalid(file, &at("omegas"), omegas.len(), "need 1 to 1000 frequencies"));
-                    }
-                    for w in omegas {
-                        omega_ok("omegas", *w)?;
-                    }
-                    if !(20..=1_000_000).contains(periods) {
-                        return Err(invalid(file, &at("periods"), periods, "must be in 20..=1000000"));
-                    }
-                    if *transient > 1_000_000 {
-                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
-                    }
-                }
-                Study::Basins { omega, x, v, grid, coordinate, .. } => {
-                    omega_ok("omega", *omega)?;
-                    for (field, r) in [("x", x), ("v", v)] {
-                        if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
-                            return Err(invalid(
-                                file,
-                                &at(field),
-                                format!("{r:?}"),
-                                "need two finite values, first < second",
-                            ));
-                        }
-                    }
-                    if grid.iter().any(|k| !(2..=2000).contains(k)) {
-                        return Err(invalid(file, &at("grid"), format!("{grid:?}"), "both node counts in 2..=2000"));
-                    }
-                    if *coordinate >= dof {
-                        return Err(invalid(
-                            file,
-                            &at("coordinate"),
-                            coordinate,
-                            &format!("must be below {dof}, the model's coordinates"),
-                        ));
-                    }
-                }
-                Study::Poincare { omega, periods, transient, .. } => {
-                    omega_ok("omega", *omega)?;
-                    if !(16..=1_000_000).contains(periods) {
-                        return Err(invalid(file, &at("periods"), periods, "must be in 16..=1000000"));
-                    }
-                    if *transient > 1_000_000 {
-                        return Err(invalid(file, &at("transient"), transient, "must be in 0..=1000000"));
-                    }
-                }
-            }
+            checker.check_name(i, st.name(), &mut names)?;
+            checker.check(i, st)?;
         }
         let solve = ihbm::SolveOptions {
             harmonics: s.harmonics,
@@ -674,6 +489,191 @@ impl Config {
             ..Default::default()
         };
         Ok(Validated { config: self, generic, params, mapping, solve, shard: (1, 1) })
+    }
+}
+
+/// The checks of one `[[study]]` table, each error naming `study[i].field`.
+struct StudyChecker<'a> {
+    file: &'a str,
+    params: &'a GearParams,
+    generic: Option<&'a GenericModel>,
+}
+
+impl StudyChecker<'_> {
+    fn invalid(&self, i: usize, field: &str, value: impl std::fmt::Display, expected: &str) -> ConfigError {
+        invalid(self.file, &format!("study[{i}].{field}"), value, expected)
+    }
+
+    fn check_name(
+        &self,
+        i: usize,
+        name: &str,
+        names: &mut std::collections::HashSet<String>,
+    ) -> Result<(), ConfigError> {
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            return Err(self.invalid(i, "name", format!("{name:?}"), "must be non-empty, letters, digits, '_' or '-'"));
+        }
+        if !names.insert(name.to_string()) {
+            return Err(self.invalid(i, "name", name, "study names must be unique"));
+        }
+        Ok(())
+    }
+
+    fn omega_ok(&self, i: usize, f: &str, v: f64) -> Result<(), ConfigError> {
+        if (OMEGA_MIN..=OMEGA_MAX).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.invalid(i, f, v, &format!("frequency must be in {OMEGA_MIN}..={OMEGA_MAX}")))
+        }
+    }
+
+    fn omegas_ok(&self, i: usize, omegas: &[f64], most: usize) -> Result<(), ConfigError> {
+        if omegas.is_empty() || omegas.len() > most {
+            return Err(self.invalid(i, "omegas", omegas.len(), &format!("need 1 to {most} frequencies")));
+        }
+        omegas.iter().try_for_each(|w| self.omega_ok(i, "omegas", *w))
+    }
+
+    /// A non-empty frequency range inside the supported one.
+    fn omega_range(&self, i: usize, from: f64, to: f64) -> Result<(), ConfigError> {
+        self.range(i, from, to)?;
+        self.omega_ok(i, "from", from)?;
+        self.omega_ok(i, "to", to)
+    }
+
+    fn range(&self, i: usize, from: f64, to: f64) -> Result<(), ConfigError> {
+        if !(from.is_finite() && to.is_finite()) {
+            return Err(self.invalid(i, "from/to", format!("{from} .. {to}"), "must be finite"));
+        }
+        if from == to {
+            return Err(self.invalid(i, "from/to", format!("{from} .. {to}"), "the range is empty"));
+        }
+        Ok(())
+    }
+
+    fn count_in(&self, i: usize, field: &str, v: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.invalid(i, field, v, &format!("must be in {lo}..={hi}")))
+        }
+    }
+
+    fn harmonics_ok(&self, i: usize, harmonics: &Option<usize>) -> Result<(), ConfigError> {
+        match harmonics {
+            Some(n) => self.count_in(i, "harmonics", *n, 1, MAX_HARMONICS),
+            None => Ok(()),
+        }
+    }
+
+    /// A model parameter to vary, with both range ends valid values of it.
+    fn param_range(&self, i: usize, parameter: &str, from: f64, to: f64) -> Result<(), ConfigError> {
+        let at = |f: &str| format!("study[{i}].{f}");
+        if let Some(g) = self.generic {
+            return generic_param_range(g, parameter, from, to, self.file, &at).map(|_| ());
+        }
+        let par = match parse_parameter(parameter) {
+            Some(Parameter::Omega) | None => {
+                return Err(self.invalid(i, "parameter", parameter, "expected mu, f0, eps, backlash or steJ"));
+            }
+            Some(p) => p,
+        };
+        self.range(i, from, to)?;
+        for (name, v) in [("from", from), ("to", to)] {
+            let mut q = self.params.clone();
+            q.set(par, v);
+            check_params(&q, self.file)
+                .map_err(|_| self.invalid(i, name, v, &format!("not a valid value of {parameter}")))?;
+        }
+        Ok(())
+    }
+
+    fn check(&self, i: usize, st: &Study) -> Result<(), ConfigError> {
+        match st {
+            Study::Point { omegas, .. } => self.omegas_ok(i, omegas, MAX_POINTS),
+            Study::Frc { from, to, sweep_points, harmonics, .. } => {
+                self.harmonics_ok(i, harmonics)?;
+                self.omega_range(i, *from, *to)?;
+                if *sweep_points == 1 || *sweep_points > 2000 {
+                    return Err(self.invalid(i, "sweep_points", sweep_points, "0 (no sweep) or 2..=2000"));
+                }
+                Ok(())
+            }
+            Study::Sweep { from, to, points, .. } => {
+                self.omega_range(i, *from, *to)?;
+                self.count_in(i, "points", *points, 2, 2000)
+            }
+            Study::Param { parameter, omega, from, to, .. } => {
+                self.param_range(i, parameter, *from, *to)?;
+                self.omega_ok(i, "omega", *omega)
+            }
+            Study::Map { parameter, from, to, rows, omega_from, omega_to, columns, .. } => {
+                self.param_range(i, parameter, *from, *to)?;
+                self.omega_ok(i, "omega_from", *omega_from)?;
+                self.omega_ok(i, "omega_to", *omega_to)?;
+                if !(omega_from < omega_to) {
+                    let range = format!("{omega_from} .. {omega_to}");
+                    return Err(self.invalid(i, "omega_from/omega_to", range, "need omega_from < omega_to"));
+                }
+                self.count_in(i, "rows", *rows, 1, 1000)?;
+                self.count_in(i, "columns", *columns, 2, 4000)
+            }
+            Study::Validate { omegas, rel_error, paper_max, harmonics, .. } => {
+                self.harmonics_ok(i, harmonics)?;
+                self.omegas_ok(i, omegas, 1000)?;
+                if !(rel_error.is_finite() && *rel_error > 0.0) {
+                    return Err(self.invalid(i, "rel_error", rel_error, "must be finite and > 0"));
+                }
+                if !paper_max.is_empty() && paper_max.len() != omegas.len() {
+                    return Err(self.invalid(i, "paper_max", paper_max.len(), "must list one value per omega"));
+                }
+                Ok(())
+            }
+            Study::Bifurcation { from, to, points, samples, transient, .. } => {
+                self.omega_range(i, *from, *to)?;
+                self.count_in(i, "points", *points, 2, 2000)?;
+                self.count_in(i, "samples", *samples, 2, 10_000)?;
+                self.count_in(i, "transient", *transient, 0, 1_000_000)
+            }
+            Study::Lyapunov { omegas, periods, transient, .. } => {
+                self.omegas_ok(i, omegas, 1000)?;
+                self.count_in(i, "periods", *periods, 20, 1_000_000)?;
+                self.count_in(i, "transient", *transient, 0, 1_000_000)
+            }
+            Study::Basins { omega, x, v, grid, coordinate, .. } => {
+                self.check_basins(i, *omega, [x, v], grid, *coordinate)
+            }
+            Study::Poincare { omega, periods, transient, .. } => {
+                self.omega_ok(i, "omega", *omega)?;
+                self.count_in(i, "periods", *periods, 16, 1_000_000)?;
+                self.count_in(i, "transient", *transient, 0, 1_000_000)
+            }
+        }
+    }
+
+    fn check_basins(
+        &self,
+        i: usize,
+        omega: f64,
+        [x, v]: [&[f64; 2]; 2],
+        grid: &[usize; 2],
+        coordinate: usize,
+    ) -> Result<(), ConfigError> {
+        self.omega_ok(i, "omega", omega)?;
+        for (field, r) in [("x", x), ("v", v)] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
+                return Err(self.invalid(i, field, format!("{r:?}"), "need two finite values, first < second"));
+            }
+        }
+        if grid.iter().any(|k| !(2..=2000).contains(k)) {
+            return Err(self.invalid(i, "grid", format!("{grid:?}"), "both node counts in 2..=2000"));
+        }
+        let dof = self.generic.map_or(1, |g| g.model.dof());
+        if coordinate >= dof {
+            let why = format!("must be below {dof}, the model's coordinates");
+            return Err(self.invalid(i, "coordinate", coordinate, &why));
+        }
+        Ok(())
     }
 }
 

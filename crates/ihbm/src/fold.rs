@@ -21,6 +21,10 @@
 //! Jacobian is approximate; the located curve solves `r = 0, g = 0` to the
 //! corrector tolerance.
 //!
+//! The system is generic over [`PlaneHb`], a harmonic-balance system in the
+//! two parameters `(Omega, p)`: [`SpurPlane`] for the spur pair, and
+//! [`crate::mdof_plane::ModelPlane`] for the generic model.
+//!
 //! Where a fold curve meets a grazing curve the closed-form `J` is not
 //! differentiable (a contact interval is born); the trace stops there
 //! (`StepBelowMinimum`).
@@ -34,10 +38,67 @@ use crate::system::{HbSystem, SystemError};
 /// Relative step of the difference quotient of `J` along the null vector.
 const FD_STEP: f64 = 1e-5;
 
-/// The minimally augmented fold system with `p` as continuation parameter.
-pub struct FoldSystem {
+/// A harmonic-balance system `r(a; Omega, p)` in two parameters.
+pub trait PlaneHb {
+    /// Number of unknowns `a`.
+    fn dim(&self) -> usize;
+    /// `r`, `J = dr/da` and `r_Omega` at `(a, Omega, p)`, and `r_p` when asked.
+    fn eval_plane(
+        &mut self,
+        a: &[f64],
+        omega: f64,
+        p: f64,
+        r: &mut [f64],
+        jac: &mut [f64],
+        r_omega: &mut [f64],
+        r_p: Option<&mut [f64]>,
+    ) -> Result<(), SystemError>;
+}
+
+/// The spur pair with `p` one of its [`Parameter`]s.
+pub struct SpurPlane {
     hb: GearHb,
     parameter: Parameter,
+    scratch: Vec<f64>,
+}
+
+impl SpurPlane {
+    pub fn new(params: GearParams, harmonics: usize, nu: usize, parameter: Parameter) -> Result<Self, SystemError> {
+        let hb = GearHb::new(params, harmonics, nu)?;
+        let scratch = vec![0.0; hb.dim()];
+        Ok(SpurPlane { hb, parameter, scratch })
+    }
+}
+
+impl PlaneHb for SpurPlane {
+    fn dim(&self) -> usize {
+        self.hb.dim()
+    }
+
+    fn eval_plane(
+        &mut self,
+        a: &[f64],
+        omega: f64,
+        p: f64,
+        r: &mut [f64],
+        jac: &mut [f64],
+        r_omega: &mut [f64],
+        r_p: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        self.hb.params.set(self.parameter, p);
+        self.hb.set_parameter(Parameter::Omega, omega);
+        self.hb.evaluate(a, omega, r, Some(jac), Some(r_omega))?;
+        if let Some(r_p) = r_p {
+            self.hb.set_parameter(self.parameter, omega);
+            self.hb.evaluate(a, p, &mut self.scratch, None, Some(r_p))?;
+        }
+        Ok(())
+    }
+}
+
+/// The minimally augmented fold system with `p` as continuation parameter.
+pub struct FoldSystem<H: PlaneHb = SpurPlane> {
+    hb: H,
     /// Border column `b` (approximate left null vector) and row `c` (right).
     b: Vec<f64>,
     c: Vec<f64>,
@@ -55,19 +116,24 @@ pub struct FoldSystem {
     r_p_pm: [Vec<f64>; 2],
     scratch_a: Vec<f64>,
     scratch_r: Vec<f64>,
-    scratch_rp: Vec<f64>,
 }
 
-impl FoldSystem {
-    /// A fold system for `harmonics`, `nu`; borders from [`FoldSystem::reset_borders`].
+impl FoldSystem<SpurPlane> {
+    /// A fold system of the spur pair for `harmonics`, `nu`; borders from [`FoldSystem::reset_borders`].
     pub fn new(params: GearParams, harmonics: usize, nu: usize, parameter: Parameter) -> Result<Self, SystemError> {
-        let dim = 2 * harmonics + 1;
+        Ok(FoldSystem::with_system(SpurPlane::new(params, harmonics, nu, parameter)?))
+    }
+}
+
+impl<H: PlaneHb> FoldSystem<H> {
+    /// The fold system of `hb`, borders the first unit vector until [`FoldSystem::reset_borders`].
+    pub fn with_system(hb: H) -> Self {
+        let dim = hb.dim();
         let z = || vec![0.0; dim];
         let mut c = z();
         c[0] = 1.0;
-        Ok(FoldSystem {
-            hb: GearHb::new(params, harmonics, nu)?,
-            parameter,
+        FoldSystem {
+            hb,
             b: c.clone(),
             c,
             lu: DenseLu::new(dim + 1),
@@ -83,8 +149,7 @@ impl FoldSystem {
             r_p_pm: [z(), z()],
             scratch_a: z(),
             scratch_r: z(),
-            scratch_rp: z(),
-        })
+        }
     }
 
     /// The right and left null vectors `(v, w)` of the last evaluation (length `2N + 1`).
@@ -97,18 +162,11 @@ impl FoldSystem {
     /// `r`, `jac`, `r_omega`, `r_p`, or with `slot = Some(k)` into the `k`-th of
     /// the `_pm` buffers (the points `a +- h v`).
     fn eval_at(&mut self, a: &[f64], omega: f64, p: f64, slot: Option<usize>, with_p: bool) -> Result<(), SystemError> {
-        self.hb.params.set(self.parameter, p);
-        self.hb.set_parameter(Parameter::Omega, omega);
         let (r, jac, r_omega, r_p) = match slot {
             None => (&mut self.r, &mut self.jac, &mut self.r_omega, &mut self.r_p),
             Some(k) => (&mut self.scratch_r, &mut self.jac_pm[k], &mut self.r_omega_pm[k], &mut self.r_p_pm[k]),
         };
-        self.hb.evaluate(a, omega, r, Some(jac), Some(r_omega))?;
-        if with_p {
-            self.hb.set_parameter(self.parameter, omega);
-            self.hb.evaluate(a, p, &mut self.scratch_rp, None, Some(r_p))?;
-        }
-        Ok(())
+        self.hb.eval_plane(a, omega, p, r, jac, r_omega, if with_p { Some(r_p) } else { None })
     }
 
     /// Factor the bordered matrix of `self.jac` and solve for `(v, g)` and `(w, g)`.
@@ -168,7 +226,7 @@ fn normalise_into(dst: &mut [f64], src: &[f64]) {
     }
 }
 
-impl HbSystem for FoldSystem {
+impl<H: PlaneHb> HbSystem for FoldSystem<H> {
     fn dim(&self) -> usize {
         self.hb.dim() + 1
     }

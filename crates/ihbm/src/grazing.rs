@@ -53,7 +53,7 @@ impl GrazingSystem {
 }
 
 /// `(phi_j(tau), phi_j'(tau))` for the series layout with `n` harmonics.
-fn basis(j: usize, n: usize, tau: f64) -> (f64, f64) {
+pub(crate) fn basis(j: usize, n: usize, tau: f64) -> (f64, f64) {
     if j == 0 {
         (1.0, 0.0)
     } else if j <= n {

@@ -144,6 +144,16 @@ impl Parameter {
             Parameter::Ste(j) => format!("ste{j}"),
         }
     }
+
+    /// The parameter [`Parameter::name`] names: `omega`, `mu`, `f0`, `eps`,
+    /// `backlash` or `steJ` with `J >= 1`.
+    pub fn from_name(s: &str) -> Option<Parameter> {
+        let named = [Parameter::Omega, Parameter::Mu, Parameter::F0, Parameter::Eps, Parameter::Backlash];
+        named.into_iter().find(|p| p.name() == s).or_else(|| {
+            let j: usize = s.strip_prefix("ste")?.parse().ok()?;
+            (j >= 1 && Parameter::Ste(j).name() == s).then_some(Parameter::Ste(j))
+        })
+    }
 }
 
 impl GearParams {
@@ -246,6 +256,30 @@ impl Model {
         match e.stiffness_harmonics.iter_mut().find(|h| h.harmonic == 1) {
             Some(h) => h.eps = v,
             None => e.stiffness_harmonics.push(StiffnessHarmonic { harmonic: 1, eps: v, phase: 0.0 }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Parameter;
+
+    #[test]
+    fn parameter_names_round_trip_and_nothing_else_parses() {
+        let all = [
+            Parameter::Omega,
+            Parameter::Mu,
+            Parameter::F0,
+            Parameter::Eps,
+            Parameter::Backlash,
+            Parameter::Ste(1),
+            Parameter::Ste(12),
+        ];
+        for p in all {
+            assert_eq!(Parameter::from_name(&p.name()), Some(p), "{}", p.name());
+        }
+        for bad in ["", "Mu", "mu ", "ste", "ste0", "ste01", "ste-1", "f1", "omega2", "backlash1"] {
+            assert_eq!(Parameter::from_name(bad), None, "{bad:?}");
         }
     }
 }

@@ -377,18 +377,7 @@ fn invalid(file: &str, field: &str, value: impl std::fmt::Display, expected: &st
 
 /// Parse a model parameter name (`mu`, `f0`, `eps`, `backlash`, `ste1`, ...).
 pub fn parse_parameter(s: &str) -> Option<Parameter> {
-    match s {
-        "omega" => Some(Parameter::Omega),
-        "mu" => Some(Parameter::Mu),
-        "f0" => Some(Parameter::F0),
-        "eps" => Some(Parameter::Eps),
-        "backlash" => Some(Parameter::Backlash),
-        _ => s
-            .strip_prefix("ste")
-            .and_then(|j| j.parse().ok())
-            .filter(|&j: &usize| (1..=MAX_STE).contains(&j))
-            .map(Parameter::Ste),
-    }
+    Parameter::from_name(s).filter(|p| !matches!(p, Parameter::Ste(j) if *j > MAX_STE))
 }
 
 /// A model that is not the spur pair, run on the generic solvers.

@@ -125,6 +125,12 @@ pub struct Continuation {
     big: Vec<f64>,
     rhs: Vec<f64>,
     lu: DenseLu,
+    /// `big` and `r` belong to `(fresh_y, fresh_border)`: the corrector's
+    /// convergence check evaluates with the Jacobian, and the tangent at the
+    /// converged point (or the next corrector step) reuses that evaluation.
+    fresh: bool,
+    fresh_y: Vec<f64>,
+    fresh_border: Vec<f64>,
 }
 
 /// Where a continuation run stands: everything its next step depends on, so a
@@ -158,6 +164,9 @@ impl Continuation {
             big: vec![0.0; m * m],
             rhs: vec![0.0; m],
             lu: DenseLu::new(m),
+            fresh: false,
+            fresh_y: vec![0.0; m],
+            fresh_border: vec![0.0; m],
         }
     }
 
@@ -165,6 +174,10 @@ impl Continuation {
     fn bordered<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &[f64], border: &[f64]) -> Result<(), SystemError> {
         let n = self.n;
         let m = n + 1;
+        if self.fresh && self.fresh_y == y && self.fresh_border == border {
+            return Ok(());
+        }
+        self.fresh = false;
         sys.evaluate(&y[..n], y[n], &mut self.r, Some(&mut self.jac), Some(&mut self.rl))?;
         for j in 0..n {
             self.big[j * m..j * m + n].copy_from_slice(&self.jac[j * n..(j + 1) * n]);
@@ -172,7 +185,15 @@ impl Continuation {
         }
         self.big[n * m..n * m + n].copy_from_slice(&self.rl);
         self.big[n * m + n] = border[n];
+        self.fresh_y.copy_from_slice(y);
+        self.fresh_border.copy_from_slice(border);
+        self.fresh = true;
         Ok(())
+    }
+
+    /// Forget the reusable evaluation (the system may change between public calls).
+    fn stale(&mut self) {
+        self.fresh = false;
     }
 
     /// Unit tangent at `y`, oriented so that `t . reference > 0`.
@@ -212,8 +233,9 @@ impl Continuation {
                 *yi -= d;
             }
             if max_abs(&self.rhs) < self.opts.step_tol {
-                // confirm the residual at the updated point
-                if sys.evaluate(&y[..n], y[n], &mut self.r, None, None).is_err() {
+                // confirm the residual at the updated point, with the Jacobian
+                // the tangent or the next step needs there
+                if self.bordered(sys, y, t).is_err() {
                     return None;
                 }
                 if max_abs(&self.r) < self.opts.residual_tol {
@@ -262,6 +284,7 @@ impl Continuation {
         direction: f64,
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
+        self.stale();
         let o = self.opts;
         if !(o.ds_min > 0.0 && o.ds_min <= o.ds_initial && o.ds_initial <= o.ds_max) {
             return Err(ContinuationError::Options(format!(
@@ -291,6 +314,7 @@ impl Continuation {
     /// Correct `y` onto the branch within the hyperplane through `y` normal to
     /// `normal` (length `dim + 1`). Returns the corrector iterations, `None` on failure.
     pub fn correct_on<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], normal: &[f64]) -> Option<usize> {
+        self.stale();
         self.correct(sys, y, normal)
     }
 
@@ -303,6 +327,7 @@ impl Continuation {
         y: Vec<f64>,
         reference: &[f64],
     ) -> Result<Branch, ContinuationError> {
+        self.stale();
         let start = self.start_progress(sys, mon, y, reference)?;
         self.advance(sys, mon, start, |_| {})
     }
@@ -316,6 +341,7 @@ impl Continuation {
         y: Vec<f64>,
         reference: &[f64],
     ) -> Result<BranchProgress, ContinuationError> {
+        self.stale();
         let n = self.n;
         sys.accept(&y[..n], y[n]);
         let t = self.tangent(sys, &y, reference)?;
@@ -335,6 +361,7 @@ impl Continuation {
         progress: BranchProgress,
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
+        self.stale();
         let n = self.n;
         let valid = |p: &BranchPoint| p.a.len() == n && p.tangent.len() == n + 1;
         let Some(last) = progress.points.last().filter(|_| progress.points.iter().all(valid)) else {

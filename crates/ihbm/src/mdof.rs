@@ -28,7 +28,7 @@
 
 use crate::gear::Assembly;
 use crate::system::{HbSystem, SystemError};
-use backlash::roots::{Root, RootFinder, RootKind};
+use backlash::roots::{Root, RootKind, RootTracker, TrackingStats};
 use backlash::{Backlash, ContactInterval, ContactState};
 use fourier::{add_gram_from_weighted, add_projection_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
 use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
@@ -36,12 +36,14 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The contact intervals of `u` against `±b`: [`backlash::ContactFinder`]
-/// with the same certified roots, except that a level `c` with
+/// with the same certified root sets, except that a level `c` with
 /// `|a0 - c| > sum_n r_n` (plus rounding slack) is skipped, since
-/// `|u - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root.
+/// `|u - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root. The roots of
+/// each level are tracked from the last certified subdivision
+/// ([`RootTracker`], docs/theory.md 3.9.8).
 #[derive(Debug, Default, Clone)]
 struct ElementFinder {
-    finder: RootFinder,
+    trackers: [RootTracker; 2],
     upper: Vec<Root>,
     lower: Vec<Root>,
     cuts: Vec<f64>,
@@ -53,13 +55,22 @@ impl ElementFinder {
         let amp: f64 = (1..=n).map(|k| u.cos_coeff(k).hypot(u.sin_coeff(k))).sum();
         let slack = 8.0 * f64::EPSILON * (n as f64 + 2.0) * (u.a0().abs() + b + amp);
         let clear = |c: f64| (u.a0() - c).abs() > amp + slack;
-        for (level, out) in [(b, &mut self.upper), (-b, &mut self.lower)] {
+        for ((level, out), tracker) in [(b, &mut self.upper), (-b, &mut self.lower)].into_iter().zip(&mut self.trackers)
+        {
             if clear(level) {
                 out.clear();
             } else {
-                self.finder.find_into(u, level, out);
+                let before = tracker.stats;
+                tracker.find_into(u, level, out);
+                ROOTS_TRACKED.fetch_add(tracker.stats.tracked - before.tracked, Ordering::Relaxed);
+                ROOTS_CERTIFIED.fetch_add(tracker.stats.certified - before.certified, Ordering::Relaxed);
             }
         }
+    }
+
+    fn stats(&self) -> TrackingStats {
+        let [a, b] = self.trackers.each_ref().map(|t| t.stats);
+        TrackingStats { tracked: a.tracked + b.tracked, certified: a.certified + b.certified }
     }
 
     fn find_into(&mut self, u: SeriesView<'_>, b: f64, out: &mut Vec<ContactInterval>) -> Result<(), String> {
@@ -136,6 +147,11 @@ pub struct ModelHb {
 /// followed by one LU solve in the Newton and continuation drivers): a
 /// diagnostic for benchmarks that state the linear-algebra cost per point.
 pub static JACOBIAN_EVALUATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// Root-finder calls (one per element and level) by any [`ModelHb`] in this
+/// process answered by tracking, and by the certified finder: a diagnostic.
+pub static ROOTS_TRACKED: AtomicU64 = AtomicU64::new(0);
+pub static ROOTS_CERTIFIED: AtomicU64 = AtomicU64::new(0);
 
 fn element_terms(e: &gearmodel::Element, nu: usize) -> Vec<WeightTerm> {
     e.stiffness_harmonics.iter().map(|h| WeightTerm::new(h.harmonic * nu, h.eps, h.phase)).collect()
@@ -230,6 +246,14 @@ impl ModelHb {
     pub fn with_assembly(mut self, assembly: Assembly) -> Self {
         self.assembly = assembly;
         self
+    }
+
+    /// Root-finder calls of all elements so far: answered by tracking, or by the certified finder.
+    pub fn root_tracking_stats(&self) -> TrackingStats {
+        self.elements.iter().fold(TrackingStats::default(), |acc, e| {
+            let s = e.finder.stats();
+            TrackingStats { tracked: acc.tracked + s.tracked, certified: acc.certified + s.certified }
+        })
     }
 
     /// Per-element results of the last evaluation.

@@ -33,6 +33,7 @@ pub mod gear;
 pub mod grazing;
 pub mod hill;
 pub mod linear;
+pub mod map_row;
 pub mod mdof;
 pub mod mdof_floquet;
 pub mod mdof_frc;

@@ -25,7 +25,6 @@
 use crate::checkpoint::Checkpoint;
 use crate::output::{f, Csv};
 use ihbm::continuation::StopReason;
-use ihbm::plane::{self, PlanePoint};
 use ihbm::{Curve, CurveOptions, EventKind, GearParams, Parameter, Regime};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -45,16 +44,7 @@ pub struct Cell {
     pub stable_period2: bool,
 }
 
-/// A boundary point: a located event of a row.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BoundaryPoint {
-    pub row: usize,
-    pub p: f64,
-    /// `fold` or `grazing`.
-    pub kind: String,
-    pub detail: String,
-    pub omega: f64,
-}
+pub use ihbm::map_row::{curve_agreement, nearest_on_curves, BoundaryCurve, BoundaryPoint};
 
 /// The rows' results.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,17 +56,14 @@ pub struct RowResult {
 /// Stable responses of `curve` at `omega`: `(regime, peak-to-peak)` per crossing
 /// segment (linear interpolation between the two stable ends).
 fn crossings(curve: &Curve, omega: f64, b: f64) -> Vec<(Regime, f64)> {
-    let mut out = Vec::new();
-    for w in curve.points.windows(2) {
-        let (p0, p1) = (&w[0], &w[1]);
-        if (p0.omega - omega) * (p1.omega - omega) <= 0.0 && p0.omega != p1.omega && p0.stable && p1.stable {
-            let t = (omega - p0.omega) / (p1.omega - p0.omega);
+    ihbm::map_row::stable_segments(&curve.points, omega, |q| (q.omega, q.stable))
+        .into_iter()
+        .map(|(p0, p1, t)| {
             let x_min = p0.x_min + t * (p1.x_min - p0.x_min);
             let x_max = p0.x_max + t * (p1.x_max - p0.x_max);
-            out.push((Regime::classify(x_min, b), x_max - x_min));
-        }
-    }
-    out
+            (Regime::classify(x_min, b), x_max - x_min)
+        })
+        .collect()
 }
 
 /// Compute one row.
@@ -122,19 +109,7 @@ pub fn row(
             }
         })
         .collect();
-    let boundary = curve
-        .events
-        .iter()
-        .filter(|e| e.kind != EventKind::PeriodDoubling)
-        .map(|e| BoundaryPoint {
-            row,
-            p,
-            kind: if e.kind == EventKind::Fold { "fold".into() } else { "grazing".into() },
-            detail: e.detail.clone(),
-            omega: e.omega,
-        })
-        .collect();
-    Ok(RowResult { cells, boundary })
+    Ok(RowResult { cells, boundary: ihbm::map_row::spur_row_boundary(&curve, row, p) })
 }
 
 /// Compute the rows of a shard (`shard = (k, n)`, 1-based k) in parallel, in row order.
@@ -229,6 +204,7 @@ pub fn parse_rows(cells: &str, boundary: &str) -> Result<Vec<RowResult>, String>
             kind: v[2].to_string(),
             detail: v[3].to_string(),
             omega: v[4].parse().map_err(|_| bad("boundary", l))?,
+            element: None,
         };
         let r =
             rows.iter_mut().find(|r| r.cells[0].row == b.row).ok_or_else(|| bad("boundary (row without cells)", l))?;
@@ -306,57 +282,8 @@ pub fn merge_csv(parts: &[String]) -> Result<String, String> {
     Ok(out)
 }
 
-/// A fold or grazing boundary traced as a curve in the (Omega, p) plane.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BoundaryCurve {
-    pub id: usize,
-    /// `fold` or `grazing`.
-    pub kind: &'static str,
-    /// The seed event's detail (`x_min = b`, `jump_up`, ...).
-    pub detail: String,
-    /// The row whose one-parameter event the curve was started from.
-    pub seed_row: usize,
-    /// Ordered along the curve; points with `station = Some(i)` lie exactly on row `i`.
-    pub points: Vec<PlanePoint>,
-    pub stops: [StopReason; 2],
-}
-
-/// Row events farther than this from every curve of their kind seed a new curve;
-/// distinct boundaries of one kind are much farther apart in the maps shipped.
-const SAME_BOUNDARY: f64 = 1e-3;
-/// At most this many rows are re-traced to seed curves, and at most this many curves.
-const MAX_SEED_ROWS: usize = 12;
-const MAX_CURVES: usize = 64;
-
-fn kind_of(e: &ihbm::CurveEvent) -> Option<&'static str> {
-    match e.kind {
-        EventKind::Fold => Some("fold"),
-        EventKind::Grazing => Some("grazing"),
-        EventKind::PeriodDoubling => None,
-    }
-}
-
-/// Same boundary family: folds match folds (a fold curve through a cusp turns
-/// `jump_up` into `jump_down`), grazing matches grazing on the same surface.
-fn same_family(kind: &str, detail: &str, curve: &BoundaryCurve) -> bool {
-    kind == curve.kind && (kind == "fold" || detail == curve.detail)
-}
-
-/// `|Omega_curve - Omega_event|` for the nearest exact row point of a curve of
-/// the same family, if one is within [`SAME_BOUNDARY`].
-pub fn nearest_on_curves(curves: &[BoundaryCurve], b: &BoundaryPoint) -> Option<f64> {
-    curves
-        .iter()
-        .filter(|c| same_family(&b.kind, &b.detail, c))
-        .flat_map(|c| c.points.iter().filter(|q| q.station == Some(b.row)).map(|q| (q.omega - b.omega).abs()))
-        .filter(|d| *d < SAME_BOUNDARY)
-        .min_by(|a, b| a.total_cmp(b))
-}
-
-/// Fold and grazing curves through the map: seeded from the events of the
-/// middle, first and last rows, then from every row event (in row order) that
-/// no traced curve passes through; each traced over the whole p range, with a
-/// point corrected exactly onto every row. `boundary` holds the rows' located
+/// Fold and grazing curves through the map ([`ihbm::map_row::boundary_curves`]
+/// with the rows' frequency responses); `boundary` holds the rows' located
 /// events (all rows), so the result does not depend on sharding.
 pub fn boundary_curves(
     params: &GearParams,
@@ -366,69 +293,9 @@ pub fn boundary_curves(
     opts: &CurveOptions,
     boundary: &[BoundaryPoint],
 ) -> Result<Vec<BoundaryCurve>, String> {
-    let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
-    let within = (ps[0].min(ps[ps.len() - 1]), ps[0].max(ps[ps.len() - 1]));
-    let mut seed_rows: Vec<usize> = Vec::new();
-    for i in [ps.len() / 2, 0, ps.len() - 1] {
-        if !seed_rows.contains(&i) {
-            seed_rows.push(i);
-        }
-    }
-    let first_seeds = seed_rows.len();
-    let mut curves: Vec<BoundaryCurve> = Vec::new();
-    let mut traced_rows = 0;
-    let mut k = 0;
-    while k < seed_rows.len() && traced_rows < MAX_SEED_ROWS && curves.len() < MAX_CURVES {
-        let i = seed_rows[k];
-        k += 1;
-        let covered = |curves: &[BoundaryCurve]| {
-            boundary.iter().filter(|b| b.row == i).all(|b| nearest_on_curves(curves, b).is_some())
-        };
-        if k > first_seeds && covered(&curves) {
-            continue;
-        }
-        traced_rows += 1;
-        let mut par = params.clone();
-        par.set(parameter, ps[i]);
-        let curve = ihbm::frequency_response(&par, lo, hi, opts).map_err(|e| format!("seed row {i}: {e}"))?;
-        for ev in &curve.events {
-            let Some(kind) = kind_of(ev) else { continue };
-            let here =
-                BoundaryPoint { row: i, p: ps[i], kind: kind.into(), detail: ev.detail.clone(), omega: ev.omega };
-            if nearest_on_curves(&curves, &here).is_some() || curves.len() >= MAX_CURVES {
-                continue;
-            }
-            let traced =
-                plane::trace_event_through(params, parameter, ps[i], ev, opts.nu, within, ps, opts.continuation);
-            // a boundary that cannot be followed is left as its located row points
-            if let Ok(c) = traced {
-                curves.push(BoundaryCurve {
-                    id: curves.len(),
-                    kind,
-                    detail: ev.detail.clone(),
-                    seed_row: i,
-                    points: c.points,
-                    stops: c.stops,
-                });
-            }
-        }
-        if k == first_seeds {
-            // then every row with an event off the curves, in row order
-            for b in boundary {
-                if !seed_rows.contains(&b.row) && nearest_on_curves(&curves, b).is_none() {
-                    seed_rows.push(b.row);
-                }
-            }
-        }
-    }
-    Ok(curves)
-}
-
-/// How well the curves reproduce the rows' events: `(events on a curve, all
-/// fold/grazing events, max |Omega_curve - Omega_event|)`.
-pub fn curve_agreement(curves: &[BoundaryCurve], boundary: &[BoundaryPoint]) -> (usize, usize, f64) {
-    let d: Vec<f64> = boundary.iter().filter_map(|b| nearest_on_curves(curves, b)).collect();
-    (d.len(), boundary.len(), d.iter().fold(0.0, |m: f64, v| m.max(*v)))
+    let omega_range = (omegas[0], omegas[omegas.len() - 1]);
+    let seeder = ihbm::map_row::SpurSeeder { params, parameter, omega_range, opts };
+    ihbm::map_row::boundary_curves(&seeder, ps, boundary)
 }
 
 pub fn stop_name(s: StopReason) -> &'static str {

@@ -240,7 +240,7 @@ impl RootFinder {
         }
         // 2. monotone
         if prob.keeps_sign(1, pl[1], pr[1], h) {
-            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0]));
+            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0], pr[0]));
             return Some(Shape::Monotone { root });
         }
         // 3. unimodal: p' monotone, so at most one critical point
@@ -254,6 +254,7 @@ impl RootFinder {
                     c.l,
                     c.r,
                     pl[1],
+                    pr[1],
                     prob.slack[1],
                 );
                 let at = prob.eval(ts);
@@ -262,19 +263,19 @@ impl RootFinder {
                     self.raw.push(Root { tau: ts, kind: RootKind::Tangent });
                     return Some(Shape::Other);
                 }
-                let left = (pl[0] * ps < 0.0).then(|| self.push_crossing(prob, c.l, ts, pl[0]));
-                let right = (ps * pr[0] < 0.0).then(|| self.push_crossing(prob, ts, c.r, ps));
+                let left = (pl[0] * ps < 0.0).then(|| self.push_crossing(prob, c.l, ts, pl[0], ps));
+                let right = (ps * pr[0] < 0.0).then(|| self.push_crossing(prob, ts, c.r, ps, pr[0]));
                 return Some(Shape::Unimodal { ts, at, roots: [left, right] });
             }
             // p' has one sign (it may vanish at an end): p is monotone
-            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0]));
+            let root = (pl[0] * pr[0] < 0.0).then(|| self.push_crossing(prob, c.l, c.r, pl[0], pr[0]));
             return Some(Shape::UnimodalMonotone { root });
         }
         // 4. bisect, or give up gracefully on a cell too narrow to split
         if h <= self.opts.min_width {
             let m = 0.5 * (c.l + c.r);
             if pl[0] * pr[0] < 0.0 {
-                self.push_crossing(prob, c.l, c.r, pl[0]);
+                self.push_crossing(prob, c.l, c.r, pl[0], pr[0]);
             } else if prob.eval(m)[0].abs() <= prob.tangent_abs {
                 self.raw.push(Root { tau: m, kind: RootKind::Tangent });
             }
@@ -287,8 +288,8 @@ impl RootFinder {
         None
     }
 
-    /// Polish the crossing bracketed by `[l, r]`, push it and return it.
-    fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64) -> f64 {
+    /// Polish the crossing bracketed by `[l, r]` (values `pl`, `pr` of `p` there), push it and return it.
+    fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64, pr: f64) -> f64 {
         let t = polish(
             |t| {
                 let v = prob.eval(t);
@@ -297,6 +298,7 @@ impl RootFinder {
             l,
             r,
             pl,
+            pr,
             prob.slack[0],
         );
         let kind = if pl < 0.0 { RootKind::Rising } else { RootKind::Falling };
@@ -389,13 +391,14 @@ impl RootFinder {
     }
 }
 
-/// Root of `g` in `[l, r]` where `g(l)` has sign `gl` and `g(r)` the opposite
-/// one: Newton's method on `(g, g')` kept inside the shrinking bracket.
-/// Stops early once `|g| <= vtol` (the rounding level of `g`) after a Newton step.
-fn polish(mut g: impl FnMut(f64) -> (f64, f64), l: f64, r: f64, gl: f64, vtol: f64) -> f64 {
+/// Root of `g` in `[l, r]` where `g(l) = gl` and `g(r) = gr` (already evaluated
+/// by the caller) have opposite signs: Newton's method on `(g, g')` kept inside
+/// the shrinking bracket. Stops early once `|g| <= vtol` (the rounding level of
+/// `g`) after a Newton step.
+fn polish(g: impl FnMut(f64) -> (f64, f64), l: f64, r: f64, gl: f64, gr: f64, vtol: f64) -> f64 {
     // start from the regula-falsi point of the bracket, not its midpoint: Newton
     // then stays inside and converges in a few steps
-    let t = match (g(l).0, g(r).0) {
+    let t = match (gl, gr) {
         (a, b) if a != b && a * b < 0.0 => (l - a * (r - l) / (b - a)).clamp(l, r),
         _ => 0.5 * (l + r),
     };

@@ -37,6 +37,8 @@ pub mod map_row;
 pub mod mdof;
 pub mod mdof_floquet;
 pub mod mdof_frc;
+pub mod mdof_hill;
+pub mod mdof_pd;
 pub mod mdof_plane;
 pub mod newton;
 pub mod plane;

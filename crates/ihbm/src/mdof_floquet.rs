@@ -375,6 +375,99 @@ pub fn monodromy(
     phi
 }
 
+/// The variational flow `y(t) = Phi(t) y0` sampled at `samples` equally
+/// spaced times over `periods` orbit periods (`t_k = k periods T / samples`),
+/// each sample the full state `(dq, dq')` of length `2n`. The pieces are the
+/// union of every element's switching times, repeated in every period.
+#[allow(clippy::too_many_arguments)]
+pub fn variational_samples(
+    model: &Model,
+    omega: f64,
+    nu: usize,
+    element_intervals: &[&[ContactInterval]],
+    y0: &[f64],
+    periods: usize,
+    samples: usize,
+    opts: MonodromyOptions,
+) -> Vec<Vec<f64>> {
+    let w = omega / nu as f64;
+    let period = fourier::TWO_PI / w;
+    let tangent = Tangent::new(model, omega);
+    let d = 2 * model.dof();
+    let t_end = periods as f64 * period;
+    let sample_time = |k: usize| t_end * k as f64 / samples as f64;
+    let mut breaks: Vec<f64> = vec![t_end];
+    for p in 0..periods {
+        for ivs in element_intervals {
+            breaks.extend(ivs.iter().flat_map(|iv| [iv.start, iv.end]).map(|tau| p as f64 * period + tau / w));
+        }
+    }
+    breaks.extend((0..samples).map(sample_time));
+    breaks.retain(|t| (0.0..=t_end).contains(t));
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let mut phi = vec![0.0; d * d];
+    (0..d).for_each(|i| phi[i * d + i] = 1.0);
+    let apply = |phi: &[f64]| -> Vec<f64> {
+        phi.chunks_exact(d).map(|row| row.iter().zip(y0).map(|(a, b)| a * b).sum()).collect()
+    };
+    let mut scratch = FlowScratch::new(d);
+    let mut active = vec![false; element_intervals.len()];
+    let mut out = Vec::with_capacity(samples);
+    for win in breaks.windows(2) {
+        let (a, b) = (win[0], win[1]);
+        while out.len() < samples && sample_time(out.len()) <= a + 1e-12 * period {
+            out.push(apply(&phi));
+        }
+        if b <= a {
+            continue;
+        }
+        // slow time of the midpoint, folded into one period
+        let mid = (0.5 * (a + b) * w).rem_euclid(fourier::TWO_PI);
+        for (on, ivs) in active.iter_mut().zip(element_intervals) {
+            *on = in_contact(ivs, mid);
+        }
+        tangent.advance(a, b, &active, opts, &mut scratch, &mut phi);
+    }
+    while out.len() < samples {
+        out.push(apply(&phi));
+    }
+    out
+}
+
+/// A unit eigenvector (largest component positive) of the row-major `d x d`
+/// matrix `a` for its real eigenvalue `lambda`, by inverse iteration with a
+/// shift `1e-10 (1 + |lambda|)` off the eigenvalue.
+pub fn real_eigenvector(a: &[f64], d: usize, lambda: f64) -> Result<Vec<f64>, DenseError> {
+    // column-major copy of a - (lambda + shift) I for the LU
+    let mut shifted = vec![0.0; d * d];
+    let mut lu = crate::dense::DenseLu::new(d);
+    let mut shift = 1e-10 * (1.0 + lambda.abs());
+    let mut v = vec![1.0 / (d as f64).sqrt(); d];
+    for attempt in 0..4 {
+        for i in 0..d {
+            for j in 0..d {
+                shifted[j * d + i] = a[i * d + j] - if i == j { lambda + shift } else { 0.0 };
+            }
+        }
+        match lu.factor(&shifted, 0.0) {
+            Ok(_) => break,
+            Err(e) if attempt == 3 => return Err(e),
+            Err(_) => shift *= 100.0,
+        }
+    }
+    for _ in 0..4 {
+        lu.solve_factored(&mut v, false)?;
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|x| *x /= norm);
+    }
+    let big = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+    if big < 0.0 {
+        v.iter_mut().for_each(|x| *x = -*x);
+    }
+    Ok(v)
+}
+
 /// Floquet multipliers of an orbit of the generic model; stable means `max |lambda| < 1`.
 pub fn floquet_multipliers(
     model: &Model,
@@ -403,6 +496,12 @@ pub fn floquet_multipliers(
         liouville_error: (det - want).abs() / want,
         stable: rho < 1.0,
     })
+}
+
+/// The multiplier of `mult` nearest `target` in the complex plane (`target` itself for an empty list).
+pub fn eigenvalue_nearest(mult: &[(f64, f64)], target: (f64, f64)) -> (f64, f64) {
+    let dist = |m: &(f64, f64)| (m.0 - target.0).hypot(m.1 - target.1);
+    mult.iter().copied().min_by(|a, b| dist(a).total_cmp(&dist(b))).unwrap_or(target)
 }
 
 /// Largest modulus first; ties by real part, then imaginary part (descending).

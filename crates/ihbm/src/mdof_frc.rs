@@ -96,7 +96,7 @@ const GRAZING: [&str; 4] = ["u_min = b", "u_min = -b", "u_max = b", "u_max = -b"
 
 /// Test functions of a branch of the generic model; the payload holds the
 /// multipliers and the element extrema so curve points need no recomputation.
-struct ModelMonitor {
+pub(crate) struct ModelMonitor {
     sys: ModelHb,
     gaps: Vec<usize>,
     mono: crate::MonodromyOptions,
@@ -104,8 +104,24 @@ struct ModelMonitor {
 }
 
 impl ModelMonitor {
+    /// The monitor of a branch of `sys` (a copy of it evaluates the test functions).
+    pub(crate) fn new(sys: &ModelHb, mono: crate::MonodromyOptions) -> Self {
+        let model = sys.model();
+        let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
+        ModelMonitor { sys: sys.clone(), gaps, mono, r: vec![0.0; sys.dim()] }
+    }
+
     fn tests_len(&self) -> usize {
         3 + 4 * self.gaps.len()
+    }
+
+    /// The curve of a traced branch: points and classified events from the payloads.
+    pub(crate) fn curve(&self, branch: &crate::continuation::Branch, parameter: String) -> ModelCurve {
+        let dim = self.sys.dim();
+        let points = branch.points.iter().map(|bp| self.curve_point(bp)).collect();
+        let events = branch.events.iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim)).collect();
+        let (nu, harmonics) = (self.sys.nu(), self.sys.harmonics());
+        ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop }
     }
 }
 
@@ -205,7 +221,7 @@ impl ModelMonitor {
 
 /// Largest coefficient size before a branch counts as running off to infinity:
 /// tens of times the model's own scale (gaps, static deflection under the load).
-fn amplitude_limit(model: &Model) -> f64 {
+pub(crate) fn amplitude_limit(model: &Model) -> f64 {
     let gaps: f64 = model.elements.iter().map(|e| e.gap).fold(0.0, f64::max);
     let load: f64 = model.load.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let k: f64 = model.elements.iter().map(|e| e.stiffness).fold(f64::INFINITY, f64::min).max(1e-12);
@@ -262,20 +278,11 @@ pub fn trace_model_observed(
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
-    let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
     let dim = sys.dim();
-    let mut mon = ModelMonitor { sys: sys.clone(), gaps, mono: opts.monodromy, r: vec![0.0; dim] };
+    let mut mon = ModelMonitor::new(&sys, opts.monodromy);
     let mut cont = Continuation::new(dim, co);
     let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;
-    let points = branch.points.iter().map(|bp| mon.curve_point(bp)).collect();
-    let mut events = Vec::new();
-    for ev in &branch.events {
-        if let Some(e) = classify_event(&mon, &branch.points, ev, dim) {
-            events.push(e);
-        }
-    }
-    let name = parameter.name(model);
-    Ok(ModelCurve { parameter: name, nu: opts.nu, harmonics: opts.harmonics, points, events, stop: branch.stop })
+    Ok(mon.curve(&branch, parameter.name(model)))
 }
 
 fn classify_event(

@@ -480,13 +480,16 @@ fn element_colour(r: Option<ihbm::mdof::ElementRegime>) -> RGBColor {
 
 /// A generic design map: one panel per element (the worst regime of its
 /// stable responses in each cell) and one for the worst over the elements;
-/// `cells[row][column] = (stable count, worst regime per element)`.
+/// `cells[row][column] = (stable count, worst regime per element)`. Each
+/// element's panel carries its located grazing points (crosses) and grazing
+/// curves (solid) and every fold point and curve (dashed); the last panel all of them.
 pub fn element_map_svg(
     title: &str,
     pname: &str,
     (ws, ps): (&[f64], &[f64]),
     cells: &[&crate::generic::MapRow],
     names: &[String],
+    (boundary, curves): (&[ihbm::map_row::BoundaryPoint], &[ihbm::map_row::BoundaryCurve]),
 ) -> Result<String, String> {
     use ihbm::mdof::ElementRegime as R;
     let panels = names.len() + 1;
@@ -494,7 +497,9 @@ pub fn element_map_svg(
     let prow = panels.div_ceil(cols);
     let mut svg = String::new();
     {
-        let canvas = SVGBackend::with_string(&mut svg, (560 * cols as u32, 380 * prow as u32 + 90)).into_drawing_area();
+        // three legend rows below the panels
+        let canvas =
+            SVGBackend::with_string(&mut svg, (560 * cols as u32, 380 * prow as u32 + 130)).into_drawing_area();
         canvas.fill(&WHITE).map_err(|e| e.to_string())?;
         let (root, strip) = canvas.split_vertically(380 * prow as u32 + 40);
         let root = root.titled(title, ("sans-serif", 20)).map_err(|e| e.to_string())?;
@@ -520,17 +525,39 @@ pub fn element_map_svg(
                 })
             });
             chart.draw_series(rects).map_err(|e| e.to_string())?;
+            let mine = |kind: &str, element: &Option<String>| {
+                kind == "fold" || names.get(k).is_none_or(|n| element.as_deref() == Some(n.as_str()))
+            };
+            let crosses = boundary.iter().filter(|b| mine(&b.kind, &b.element));
+            chart
+                .draw_series(crosses.map(|b| Cross::new((b.omega, b.p), 4, BLUE.stroke_width(2))))
+                .map_err(|e| e.to_string())?;
+            for c in curves.iter().filter(|c| mine(c.kind, &c.element)) {
+                let pts = c.points.iter().map(|q| (q.omega, q.p));
+                if c.kind == "fold" {
+                    let dashed = DashedLineSeries::new(pts, 7, 4, RGBColor(120, 0, 160).stroke_width(2));
+                    chart.draw_series(dashed).map_err(|e| e.to_string())?;
+                } else {
+                    chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(2))).map_err(|e| e.to_string())?;
+                }
+            }
         }
-        let legend: Vec<(String, Mark)> = [
-            (None, "no stable period-1 response"),
-            (Some(R::NoContactLoss), "no contact loss"),
-            (Some(R::SingleSided), "single-sided"),
-            (Some(R::DoubleSided), "double-sided"),
-            (Some(R::NoContact), "no contact"),
-        ]
-        .into_iter()
-        .map(|(r, l)| (l.to_string(), Mark::Square(element_colour(r))))
-        .collect();
+        let mut legend: Vec<(String, Mark)> = vec![
+            ("fold / grazing (located)".into(), Mark::Cross(BLUE)),
+            ("fold (jump) curves".into(), Mark::Line { colour: RGBColor(120, 0, 160), dashed: true }),
+            ("grazing curves (u = +-b)".into(), Mark::Line { colour: BLACK, dashed: false }),
+        ];
+        legend.extend(
+            [
+                (None, "no stable period-1 response"),
+                (Some(R::NoContactLoss), "no contact loss"),
+                (Some(R::SingleSided), "single-sided"),
+                (Some(R::DoubleSided), "double-sided"),
+                (Some(R::NoContact), "no contact"),
+            ]
+            .into_iter()
+            .map(|(r, l)| (l.to_string(), Mark::Square(element_colour(r)))),
+        );
         legend_strip(&strip, &legend)?;
         canvas.present().map_err(|e| e.to_string())?;
     }

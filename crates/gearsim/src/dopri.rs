@@ -420,6 +420,45 @@ pub fn locate_root(mut g: impl FnMut(f64) -> f64, a: f64, b: f64, tol: f64) -> f
     fourier::roots::illinois(|t| Some((g(t), ())), a, b, fa, fb, tol).map_or(b, |(t, ())| t)
 }
 
+/// The crossing by which `g` returns from side `side` (`+1` / `-1`) over
+/// `(a, b]` when `g(a)` sits on the surface (zero, or behind it by rounding)
+/// and `g(b)` is back across: bracketed from the first probe
+/// `a + (b - a) 2^-j` (`j = 1, 2, ..`) on that side. With no probe on that side
+/// the function only touched the surface: the crossing back is at `a`.
+fn return_crossing(mut g: impl FnMut(f64) -> f64, side: f64, a: f64, b: f64, tol: f64) -> f64 {
+    let mut probe = 0.5;
+    for _ in 0..40 {
+        let t = a + (b - a) * probe;
+        if g(t) * side > 0.0 {
+            return locate_root(&mut g, t, b, tol);
+        }
+        probe *= 0.5;
+    }
+    a
+}
+
+/// Whether a function restarted onto side `side` reads on the surface (or
+/// behind it) at the step's start `ga` and back across at its end `gb`.
+fn returns(side: f64, ga: f64, gb: f64) -> bool {
+    side != 0.0 && ga * side <= 0.0 && gb * side <= 0.0
+}
+
+/// The side a function is on after its root in a step from `ga` to `gb`
+/// (`0` after a return at the step's start: a touch, not a crossing).
+fn side_after(side: f64, ga: f64, gb: f64, at_start: bool) -> f64 {
+    if returns(side, ga, gb) {
+        if at_start {
+            0.0
+        } else {
+            -side
+        }
+    } else if gb != 0.0 {
+        gb.signum()
+    } else {
+        -ga.signum()
+    }
+}
+
 /// Event functions `g_k(t, y)` watched for sign changes.
 pub trait EventFunctions {
     fn count(&self) -> usize;
@@ -454,8 +493,11 @@ impl Dopri5 {
     /// root; `Restart` restarts the integrator there (after the callback possibly
     /// changed the system) and drops the step's later roots, which the restarted
     /// integration finds again if they still occur. A function whose sign does
-    /// not change over a step (an even number of roots inside it) gives no root.
-    /// Returns the hits and the final state.
+    /// not change over a step (an even number of roots inside it) gives no root,
+    /// with one exception: the function that caused a restart reads about zero
+    /// at the restart, so if it is back across the surface at the end of the
+    /// next step, that step's return crossing is located from a probe on the
+    /// side it crossed to. Returns the hits and the final state.
     pub fn integrate_with_events<S: OdeSystem + ?Sized, E: EventFunctions + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -493,6 +535,9 @@ impl Dopri5 {
         // after an event, the same function may still read as a rounding-level
         // sign change at the same time: that is not a new event
         let mut last_hit = vec![f64::NAN; m];
+        // the side (+1 / -1) the function that caused the last restart crossed
+        // to; 0 for the others and after a restart back at the same time
+        let mut side = vec![0.0; m];
         self.stats = Stats::default();
         self.init(sys, t0, y0, t_end, 0.0)?;
         events.eval(t0, y0, &mut ga);
@@ -502,13 +547,18 @@ impl Dopri5 {
             events.eval(tb, &self.y, &mut gb);
             roots.clear();
             for k in 0..m {
-                if ga[k] * gb[k] < 0.0 || (gb[k] == 0.0 && ga[k] != 0.0) {
-                    let mut g = |t: f64| {
-                        self.interpolate(t, &mut yb);
-                        events.eval(t, &yb, &mut g_trial);
-                        g_trial[k]
-                    };
-                    let te = locate_root(&mut g, ta, tb, 1e-15 * tb.abs().max(1.0));
+                let tol = 1e-15 * tb.abs().max(1.0);
+                let mut g = |t: f64| {
+                    self.interpolate(t, &mut yb);
+                    events.eval(t, &yb, &mut g_trial);
+                    g_trial[k]
+                };
+                if returns(side[k], ga[k], gb[k]) {
+                    // restarted on (or by rounding just behind) the surface and
+                    // back across it by the step's end: the crossing after the dip
+                    roots.push((return_crossing(&mut g, side[k], ta, tb, tol), k));
+                } else if ga[k] * gb[k] < 0.0 || (gb[k] == 0.0 && ga[k] != 0.0) {
+                    let te = locate_root(&mut g, ta, tb, tol);
                     let tl = last_hit[k];
                     if !(te - tl <= 1e-10 * tl.abs().max(1.0)) {
                         roots.push((te, k));
@@ -529,6 +579,9 @@ impl Dopri5 {
                     EventAction::Stop => return Ok((hits, yb)),
                     EventAction::Restart if te >= t_end => return Ok((hits, yb)),
                     EventAction::Restart => {
+                        let after = side_after(side[k], ga[k], gb[k], te == ta);
+                        side.fill(0.0);
+                        side[k] = after;
                         let h = self.h;
                         let y = yb.clone();
                         self.init(sys, te, &y, t_end, h)?;
@@ -539,6 +592,7 @@ impl Dopri5 {
                 }
             }
             on_segment(ta, tb, self);
+            side.fill(0.0);
             std::mem::swap(&mut ga, &mut gb);
             if outcome == StepOutcome::Finished {
                 return Ok((hits, self.y.clone()));

@@ -19,7 +19,7 @@
 
 use crate::dopri::{Dopri5, Dopri5Options, EventAction, EventFunctions, OdeError, OdeSystem, Stats};
 use crate::model_ode::{element_deflection, ModelOde};
-use crate::sim::{piece_after, SimOptions};
+use crate::sim::{piece_after, switched, SimOptions};
 use backlash::ContactState;
 use gearmodel::Element;
 
@@ -99,17 +99,6 @@ impl EventFunctions for Surfaces {
                 Watch::Track => t - self.track_from,
             };
         }
-    }
-}
-
-/// The piece of an element after crossing its surface at `level` from `piece`.
-fn switched(piece: ContactState, level: f64, u: f64, du: f64, b: f64) -> ContactState {
-    match (piece, level > 0.0) {
-        (ContactState::Separated, true) => ContactState::Drive,
-        (ContactState::Separated, false) => ContactState::Back,
-        (ContactState::Drive, true) | (ContactState::Back, false) => ContactState::Separated,
-        // a crossing the current piece cannot make: decide from the state
-        _ => piece_after(u, du, b),
     }
 }
 

@@ -6,8 +6,13 @@
 //! every step integrates a smooth right-hand side. Without it the plain
 //! piecewise field is integrated and accuracy stalls at the kinks.
 //! Extrema of `x` are located as roots of `v = x'` on the dense output.
+//! The loop is the generic [`Dopri5::integrate_with_events_observed`] (the one
+//! the generic model uses, docs/theory.md 5.3.1): the surfaces are its event
+//! functions, the extrema and output samples its segment observer.
 
-use crate::dopri::{locate_root, Dopri5, Dopri5Options, OdeError, OdeSystem, Stats, StepOutcome};
+use crate::dopri::{
+    locate_root, Dopri5, Dopri5Options, EventAction, EventFunctions, EventHit, OdeError, OdeSystem, Stats,
+};
 use crate::model::GearOde;
 use backlash::ContactState;
 use serde::{Deserialize, Serialize};
@@ -65,13 +70,60 @@ pub(crate) fn piece_after(x: f64, v: f64, b: f64) -> ContactState {
     }
 }
 
+/// The piece of a clearance after its deflection crossed the surface at
+/// `level` (`+b` or `-b`) out of `piece`: separated -> drive or back by the
+/// surface, drive or back -> separated. A crossing the current piece cannot
+/// make (rounding at a start on the surface) is decided from the state.
+pub(crate) fn switched(piece: ContactState, level: f64, u: f64, du: f64, b: f64) -> ContactState {
+    match (piece, level > 0.0) {
+        (ContactState::Separated, true) => ContactState::Drive,
+        (ContactState::Separated, false) => ContactState::Back,
+        (ContactState::Drive, true) | (ContactState::Back, false) => ContactState::Separated,
+        _ => piece_after(u, du, b),
+    }
+}
+
+/// The switching surfaces `x - b` and `x + b` as event functions (none
+/// without restarts: then the plain piecewise field is integrated).
+struct Surfaces {
+    b: f64,
+    restart: bool,
+}
+
+impl Surfaces {
+    /// The surface level of event function `k`.
+    fn level(&self, k: usize) -> f64 {
+        if k == 0 {
+            self.b
+        } else {
+            -self.b
+        }
+    }
+}
+
+impl EventFunctions for Surfaces {
+    fn count(&self) -> usize {
+        if self.restart {
+            2
+        } else {
+            0
+        }
+    }
+
+    fn eval(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        if let [upper, lower] = out {
+            *upper = y[0] - self.b;
+            *lower = y[0] + self.b;
+        }
+    }
+}
+
 /// A simulator of one gear model at one frequency.
 #[derive(Debug, Clone)]
 pub struct GearSim {
     pub ode: GearOde,
     pub opts: SimOptions,
     solver: Dopri5,
-    buf: Vec<f64>,
 }
 
 impl GearSim {
@@ -85,11 +137,12 @@ impl GearSim {
         let mut o = Dopri5Options::new(dim, opts.rtol, opts.atol);
         o.h_max = opts.max_step_fraction * std::f64::consts::TAU / ode.omega;
         o.max_steps = opts.max_steps;
-        Ok(GearSim { ode, opts, solver: Dopri5::new(o), buf: vec![0.0; dim] })
+        Ok(GearSim { ode, opts, solver: Dopri5::new(o) })
     }
 
     /// Integrate from `(t0, y0)` to `t1`, tracking extrema of `x` from `track_from`
-    /// and sampling at the sorted times `outputs` (within `[t0, t1]`).
+    /// and sampling at the sorted times `outputs` (within `[t0, t1]`), on the
+    /// generic event loop [`Dopri5::integrate_with_events_observed`].
     pub fn run(
         &mut self,
         t0: f64,
@@ -105,7 +158,7 @@ impl GearSim {
             return Err(OdeError::InvalidOption(format!("initial state has {} entries, need {dim}", y0.len())));
         }
         self.solver.stats = Stats::default();
-        self.ode.piece = if restart { Some(piece_after(y0[0], y0[1], b)) } else { None };
+        self.ode.piece = restart.then(|| piece_after(y0[0], y0[1], b));
         let mut res = RunResult {
             y: y0.to_vec(),
             x_max: f64::NEG_INFINITY,
@@ -118,118 +171,64 @@ impl GearSim {
             res.x_max = y0[0];
             res.x_min = y0[0];
         }
-        let mut next_out = outputs.iter().position(|&t| t >= t0).unwrap_or(outputs.len());
         if !(t1 > t0) {
             return Ok(res);
         }
-        self.solver.init(&mut self.ode, t0, y0, t1, 0.0)?;
-        loop {
-            let outcome = self.solver.step(&mut self.ode)?;
-            let (ta, mut tb) = (self.solver.t_old(), self.solver.t());
-            // switching event inside this step?
-            let mut event: Option<f64> = None;
-            if restart {
-                let piece = self.ode.piece.expect("restart mode");
-                let xa = self.solver.interpolate_component(ta, 0);
-                let xb = self.solver.interpolate_component(tb, 0);
-                let left = |x: f64| match piece {
-                    ContactState::Drive => b - x,           // leaving drive when x < b
-                    ContactState::Back => x + b,            // leaving back when x > -b
-                    ContactState::Separated => x.abs() - b, // entering contact when |x| > b
-                };
-                let (ga, gb) = (left(xa), left(xb));
-                // for the separated piece a step can go from below -b... handle each surface
-                let mut candidates: [Option<f64>; 2] = [None, None];
-                match piece {
-                    ContactState::Separated => {
-                        if (xb - b) > 0.0 && (xa - b) <= 0.0 {
-                            candidates[0] = Some(locate_root(
-                                |t| self.solver.interpolate_component(t, 0) - b,
-                                ta,
-                                tb,
-                                1e-15 * tb.abs().max(1.0),
-                            ));
-                        }
-                        if (xb + b) < 0.0 && (xa + b) >= 0.0 {
-                            candidates[1] = Some(locate_root(
-                                |t| self.solver.interpolate_component(t, 0) + b,
-                                ta,
-                                tb,
-                                1e-15 * tb.abs().max(1.0),
-                            ));
-                        }
-                    }
-                    _ => {
-                        if gb > 0.0 && ga <= 0.0 {
-                            let lvl = if piece == ContactState::Drive { b } else { -b };
-                            candidates[0] = Some(locate_root(
-                                |t| self.solver.interpolate_component(t, 0) - lvl,
-                                ta,
-                                tb,
-                                1e-15 * tb.abs().max(1.0),
-                            ));
-                        }
-                    }
-                }
-                event = candidates.iter().flatten().cloned().reduce(f64::min);
-                if let Some(te) = event {
-                    tb = te;
-                }
-            }
-            // extrema: roots of v on [ta, tb]
+        let mut surfaces = Surfaces { b, restart };
+        let mut next_out = outputs.iter().position(|&t| t >= t0).unwrap_or(outputs.len());
+        let (mut switches, mut extrema, mut samples) = (0, [res.x_max, res.x_min], Vec::new());
+        let levels = [surfaces.level(0), surfaces.level(1)];
+        let on_switch = |hit: &EventHit, ode: &mut GearOde| {
+            let Some(piece) = ode.piece.as_mut() else { return EventAction::Continue };
+            *piece = switched(*piece, levels[hit.index], hit.y[0], hit.y[1], b);
+            switches += 1;
+            EventAction::Restart
+        };
+        let on_segment = |ta: f64, tb: f64, s: &Dopri5| {
             if tb >= track_from {
-                let lo = ta.max(track_from);
-                for t in [lo, tb] {
-                    let x = self.solver.interpolate_component(t, 0);
-                    res.x_max = res.x_max.max(x);
-                    res.x_min = res.x_min.min(x);
-                }
-                let (va, vb) = (self.solver.interpolate_component(lo, 1), self.solver.interpolate_component(tb, 1));
-                if va * vb < 0.0 {
-                    let te =
-                        locate_root(|t| self.solver.interpolate_component(t, 1), lo, tb, 1e-15 * tb.abs().max(1.0));
-                    let x = self.solver.interpolate_component(te, 0);
-                    res.x_max = res.x_max.max(x);
-                    res.x_min = res.x_min.min(x);
-                }
+                track_extrema(s, ta.max(track_from), tb, &mut extrema);
             }
             while next_out < outputs.len() && outputs[next_out] <= tb {
                 let t = outputs[next_out];
-                res.samples.push([t, self.solver.interpolate_component(t, 0), self.solver.interpolate_component(t, 1)]);
+                samples.push([t, s.interpolate_component(t, 0), s.interpolate_component(t, 1)]);
                 next_out += 1;
             }
-            if let Some(te) = event {
-                self.solver.interpolate(te, &mut self.buf);
-                let h = self.solver.h();
-                let x = self.buf[0];
-                // the crossing direction decides the new piece
-                let new_piece = match self.ode.piece.expect("restart mode") {
-                    ContactState::Separated => {
-                        if x > 0.0 {
-                            ContactState::Drive
-                        } else {
-                            ContactState::Back
-                        }
-                    }
-                    _ => ContactState::Separated,
-                };
-                self.ode.piece = Some(new_piece);
-                res.switches += 1;
-                let y = std::mem::take(&mut self.buf);
-                let restarted = self.solver.init(&mut self.ode, te, &y, t1, h);
-                self.buf = y;
-                restarted?;
-                continue;
-            }
-            if outcome == StepOutcome::Finished {
-                break;
-            }
-        }
-        res.y.copy_from_slice(self.solver.y());
-        res.stats = self.solver.stats;
-        if res.y.iter().any(|v| !v.is_finite()) {
+        };
+        let (_, y) = self.solver.integrate_with_events_observed(
+            &mut self.ode,
+            &mut surfaces,
+            t0,
+            y0,
+            t1,
+            on_switch,
+            on_segment,
+        )?;
+        if y.iter().any(|v| !v.is_finite()) {
             return Err(OdeError::NonFiniteState { t: t1 });
         }
+        [res.x_max, res.x_min] = extrema;
+        res.y = y;
+        res.switches = switches;
+        res.samples = samples;
+        res.stats = self.solver.stats;
         Ok(res)
+    }
+}
+
+/// Fold the extrema of `x` over `[lo, tb]` of the solver's dense output into
+/// `[max, min]`: the end points and the root of `v = x'` when `v` changes sign.
+/// Watching each segment (not each whole step) keeps an extremum just before
+/// a switch that truncates the step.
+fn track_extrema(s: &Dopri5, lo: f64, tb: f64, extrema: &mut [f64; 2]) {
+    let mut fold = |x: f64| {
+        extrema[0] = extrema[0].max(x);
+        extrema[1] = extrema[1].min(x);
+    };
+    fold(s.interpolate_component(lo, 0));
+    fold(s.interpolate_component(tb, 0));
+    let (va, vb) = (s.interpolate_component(lo, 1), s.interpolate_component(tb, 1));
+    if va * vb < 0.0 {
+        let te = locate_root(|t| s.interpolate_component(t, 1), lo, tb, 1e-15 * tb.abs().max(1.0));
+        fold(s.interpolate_component(te, 0));
     }
 }

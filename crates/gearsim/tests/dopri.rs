@@ -188,3 +188,48 @@ fn every_root_of_a_step_is_reported_in_time_order() {
     let order: Vec<usize> = hits.iter().map(|h| h.index).collect();
     assert_eq!((order, calls), (vec![1, 0, 2], 3));
 }
+
+/// `x'' = 1`: from `x(0) = 0.93`, `x'(0) = -1.375` the parabola
+/// `x = (t - 1.2)(t - 1.55) / 2` (integrated exactly) dips below zero on (1.2, 1.55).
+struct Parabola;
+impl OdeSystem for Parabola {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = 1.0;
+    }
+}
+
+/// `x`, read as exactly zero within 1e-9 of the surface (as `x - b` reads
+/// zero when a located crossing lands on `b` to the last bit).
+struct FlatZero;
+impl gearsim::dopri::EventFunctions for FlatZero {
+    fn count(&self) -> usize {
+        1
+    }
+    fn eval(&mut self, _t: f64, y: &[f64], out: &mut [f64]) {
+        out[0] = if y[0].abs() < 1e-9 { 0.0 } else { y[0] };
+    }
+}
+
+/// A restart on the surface itself (the function reads 0 there) followed by a
+/// step that carries the function below and back above zero: the return
+/// crossing at t = 1.55 is still an event, although the end values of the
+/// step after the restart, [1.2, 1.7], are 0 and positive.
+#[test]
+fn a_restart_on_the_surface_still_sees_the_return_crossing() {
+    use gearsim::dopri::EventAction;
+    let mut o = Dopri5Options::new(2, 1e-8, 1e-8);
+    (o.h_init, o.h_max) = (0.5, 0.5);
+    let mut s = Dopri5::new(o);
+    let (hits, y) = s
+        .integrate_with_events(&mut Parabola, &mut FlatZero, 0.0, &[0.93, -1.375], 10.0, |_, _| EventAction::Restart)
+        .unwrap();
+    let times: Vec<f64> = hits.iter().map(|h| h.t).collect();
+    assert_eq!(times.len(), 2, "{times:?}");
+    // the flat band |x| < 1e-9 is crossed at speed 0.175: 6e-9 in t
+    assert!((times[0] - 1.2).abs() < 1e-8 && (times[1] - 1.55).abs() < 1e-8, "{times:?}");
+    assert!((y[0] - 8.8 * 8.45 / 2.0).abs() < 1e-9, "{y:?}");
+}

@@ -191,6 +191,12 @@ impl RootFinder {
             // A constant: roots only if identically equal, which has no isolated roots.
             return;
         }
+        if !(bound.iter().all(|b| b.is_finite()) && level.is_finite() && x.a0().is_finite()) {
+            // No test can certify a cell of a series that overflows (every comparison with
+            // inf or NaN fails), so subdivision would go on to the minimal width everywhere:
+            // such a series has no roots to report; its caller sees the non-finite values.
+            return;
+        }
         let prob = Problem::new(x, level, bound, self.opts.tangent_tol);
         let cells = 2 * n + 2;
         let h = TWO_PI / cells as f64;

@@ -12,6 +12,7 @@
 //! [`merge`] stitches them (sorted by row) and computes the curves, so the
 //! merged files equal an unsharded run's byte for byte.
 
+use crate::checkpoint::Checkpoint;
 use crate::config::{GenericModel, Study, Validated};
 use crate::generic::{curve_opts, linspace, output};
 use crate::output::{f, Csv, OutputFiles};
@@ -270,19 +271,74 @@ pub(crate) fn map_study(
     p_range: (f64, f64, usize),
     w_range: (f64, f64, usize),
 ) -> Result<StudyOutput, StudyError> {
+    map_study_with(v, g, name, parameter, (p_range, w_range), None)
+}
+
+/// A map study with a checkpoint: each finished row is stored as `row<i>`,
+/// rows already stored are loaded (`run --resume`); the checkpoint is handed
+/// back in the output, to be removed once the files are written.
+pub(crate) fn resumable_map_study(
+    v: &Validated,
+    g: &GenericModel,
+    study: &Study,
+    ck: Option<Checkpoint>,
+) -> Result<StudyOutput, StudyError> {
+    let Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } = study else {
+        return Err(StudyError::Map { study: study.name().into(), message: "not a map study".into() });
+    };
+    let ranges = ((*from, *to, *rows), (*omega_from, *omega_to, *columns));
+    let mut out = map_study_with(v, g, name, parameter, ranges, ck.as_ref())?;
+    if let Some(n) = ck.as_ref().map(|c| c.loaded()).filter(|&n| n > 0) {
+        let _ = writeln!(
+            out.markdown,
+            "_Resumed: {n} finished rows of `{name}` loaded from the checkpoint of an interrupted run._\n"
+        );
+    }
+    out.checkpoint = ck;
+    Ok(out)
+}
+
+/// The rows of this run's shard, in parallel, in row order; loaded from and stored into `ck`.
+fn shard_rows(
+    v: &Validated,
+    g: &GenericModel,
+    gr: &Grid<'_>,
+    co: &CurveOptions,
+    ck: Option<&Checkpoint>,
+) -> Result<Vec<GenericRow>, StudyError> {
     use rayon::prelude::*;
-    let gr = grid(g, name, parameter, p_range, w_range)?;
     let (k, nshards) = v.shard;
-    let co = curve_opts(v, None);
-    let rows: Vec<GenericRow> = (0..gr.ps.len())
+    (0..gr.ps.len())
         .into_par_iter()
         .filter(|i| i % nshards == k - 1)
         .map(|i| {
+            let unit = format!("row{i}");
+            if let Some(r) = ck.and_then(|c| c.load::<GenericRow>(&unit)) {
+                return Ok(r);
+            }
             let mut m = g.model.clone();
             m.set(gr.par, gr.ps[i]);
-            compute_row(&m, &co, &gr.ws, i, gr.ps[i])
+            let r = compute_row(&m, co, &gr.ws, i, gr.ps[i]);
+            if let Some(c) = ck {
+                c.store(&unit, &r).map_err(|source| StudyError::Checkpoint { study: gr.name.into(), source })?;
+            }
+            Ok(r)
         })
-        .collect();
+        .collect()
+}
+
+fn map_study_with(
+    v: &Validated,
+    g: &GenericModel,
+    name: &str,
+    parameter: &str,
+    (p_range, w_range): ((f64, f64, usize), (f64, f64, usize)),
+    ck: Option<&Checkpoint>,
+) -> Result<StudyOutput, StudyError> {
+    let gr = grid(g, name, parameter, p_range, w_range)?;
+    let (k, nshards) = v.shard;
+    let co = curve_opts(v, None);
+    let rows = shard_rows(v, g, &gr, &co, ck)?;
     let mut md = format!(
         "## {name}: design map of the {} model over (Omega, {parameter}), {} x {} cells{}\n\n",
         g.kind,

@@ -169,3 +169,33 @@ fn bad_shard_and_merge_inputs_exit_2() {
     assert!(err.contains("rows"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// An interrupted run resumed with `--resume`: rows found in the checkpoint are
+/// loaded (a row altered there shows up in the output), the missing ones are
+/// computed, and an unaltered partial checkpoint gives the uninterrupted files.
+#[test]
+fn resumed_generic_map_loads_the_checkpointed_rows() {
+    let (v, whole) = whole();
+    let st = &v.config.studies[0];
+    let dir = std::env::temp_dir().join(format!("generic_map_resume_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ctx = |resume| validate::studies::RunContext { out: Some(dir.clone()), resume, ..Default::default() };
+    // a first run leaves its rows in the checkpoint (it is removed only after writing files)
+    let first = validate::studies::run_study_in(&v, st, &ctx(false)).unwrap();
+    assert!(first.checkpoint.is_some());
+    let ckdir = dir.join(".checkpoint").join("m");
+    std::fs::remove_file(ckdir.join("row2.json")).unwrap();
+    let resumed = validate::studies::run_study_in(&v, st, &ctx(true)).unwrap();
+    assert!(resumed.markdown.contains("_Resumed: 3 finished rows"), "{}", resumed.markdown);
+    for (name, bytes) in &whole.files {
+        assert!(file(&resumed, name).as_bytes() == bytes.as_slice(), "{name} differs after resuming");
+    }
+    // a stored row is used as stored
+    let row1 = ckdir.join("row1.json");
+    let text = std::fs::read_to_string(&row1).unwrap();
+    assert!(text.contains("\"single_sided\""), "{text}");
+    std::fs::write(&row1, text.replace("\"single_sided\"", "\"no_contact\"")).unwrap();
+    let altered = validate::studies::run_study_in(&v, st, &ctx(true)).unwrap();
+    assert_ne!(file(&altered, "m_cells.csv"), file(&whole, "m_cells.csv"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -166,3 +166,16 @@ proptest! {
         prop_assert!(matches!(code, 0..=3), "exit code {} on {:?}", code, args);
     }
 }
+
+/// Vectors random seeds once found hanging (each must end with an error, not loop).
+#[test]
+fn vectors_that_once_hung_end_with_an_error() {
+    for args in [
+        &["solve", "--omega", "0.5672", "--harmonics", "10", "--ste", "1e308"][..],
+        &["frc", "--from", "0.5", "--to", "1.0", "--ste", "1e200"][..],
+    ] {
+        let argv: Vec<&str> = std::iter::once("spurgear").chain(args.iter().copied()).collect();
+        let code = validate::cli::execute(validate::cli::parse(&argv).expect("well-formed"));
+        assert!(matches!(code, 2 | 3), "exit {code} on {args:?}");
+    }
+}

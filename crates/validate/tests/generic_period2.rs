@@ -1,0 +1,141 @@
+//! The period-2 branch of a multi-DOF model against RK45: the branch switched
+//! at a period doubling of a 2-DOF idler-type model (`ihbm::mdof_pd`), one of
+//! its orbits refined to many harmonics, against RK45 shooting of the model's
+//! ODE over two forcing periods (the independent time-domain code): every
+//! element's `u_max` and `u_min` to 1e-6 at N = 128, the multipliers to 1e-4
+//! relative, and the orbit is truly of period two.
+
+use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
+use gearsim::model_periodic::shoot_model;
+use gearsim::{ShootingOptions, SimOptions};
+use ihbm::frc::CurveOptions;
+use ihbm::mdof::{solve_model, ModelPoint, ModelSolveOptions};
+use ihbm::mdof_frc::{trace_model, ModelEventKind};
+use ihbm::mdof_pd::switch_model_at_period_doubling;
+use ihbm::NewtonOptions;
+
+/// The 2-DOF idler-type model of `benches/mdof.rs` (two meshes a phase 1 apart).
+fn idler() -> Model {
+    let mesh = |name: &str, w: Vec<f64>, phase: f64| Element {
+        name: name.into(),
+        direction: w,
+        stiffness: 1.0,
+        gap: 1.0,
+        damping: 0.02,
+        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase }],
+        ste: vec![],
+    };
+    Model {
+        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
+        damping: vec![],
+        stiffness: vec![],
+        load: vec![0.6, 0.6],
+        forcing: vec![],
+        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], 1.0)],
+        spur_mu: None,
+    }
+}
+
+fn resized(a: &[f64], n: usize, from: usize, to: usize) -> Vec<f64> {
+    let (d0, d1) = (2 * from + 1, 2 * to + 1);
+    let mut out = vec![0.0; n * d1];
+    for i in 0..n {
+        let m = from.min(to);
+        out[i * d1] = a[i * d0];
+        out[i * d1 + 1..=i * d1 + m].copy_from_slice(&a[i * d0 + 1..=i * d0 + m]);
+        out[i * d1 + to + 1..=i * d1 + to + m].copy_from_slice(&a[i * d0 + from + 1..=i * d0 + from + m]);
+    }
+    out
+}
+
+/// `(q, q')` at `t = 0` of an IHBM orbit (`tau_s = (omega / nu) t`).
+fn state_at_zero(p: &ModelPoint, n: usize) -> Vec<f64> {
+    let (h, d1, w) = (p.harmonics, 2 * p.harmonics + 1, p.omega / p.nu as f64);
+    let mut y = vec![0.0; 2 * n];
+    for i in 0..n {
+        let a = &p.coeffs[i * d1..(i + 1) * d1];
+        y[i] = a[..=h].iter().sum();
+        y[n + i] = w * (1..=h).map(|k| k as f64 * a[h + k]).sum::<f64>();
+    }
+    y
+}
+
+/// Largest odd-harmonic amplitude over the coordinates (zero for an orbit of period one).
+fn odd_amplitude(p: &ModelPoint) -> f64 {
+    let (h, d1) = (p.harmonics, 2 * p.harmonics + 1);
+    p.coeffs.chunks_exact(d1).flat_map(|c| (1..=h).step_by(2).map(move |k| c[k].hypot(c[h + k]))).fold(0.0, f64::max)
+}
+
+#[test]
+fn idler_period2_orbit_matches_rk45_shooting_over_two_periods() {
+    let model = idler();
+    let co = CurveOptions::default();
+    let curve = trace_model(&model, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &co).unwrap();
+    let pd = curve.events.iter().find(|e| e.kind == ModelEventKind::PeriodDoubling).expect("a period doubling");
+    let (lo, hi) = (pd.point.omega - 0.1, pd.point.omega + 0.1);
+    let branch = switch_model_at_period_doubling(&model, ModelParam::Omega, f64::NAN, pd, 1, lo, hi, &co).unwrap();
+    assert_eq!((branch.nu, branch.harmonics), (2, 22));
+    assert!(branch.points.len() > 10, "{} points", branch.points.len());
+    // the point of the branch farthest from the old orbit (largest odd harmonics)
+    let d1 = 2 * 22 + 1;
+    let odd = |c: &[f64]| {
+        c.chunks_exact(d1).flat_map(|x| (1..=22).step_by(2).map(|k| x[k].hypot(x[22 + k]))).fold(0.0, f64::max)
+    };
+    let start =
+        branch.points.iter().max_by(|a, b| odd(&a.coeffs).total_cmp(&odd(&b.coeffs))).expect("a period-2 orbit");
+    println!(
+        "period-2 branch from Omega = {:.6}: {} points, {} stable, stop {:?}; orbit at {:.6}",
+        pd.point.omega,
+        branch.points.len(),
+        branch.points.iter().filter(|p| p.stable).count(),
+        branch.stop,
+        start.omega
+    );
+    let nh = 128;
+    let opts = ModelSolveOptions {
+        harmonics: nh,
+        nu: 2,
+        newton: NewtonOptions { step_tol: 1e-13, residual_tol: 1e-11, ..Default::default() },
+        monodromy: ihbm::MonodromyOptions { max_step: 0.005 },
+        ..Default::default()
+    };
+    let hb = solve_model(&model, start.omega, Some(&resized(&start.coeffs, 2, 22, nh)), &opts).unwrap();
+    assert!(odd_amplitude(&hb) > 1e-2, "a genuine period-2 orbit: odd amplitude {}", odd_amplitude(&hb));
+    let so = ShootingOptions {
+        sim: SimOptions { rtol: 1e-12, atol: 1e-14, ..Default::default() },
+        tol: 1e-11,
+        ..Default::default()
+    };
+    let orbit = shoot_model(&model, hb.omega, 2, &state_at_zero(&hb, 2), &so).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, e) in hb.elements.iter().enumerate() {
+        let err = (e.u_max - orbit.u_max[k]).abs().max((e.u_min - orbit.u_min[k]).abs());
+        worst = worst.max(err);
+        println!(
+            "Omega {:.6} {} ({}): u_max {:.10} vs {:.10}, u_min {:.10} vs {:.10}",
+            hb.omega,
+            e.name,
+            e.regime.as_str(),
+            e.u_max,
+            orbit.u_max[k],
+            e.u_min,
+            orbit.u_min[k]
+        );
+    }
+    let mult = |m: &[(f64, f64)]| m.iter().map(|x| format!("{:.6}{:+.6}i", x.0, x.1)).collect::<Vec<_>>().join(" ");
+    println!("multipliers IHBM {} | RK45 {}", mult(&hb.floquet.multipliers), mult(&orbit.multipliers));
+    assert!(worst < 1e-6, "extrema differ by {worst:e}");
+    for (a, b) in hb.floquet.multipliers.iter().zip(&orbit.multipliers) {
+        let scale = a.0.hypot(a.1).max(1.0);
+        assert!((a.0 - b.0).hypot(a.1 - b.1) < 1e-4 * scale, "multipliers {a:?} vs {b:?}");
+    }
+    assert_eq!(hb.floquet.stable, orbit.multipliers[0].0.hypot(orbit.multipliers[0].1) < 1.0);
+    // RK45 from the shot state: back after two forcing periods, not after one
+    let t = std::f64::consts::TAU / hb.omega;
+    let ode = gearsim::ModelOde::new(model.clone(), hb.omega).unwrap();
+    let mut sim = gearsim::ModelSim::new(ode, so.sim);
+    let (_, states) = sim.run_sampled(0.0, &orbit.y0, 2.0 * t, f64::INFINITY, &[t, 2.0 * t]).unwrap();
+    let gap = |y: &[f64]| y.iter().zip(&orbit.y0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    println!("|y(T) - y(0)| = {:.3e}, |y(2T) - y(0)| = {:.1e}", gap(&states[0]), gap(&states[1]));
+    assert!(gap(&states[0]) > 1e-2 && gap(&states[1]) < 1e-8);
+}

@@ -222,14 +222,15 @@ fn full_outputs(
     let seeder = ModelSeeder { model, parameter: gr.par, omega_range: (gr.ws[0], gr.ws[gr.ws.len() - 1]), opts: co };
     let curves = map_row::boundary_curves(&seeder, &gr.ps, &boundary)?;
     let (on, all, worst) = map_row::curve_agreement(&curves, &boundary);
+    let exact = boundary.iter().filter(|b| map_row::nearest_on_curves(&curves, b).is_some_and(|d| d < 1e-8)).count();
     let name = gr.name;
     let mut md = contact_loss_md(model, rows);
     let count = |k: &str| curves.iter().filter(|c| c.kind == k).count();
     let _ = writeln!(
         md,
         "\n{} fold and {} grazing boundaries traced as curves by two-parameter continuation (`{name}_curves.csv`); \
-         {on} of the {all} boundary points located on the rows (`{name}_boundary.csv`) lie on a traced curve, \
-         max |Omega_curve - Omega_row| = {worst:.1e}.\n",
+         {on} of the {all} boundary points located on the rows (`{name}_boundary.csv`) lie on a traced \
+         curve of their family within 1e-3 in Omega, {exact} of them within 1e-8; max |Omega_curve - Omega_row| = {worst:.1e}.\n",
         count("fold"),
         count("grazing"),
     );

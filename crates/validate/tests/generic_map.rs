@@ -137,7 +137,20 @@ fn boundary_points_are_the_rows_events_and_lie_on_the_curves() {
         })
         .count();
     assert!(on * 10 >= points.len() * 8, "{on} of {} boundary points on a curve", points.len());
+    let exact = points
+        .iter()
+        .filter(|b| {
+            curves.iter().any(|c| {
+                c[1] == b[2]
+                    && (b[2] == "fold" || (c[2] == b[3] && c[3] == b[4]))
+                    && c[7] == b[0]
+                    && (c[9].parse::<f64>().unwrap() - b[5].parse::<f64>().unwrap()).abs() < 1e-8
+            })
+        })
+        .count();
+    assert!(exact * 10 >= points.len() * 8, "{exact} of {} boundary points within 1e-8 of a curve", points.len());
     let sentence = format!("{on} of the {} boundary points located on the rows", points.len());
+    assert!(whole.markdown.contains(&format!("{exact} of them within 1e-8")), "report: {}", whole.markdown);
     assert!(whole.markdown.contains(&sentence), "report: {}", whole.markdown);
 }
 

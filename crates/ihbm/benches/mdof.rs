@@ -112,6 +112,36 @@ fn kernels(c: &mut Criterion, label: &str, model: &Model, nh: usize, omega: f64)
     c.bench_function(&format!("{label}: Floquet multipliers"), |b| {
         b.iter(|| floquet_multipliers(model, black_box(omega), 1, &ivs, MonodromyOptions::default()).unwrap())
     });
+    // the roots of element 0 at both levels: the certified finder on every
+    // call, against tracking between two iterates 1e-9 apart (docs/theory.md 3.9.8)
+    let e0 = &point.elements[0];
+    let gap = model.elements[0].gap;
+    let u0 = e0.deflection.clone();
+    let u1: Vec<f64> = u0.iter().map(|v| v * (1.0 + 1e-9)).collect();
+    let mut finder = fourier::roots::RootFinder::default();
+    let mut roots = Vec::new();
+    c.bench_function(&format!("{label}: roots of u_0 = +-b, certified finder"), |b| {
+        b.iter(|| {
+            flip = !flip;
+            let u = fourier::SeriesView::new(if flip { &u0 } else { &u1 }).unwrap();
+            finder.find_into(black_box(u), gap, &mut roots);
+            finder.find_into(black_box(u), -gap, &mut roots);
+        })
+    });
+    let mut trackers = [fourier::roots::RootTracker::default(), fourier::roots::RootTracker::default()];
+    c.bench_function(&format!("{label}: roots of u_0 = +-b, tracked"), |b| {
+        b.iter(|| {
+            flip = !flip;
+            let u = fourier::SeriesView::new(if flip { &u0 } else { &u1 }).unwrap();
+            trackers[0].find_into(black_box(u), gap, &mut roots);
+            trackers[1].find_into(black_box(u), -gap, &mut roots);
+        })
+    });
+    let tracked: u64 = trackers.iter().map(|t| t.stats.tracked).sum();
+    let certified: u64 = trackers.iter().map(|t| t.stats.certified).sum();
+    if tracked + certified > 0 {
+        println!("{label}: tracked {tracked} of {} root calls", tracked + certified);
+    }
     c.bench_function(&format!("{label}: element extrema"), |b| {
         b.iter(|| {
             point

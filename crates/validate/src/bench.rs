@@ -5,7 +5,7 @@
 use gearmodel::{Element, Model, StiffnessHarmonic};
 use gearsim::sweep::sweep;
 use gearsim::SteadyOptions;
-use ihbm::mdof::JACOBIAN_EVALUATIONS;
+use ihbm::mdof::{JACOBIAN_EVALUATIONS, ROOTS_CERTIFIED, ROOTS_TRACKED};
 use ihbm::mdof_frc::{trace_model, ModelCurve};
 use ihbm::{Assembly, CurveOptions, GearHb, GearParams, HbSystem, ModelHb, ModelParam, SolveOptions};
 use serde::Serialize;
@@ -42,6 +42,10 @@ pub struct BenchReport {
     pub frc_ihbm_s: f64,
     pub frc_points: usize,
     pub frc_events: usize,
+    /// `spurgear frc --from 0.2 --to 2.0 --json`, whole process, median of
+    /// 20 runs (5 with `--quick`) of this executable; `None` when this is not
+    /// the `spurgear` binary (a library caller).
+    pub frc_process_median_s: Option<f64>,
     pub sweep_rk45_s: f64,
     pub sweep_frequencies: usize,
     pub ratio: f64,
@@ -75,6 +79,9 @@ pub struct GenericReport {
     pub lu_per_point_us: f64,
     /// `per_point_us / lu_per_point_us`.
     pub per_point_over_lu: f64,
+    /// Share of the root-finder calls of the baseline curve answered by
+    /// tracking (the rest ran the certified finder).
+    pub roots_tracked_share: f64,
     /// The 3-DOF model (two bearings with clearance, a mesh), Omega 0.5 .. 2.0, N = 32.
     pub mdof3_n32_curve_s: f64,
     pub mdof3_n32_points: usize,
@@ -148,13 +155,41 @@ fn bordered_lu_s(model: &Model, harmonics: usize, omega: f64, reps: usize) -> f6
     )
 }
 
+/// Median wall time of `runs` runs of `spurgear frc --from 0.2 --to 2.0 --json`
+/// as a child process of this executable (output discarded).
+fn whole_process_median_s(runs: usize) -> Option<f64> {
+    let exe = std::env::current_exe().ok()?;
+    if !exe.file_name()?.to_string_lossy().starts_with("spurgear") {
+        return None;
+    }
+    let mut t = Vec::with_capacity(runs);
+    for _ in 0..runs {
+        let start = Instant::now();
+        let status = std::process::Command::new(&exe)
+            .args(["frc", "--from", "0.2", "--to", "2.0", "--json"])
+            .stdout(std::process::Stdio::null())
+            .status()
+            .ok()?;
+        if !status.success() {
+            return None;
+        }
+        t.push(start.elapsed().as_secs_f64());
+    }
+    t.sort_by(f64::total_cmp);
+    let m = t.len() / 2;
+    Some(if t.len() % 2 == 0 { 0.5 * (t[m - 1] + t[m]) } else { t[m] })
+}
+
 /// The generic-path items: the baseline curve per point against its LU solves, the 3-DOF curve.
 pub fn run_generic(quick: bool) -> GenericReport {
     let reps = if quick { 1 } else { 3 };
     let spur = GearParams::baseline().to_model();
-    let before = JACOBIAN_EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed);
+    let load = |c: &std::sync::atomic::AtomicU64| c.load(std::sync::atomic::Ordering::Relaxed);
+    let before = [load(&JACOBIAN_EVALUATIONS), load(&ROOTS_TRACKED), load(&ROOTS_CERTIFIED)];
     let c = curve(&spur, 0.2, 2.0, 11);
-    let solves = JACOBIAN_EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed) - before;
+    let solves = load(&JACOBIAN_EVALUATIONS) - before[0];
+    let tracked = (load(&ROOTS_TRACKED) - before[1]) as f64;
+    let certified = (load(&ROOTS_CERTIFIED) - before[2]) as f64;
     let frc_s = time(
         || {
             curve(&spur, 0.2, 2.0, 11);
@@ -179,6 +214,7 @@ pub fn run_generic(quick: bool) -> GenericReport {
         lu_solve_us: lu_solve_s * 1e6,
         lu_per_point_us,
         per_point_over_lu: per_point_us / lu_per_point_us,
+        roots_tracked_share: tracked / (tracked + certified),
         mdof3_n32_curve_s: mdof3_s,
         mdof3_n32_points: c3.points.len(),
         mdof3_n32_events: c3.events.len(),
@@ -288,6 +324,7 @@ pub fn run(quick: bool) -> BenchReport {
         frc_ihbm_s: frc_s,
         frc_points: curve.points.len(),
         frc_events: curve.events.len(),
+        frc_process_median_s: whole_process_median_s(if quick { 5 } else { 20 }),
         sweep_rk45_s: sweep_s,
         sweep_frequencies: 2 * nw,
         ratio: sweep_s / frc_s,
@@ -307,6 +344,9 @@ pub fn table(r: &BenchReport) -> String {
         "1. baseline FRC by IHBM continuation (N = 11, Omega 0.2..2.0, Floquet stability + events): {:.4} s, {} points, {} events\n",
         r.frc_ihbm_s, r.frc_points, r.frc_events
     ));
+    if let Some(m) = r.frc_process_median_s {
+        s.push_str(&format!("   the same curve as `spurgear frc --json`, whole process, median: {m:.4} s\n"));
+    }
     s.push_str(&format!(
         "2. RK45 brute-force sweep up + down, {} frequencies (stroboscopic tol 1e-7, rtol 1e-9): {:.3} s  -> ratio sweep / IHBM = {:.1}\n",
         r.sweep_frequencies, r.sweep_rk45_s, r.ratio
@@ -341,6 +381,10 @@ pub fn table(r: &BenchReport) -> String {
     s.push_str(&format!(
         "   per point {:.1} us; {:.2} LU solves per point x {:.2} us bare LU (order 24) = {:.1} us: ratio {:.2}\n",
         g.per_point_us, g.lu_solves_per_point, g.lu_solve_us, g.lu_per_point_us, g.per_point_over_lu
+    ));
+    s.push_str(&format!(
+        "   root-finder calls answered by tracking: {:.1} % (the rest by the certified finder)\n",
+        100.0 * g.roots_tracked_share
     ));
     s.push_str(&format!(
         "6. 3-DOF model (two bearings with clearance, a mesh), N = 32, Omega 0.5 .. 2.0: {:.3} s, {} points, {} events\n",

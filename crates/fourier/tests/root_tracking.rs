@@ -139,3 +139,26 @@ fn a_new_pair_is_never_missed() {
         assert_same(base.view(), level, &out).unwrap();
     }
 }
+
+/// A perturbation small in value but steep (`0.15 sin 8 tau` on `cos tau`)
+/// adds two crossings inside a cell whose single crossing the earlier run
+/// certified by the sign of `p'`: the value margins still hold there, only the
+/// derivative margin (`|p'| >= 0.81` against `Q_1 = 1.2`) rejects it.
+#[test]
+fn a_steep_wiggle_through_a_crossing_is_never_missed() {
+    let mut cos = [0.0; 8];
+    cos[0] = 1.0;
+    let base = FourierSeries::from_parts(0.0, &cos, &[0.0; 8]).unwrap();
+    let mut tracker = RootTracker::new(RootOptions::default());
+    let mut out = Vec::new();
+    tracker.find_into(base.view(), 0.0, &mut out);
+    assert_eq!(out.len(), 2);
+    let mut sin = [0.0; 8];
+    sin[7] = 0.15;
+    let wiggled = FourierSeries::from_parts(0.0, &cos, &sin).unwrap();
+    tracker.find_into(wiggled.view(), 0.0, &mut out);
+    // three crossings near pi/2 (x = 0 and sin x = 0.15 sin 8x at x ~ +-0.13), one near 3 pi/2
+    assert_eq!(out.len(), 4, "{out:?}");
+    assert_same(wiggled.view(), 0.0, &out).unwrap();
+    assert_eq!(tracker.stats, fourier::roots::TrackingStats { tracked: 0, certified: 2 });
+}

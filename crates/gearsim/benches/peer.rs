@@ -2,6 +2,9 @@
 //! tolerances, measured side by side in one run: steps, evaluations, time.
 //!
 //! `cargo bench -p gearsim --features peer-bench --bench peer`
+//!
+//! `.../peer-<hash> count ours|peer RTOL REPS` runs only one side, `REPS`
+//! solves, for instruction counts under `valgrind --tool=callgrind`.
 
 use gearsim::dopri::{Dopri5, Dopri5Options, OdeSystem};
 use gearsim::reference::{arenstorf_rhs, ARENSTORF_PERIOD, ARENSTORF_Y0};
@@ -27,7 +30,52 @@ impl System<f64, Vector4<f64>> for Peer {
     }
 }
 
+/// One solve of one side; returns the accepted steps.
+fn solve_once(peer: bool, tol: f64) -> usize {
+    if peer {
+        let mut s = peer_solver(tol);
+        s.integrate().unwrap().accepted_steps as usize
+    } else {
+        let mut o = Dopri5Options::new(4, tol, tol);
+        o.h_init = 1e-4;
+        let mut y = ARENSTORF_Y0;
+        Dopri5::new(o).solve(&mut Ours, 0.0, &mut y, ARENSTORF_PERIOD).unwrap().accepted
+    }
+}
+
+/// The peer on the same problem; `dx = t_end`: no intermediate dense output, like our solve.
+fn peer_solver(tol: f64) -> ode_solvers::Dopri5<f64, Vector4<f64>, Peer> {
+    let t_end = ARENSTORF_PERIOD;
+    ode_solvers::Dopri5::from_param(
+        Peer,
+        0.0,
+        t_end,
+        t_end,
+        Vector4::from_column_slice(&ARENSTORF_Y0),
+        tol,
+        tol,
+        0.9,
+        0.04,
+        0.2,
+        10.0,
+        t_end,
+        1e-4,
+        100_000,
+        1000,
+        ode_solvers::dop_shared::OutputType::Sparse,
+    )
+}
+
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.get(1).map(String::as_str) == Some("count") {
+        let peer = args.get(2).map(String::as_str) == Some("peer");
+        let tol: f64 = args.get(3).and_then(|a| a.parse().ok()).unwrap_or(1e-10);
+        let reps: usize = args.get(4).and_then(|a| a.parse().ok()).unwrap_or(10);
+        let steps: usize = (0..reps).map(|_| solve_once(peer, std::hint::black_box(tol))).sum();
+        println!("{} rtol {tol:e}: {reps} solves, {steps} accepted steps", if peer { "peer" } else { "ours" });
+        return;
+    }
     let y0 = ARENSTORF_Y0;
     let t_end = ARENSTORF_PERIOD;
     println!("Arenstorf orbit, one period, h0 = 1e-4; time per solve (best of 20)");
@@ -54,25 +102,7 @@ fn main() {
         let mut peer_stats = None;
         let mut y_peer = [0.0; 4];
         for _ in 0..20 {
-            // dx = t_end: no intermediate dense output, like our solve
-            let mut s = ode_solvers::Dopri5::from_param(
-                Peer,
-                0.0,
-                t_end,
-                t_end,
-                Vector4::from_column_slice(&y0),
-                tol,
-                tol,
-                0.9,
-                0.04,
-                0.2,
-                10.0,
-                t_end,
-                1e-4,
-                100_000,
-                1000,
-                ode_solvers::dop_shared::OutputType::Sparse,
-            );
+            let mut s = peer_solver(tol);
             let t = Instant::now();
             let st = s.integrate().unwrap();
             best_peer = best_peer.min(t.elapsed().as_secs_f64());

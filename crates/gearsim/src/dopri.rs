@@ -263,7 +263,32 @@ impl Dopri5 {
 
     /// Advance by one accepted step (rejected attempts are retried inside).
     pub fn step<S: OdeSystem + ?Sized>(&mut self, sys: &mut S) -> Result<StepOutcome, OdeError> {
-        let n = self.n;
+        self.step_sized::<S, true>(sys)
+    }
+
+    /// [`Dopri5::step`] with the stage loops compiled for the common state
+    /// sizes (2 and 6: the spur pair without and with its variational
+    /// equation; 4: the Arenstorf orbit and two-coordinate models), so their
+    /// trip counts are known and the loops unrolled. With `DENSE = false` the
+    /// continuous extension is formed only on the last step (what
+    /// [`Dopri5::solve`] needs); the arithmetic is the same in every case.
+    fn step_sized<S: OdeSystem + ?Sized, const DENSE: bool>(&mut self, sys: &mut S) -> Result<StepOutcome, OdeError> {
+        match self.n {
+            2 => self.step_n::<S, DENSE>(sys, 2),
+            4 => self.step_n::<S, DENSE>(sys, 4),
+            6 => self.step_n::<S, DENSE>(sys, 6),
+            n => self.step_n::<S, DENSE>(sys, n),
+        }
+    }
+
+    /// One accepted step for a state of `n` components (inlined so that a
+    /// constant `n` from [`Dopri5::step_sized`] fixes the loop lengths).
+    #[inline(always)]
+    fn step_n<S: OdeSystem + ?Sized, const DENSE: bool>(
+        &mut self,
+        sys: &mut S,
+        n: usize,
+    ) -> Result<StepOutcome, OdeError> {
         let expo1 = 0.2 - self.opts.beta * 0.75;
         let (facc1, facc2) = (1.0 / self.opts.fac_min, 1.0 / self.opts.fac_max);
         loop {
@@ -313,9 +338,10 @@ impl Dopri5 {
             sys.rhs(tph, y1, k7);
             self.stats.function_evals += 6;
             let mut err = 0.0;
+            let (atol, rtol) = (&self.opts.atol[..n], &self.opts.rtol[..n]);
             for i in 0..n {
                 let e = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                let sk = self.opts.atol[i] + self.opts.rtol[i] * y[i].abs().max(y1[i].abs());
+                let sk = atol[i] + rtol[i] * y[i].abs().max(y1[i].abs());
                 err += (e / sk).powi(2);
             }
             err = (err / n as f64).sqrt();
@@ -323,8 +349,11 @@ impl Dopri5 {
                 if y1.iter().any(|v| !v.is_finite()) && h.abs() < 1e-300 {
                     return Err(OdeError::NonFiniteState { t });
                 }
-                // treat as a failed step with maximal reduction
-                err = 1e10;
+                // a failed step with the largest reduction, h fac_min (the
+                // former err = 1e10 gave the same with the default controller,
+                // and the compiler computed its constant err^expo1 on every step)
+                self.reject_with(h / facc1);
+                continue;
             }
             let fac11 = err.powf(expo1);
             let mut fac = fac11 / self.fac_old.powf(self.opts.beta);
@@ -333,14 +362,18 @@ impl Dopri5 {
             if err <= 1.0 {
                 self.fac_old = err.max(1e-4);
                 self.stats.accepted += 1;
-                for i in 0..n {
-                    let ydiff = y1[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    self.cont[0][i] = y[i];
-                    self.cont[1][i] = ydiff;
-                    self.cont[2][i] = bspl;
-                    self.cont[3][i] = ydiff - h * k7[i] - bspl;
-                    self.cont[4][i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                if DENSE || self.last {
+                    let [c0, c1, c2, c3, c4] = &mut self.cont;
+                    let (c0, c1, c2, c3, c4) = (&mut c0[..n], &mut c1[..n], &mut c2[..n], &mut c3[..n], &mut c4[..n]);
+                    for i in 0..n {
+                        let ydiff = y1[i] - y[i];
+                        let bspl = h * k1[i] - ydiff;
+                        c0[i] = y[i];
+                        c1[i] = ydiff;
+                        c2[i] = bspl;
+                        c3[i] = ydiff - h * k7[i] - bspl;
+                        c4[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                    }
                 }
                 if y1.iter().any(|v| !v.is_finite()) {
                     return Err(OdeError::NonFiniteState { t: tph });
@@ -364,14 +397,19 @@ impl Dopri5 {
                 }
                 return Ok(StepOutcome::Accepted);
             }
-            h_new = h / facc1.min(fac11 / self.opts.safety);
-            self.reject = true;
-            if self.stats.accepted >= 1 {
-                self.stats.rejected += 1;
-            }
-            self.last = false;
-            self.h = h_new;
+            self.reject_with(h / facc1.min(fac11 / self.opts.safety));
         }
+    }
+
+    /// Book a rejected attempt and retry with step `h_new`.
+    #[inline(always)]
+    fn reject_with(&mut self, h_new: f64) {
+        self.reject = true;
+        if self.stats.accepted >= 1 {
+            self.stats.rejected += 1;
+        }
+        self.last = false;
+        self.h = h_new;
     }
 
     /// The continuous extension on the last accepted step `[t_old, t]`, component `i`.
@@ -392,6 +430,8 @@ impl Dopri5 {
     }
 
     /// Integrate from `(t0, y0)` to `t_end`; `y0` is overwritten with the result.
+    /// The continuous extension is formed on the last step only: afterwards
+    /// [`Dopri5::interpolate`] covers that step, as after [`Dopri5::step`].
     pub fn solve<S: OdeSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -401,7 +441,7 @@ impl Dopri5 {
     ) -> Result<Stats, OdeError> {
         self.stats = Stats::default();
         self.init(sys, t0, y0, t_end, 0.0)?;
-        while self.step(sys)? == StepOutcome::Accepted {}
+        while self.step_sized::<S, false>(sys)? == StepOutcome::Accepted {}
         y0.copy_from_slice(&self.y);
         Ok(self.stats)
     }

@@ -233,3 +233,17 @@ fn a_restart_on_the_surface_still_sees_the_return_crossing() {
     assert!((times[0] - 1.2).abs() < 1e-8 && (times[1] - 1.55).abs() < 1e-8, "{times:?}");
     assert!((y[0] - 8.8 * 8.45 / 2.0).abs() < 1e-9, "{y:?}");
 }
+
+/// `solve` forms the continuous extension on its last step only; it must
+/// still cover that step afterwards (cos t at the step's midpoint).
+#[test]
+fn interpolation_after_solve_covers_the_last_step() {
+    let mut s = Dopri5::new(Dopri5Options::new(2, 1e-10, 1e-10));
+    let mut y = [1.0, 0.0];
+    s.solve(&mut Oscillator, 0.0, &mut y, 3.0).unwrap();
+    let t = 0.5 * (s.t_old() + s.t());
+    assert!(s.t_old() < t && t < 3.0);
+    let mut out = [0.0; 2];
+    s.interpolate(t, &mut out);
+    assert!((out[0] - t.cos()).abs() < 1e-8 && (out[1] + t.sin()).abs() < 1e-8, "{out:?} at {t}");
+}

@@ -13,6 +13,7 @@ use gearsim::{ShootingOptions, SimOptions, SteadyOptions};
 use ihbm::frc::CurveOptions;
 use ihbm::mdof::{solve_model, ElementRegime, ModelPoint, ModelSolveOptions};
 use ihbm::mdof_frc::{trace_model, ModelCurve, ModelCurvePoint};
+use ihbm::mdof_pd::switch_model_at_period_doubling;
 use std::fmt::Write as _;
 
 use crate::generic_map::map_study;
@@ -59,7 +60,7 @@ fn element_headers(model: &Model) -> Vec<String> {
 fn curve_csv(model: &Model, branches: &[ModelCurve], pname: &str) -> Vec<u8> {
     // a frequency curve has one frequency column, a parameter curve the parameter and the frequency
     let in_omega = pname == "omega";
-    let mut head: Vec<String> = vec!["branch".into()];
+    let mut head: Vec<String> = vec!["branch".into(), "nu".into()];
     if !in_omega {
         head.push(pname.into());
     }
@@ -67,9 +68,9 @@ fn curve_csv(model: &Model, branches: &[ModelCurve], pname: &str) -> Vec<u8> {
     head.extend(element_headers(model));
     let refs: Vec<&str> = head.iter().map(String::as_str).collect();
     let mut csv = Csv::new(&refs);
-    for (b, p) in branches.iter().enumerate().flat_map(|(b, c)| c.points.iter().map(move |p| (b, p))) {
+    for (b, c, p) in branches.iter().enumerate().flat_map(|(b, c)| c.points.iter().map(move |p| (b, c, p))) {
         let rho = p.multipliers.first().map_or(f64::NAN, |m| m.0.hypot(m.1));
-        let mut row = vec![b.to_string()];
+        let mut row = vec![b.to_string(), c.nu.to_string()];
         if !in_omega {
             row.push(f(p.lambda));
         }
@@ -83,10 +84,11 @@ fn curve_csv(model: &Model, branches: &[ModelCurve], pname: &str) -> Vec<u8> {
 }
 
 fn events_csv(branches: &[ModelCurve], pname: &str) -> Vec<u8> {
-    let mut csv = Csv::new(&["branch", "kind", "element", "detail", pname, "omega"]);
-    for (b, e) in branches.iter().enumerate().flat_map(|(b, c)| c.events.iter().map(move |e| (b, e))) {
+    let mut csv = Csv::new(&["branch", "nu", "kind", "element", "detail", pname, "omega"]);
+    for (b, c, e) in branches.iter().enumerate().flat_map(|(b, c)| c.events.iter().map(move |e| (b, c, e))) {
         csv.row(&[
             b.to_string(),
+            c.nu.to_string(),
             e.kind.as_str().into(),
             e.element.clone().unwrap_or_default(),
             e.detail.clone(),
@@ -168,11 +170,12 @@ fn md_events(md: &mut String, branches: &[ModelCurve], pname: &str) {
         md.push_str("No fold, period-doubling, Neimark-Sacker or grazing event on this curve.\n\n");
         return;
     }
-    let _ = writeln!(md, "| branch | event | element | detail | {pname} |\n|---|---|---|---|---|");
+    let _ = writeln!(md, "| branch | nu | event | element | detail | {pname} |\n|---|---|---|---|---|---|");
     for (b, c) in branches.iter().enumerate() {
         for e in &c.events {
             let el = e.element.as_deref().unwrap_or("");
-            let _ = writeln!(md, "| {b} | {} | {el} | {} | {} |", e.kind.as_str(), e.detail, f(e.point.lambda));
+            let (kind, detail, at) = (e.kind.as_str(), &e.detail, f(e.point.lambda));
+            let _ = writeln!(md, "| {b} | {} | {kind} | {el} | {detail} | {at} |", c.nu);
         }
     }
     md.push('\n');
@@ -419,6 +422,10 @@ fn curve_study(
         let _ = writeln!(md, "At Omega = {omega}.\n");
     }
     md.push_str(&start_note);
+    if parameter == ModelParam::Omega {
+        let period2 = period2_branches(&g.model, &branches, range, &co, &mut md);
+        branches.extend(period2);
+    }
     md_contact_findings(&mut md, &g.model, &branches, &pname);
     md_events(&mut md, &branches, &pname);
     let mut files = vec![
@@ -447,6 +454,101 @@ fn curve_study(
     files.push((format!("{name}.svg"), svg.into_bytes()));
     files.push((format!("{name}.json"), crate::studies::json(&branches)));
     Ok(output(name, md, files, None))
+}
+
+/// Period-doubling points switched per frequency curve at most, and points
+/// per period-2 branch at most (each is a continuation with twice the
+/// harmonics; near grazing a period-2 branch can crawl in tiny steps).
+const MAX_PERIOD2: usize = 3;
+const MAX_PERIOD2_POINTS: usize = 1000;
+
+/// Does the traced period-2 branch `c` pass through the period-1 orbit of the
+/// period doubling `pd` (to 1e-3 in Omega and every element's extrema)? A
+/// period-2 branch born at one period doubling often ends at another.
+fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
+    c.points.iter().any(|p| {
+        (p.omega - pd.point.omega).abs() < 1e-3
+            && p.elements.iter().zip(&pd.point.elements).all(|(a, b)| {
+                (a.u_max - b.u_max).abs() < 1e-3 * b.u_max.abs().max(1.0)
+                    && (a.u_min - b.u_min).abs() < 1e-3 * b.u_min.abs().max(1.0)
+            })
+    })
+}
+
+/// The period-`2 nu` branches switched at the period doublings of the
+/// frequency curves `branches` inside `range` (the same point on two curves
+/// once, a point on an already traced period-2 branch not again, at most
+/// [`MAX_PERIOD2`]), each traced over the range; the report says what was done.
+fn period2_branches(
+    model: &Model,
+    branches: &[ModelCurve],
+    range: (f64, f64),
+    co: &CurveOptions,
+    md: &mut String,
+) -> Vec<ModelCurve> {
+    use ihbm::mdof_frc::ModelEventKind;
+    let (lo, hi) = (range.0.min(range.1), range.0.max(range.1));
+    let mut pds: Vec<(&ModelCurve, &ihbm::mdof_frc::ModelCurveEvent)> = Vec::new();
+    for c in branches {
+        for e in c.events.iter().filter(|e| e.kind == ModelEventKind::PeriodDoubling) {
+            let inside = (lo..=hi).contains(&e.point.omega);
+            if inside && !pds.iter().any(|(_, p)| (p.point.omega - e.point.omega).abs() < 1e-9) {
+                pds.push((c, e));
+            }
+        }
+    }
+    if pds.is_empty() {
+        return Vec::new();
+    }
+    let mut out: Vec<ModelCurve> = Vec::new();
+    let mut lines = Vec::new();
+    for (c, pd) in &pds {
+        let at = pd.point.omega;
+        if let Some(k) = out.iter().position(|b| passes_through(b, pd)) {
+            lines.push(format!("- Omega = {at:.6}: on the period-{} branch already traced from an earlier period doubling (branch {}), not switched again.", out[k].nu, branches.len() + k));
+            continue;
+        }
+        if out.len() == MAX_PERIOD2 {
+            lines.push(format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per curve)."));
+            continue;
+        }
+        let mut co2 = *co;
+        co2.continuation.max_points = co2.continuation.max_points.min(MAX_PERIOD2_POINTS);
+        match switch_model_at_period_doubling(model, ModelParam::Omega, f64::NAN, pd, c.nu, lo, hi, &co2) {
+            Ok(b) => {
+                let stable = b.points.iter().filter(|p| p.stable).count();
+                // runs of a single stable point are left out of the ranges
+                let runs: Vec<(f64, f64)> =
+                    stable_ranges(&b.points, |_| true).into_iter().filter(|r| r.0 != r.1).collect();
+                let ranges = fmt_ranges(&runs);
+                let (wmin, wmax) = b
+                    .points
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), p| (a.min(p.omega), z.max(p.omega)));
+                let stable_text = match (stable, runs.is_empty()) {
+                    (0, _) => "no stable point".to_string(),
+                    (k, true) => format!("{k} isolated stable points"),
+                    (k, false) => format!("{k} stable points, stable for Omega in {ranges}"),
+                };
+                lines.push(format!(
+                    "- Omega = {at:.6}: period-{} branch {} ({} points over Omega {wmin:.4} .. {wmax:.4}, {stable_text}; {} events; stop {:?}).",
+                    b.nu,
+                    branches.len() + out.len(),
+                    b.points.len(),
+                    b.events.len(),
+                    b.stop
+                ));
+                out.push(b);
+            }
+            Err(e) => lines.push(format!("- Omega = {at:.6}: branch switching failed: {e}.")),
+        }
+    }
+    let _ = writeln!(md, "Branch switching at the {} period doubling(s) in range (multiplier -1; branches of order 2 nu with 2N harmonics, marked `nu` in the CSV files):\n", pds.len());
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
+    md.push('\n');
+    out
 }
 
 fn sweep_csv(model: &Model, up: &[(f64, Vec<f64>, Vec<f64>)], down: &[(f64, Vec<f64>, Vec<f64>)]) -> Vec<u8> {

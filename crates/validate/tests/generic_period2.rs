@@ -139,3 +139,80 @@ fn idler_period2_orbit_matches_rk45_shooting_over_two_periods() {
     println!("|y(T) - y(0)| = {:.3e}, |y(2T) - y(0)| = {:.1e}", gap(&states[0]), gap(&states[1]));
     assert!(gap(&states[0]) > 1e-2 && gap(&states[1]) < 1e-8);
 }
+
+const IDLER_FRC: &str = r#"
+[model.general]
+mass = [[0.6666666666666666, 0.3333333333333333], [0.3333333333333333, 0.6666666666666666]]
+load = [0.6, 0.6]
+
+[[model.general.element]]
+name = "mesh1"
+direction = [1.0, 0.0]
+stiffness = 1.0
+gap = 1.0
+damping = 0.02
+stiffness_harmonics = [{ harmonic = 1, eps = 0.1, phase = 0.0 }]
+
+[[model.general.element]]
+name = "mesh2"
+direction = [0.0, 1.0]
+stiffness = 1.0
+gap = 1.0
+damping = 0.02
+stiffness_harmonics = [{ harmonic = 1, eps = 0.1, phase = 1.0 }]
+
+[solver]
+harmonics = 11
+
+[[study]]
+kind = "frc"
+name = "f"
+from = 0.75
+to = 0.95
+sweep_points = 0
+"#;
+
+/// The generic `frc` study switches at the period doubling in its range: the
+/// curve and events CSVs carry the `nu = 2` branch, its points are the
+/// library's branch, and the report's sentence is computed from them.
+#[test]
+fn generic_frc_study_has_the_period2_branch() {
+    let d = std::env::temp_dir().join(format!("spurgear-period2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("c.toml"), IDLER_FRC).unwrap();
+    let out = d.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spurgear"))
+        .args(["run", d.join("c.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("f.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&head[..3], &["branch", "nu", "omega"]);
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let nu2: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "2").collect();
+    // the library's branch from the same period doubling
+    let model = idler();
+    let co = CurveOptions::default();
+    let curve = trace_model(&model, ModelParam::Omega, f64::NAN, 0.75, 0.95, None, &co).unwrap();
+    let pd = curve.events.iter().find(|e| e.kind == ModelEventKind::PeriodDoubling).expect("a period doubling");
+    let mut co2 = co;
+    co2.continuation.max_points = 1000;
+    let b = switch_model_at_period_doubling(&model, ModelParam::Omega, f64::NAN, pd, 1, 0.75, 0.95, &co2).unwrap();
+    assert_eq!(nu2.len(), b.points.len(), "every point of the period-2 branch in the CSV");
+    for (r, p) in nu2.iter().zip(&b.points) {
+        let w: f64 = r[2].parse().unwrap();
+        let umax: f64 = r[5].parse().unwrap();
+        assert!((w - p.omega).abs() < 1e-12 && (umax - p.elements[0].u_max).abs() < 1e-12);
+    }
+    let events = std::fs::read_to_string(out.join("f_events.csv")).unwrap();
+    let n2 = events.lines().skip(1).filter(|l| l.split(',').nth(1) == Some("2")).count();
+    assert_eq!(n2, b.events.len());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let sentence = format!("period-2 branch 1 ({} points over Omega", b.points.len());
+    assert!(report.contains(&sentence), "{report}");
+    assert!(report.contains(&format!("Omega = {:.6}: period-2 branch", pd.point.omega)), "{report}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -463,15 +463,24 @@ const MAX_PERIOD2: usize = 3;
 const MAX_PERIOD2_POINTS: usize = 1000;
 
 /// Does the traced period-2 branch `c` pass through the period-1 orbit of the
-/// period doubling `pd` (to 1e-3 in Omega and every element's extrema)? A
-/// period-2 branch born at one period doubling often ends at another.
+/// period doubling `pd`? Between two consecutive points that bracket its
+/// frequency, the element extrema interpolated linearly to it agree with the
+/// orbit's to 1e-2 (relative to max(|u|, 1)). A period-2 branch born at one
+/// period doubling often ends at another.
 fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
-    c.points.iter().any(|p| {
-        (p.omega - pd.point.omega).abs() < 1e-3
-            && p.elements.iter().zip(&pd.point.elements).all(|(a, b)| {
-                (a.u_max - b.u_max).abs() < 1e-3 * b.u_max.abs().max(1.0)
-                    && (a.u_min - b.u_min).abs() < 1e-3 * b.u_min.abs().max(1.0)
-            })
+    let w = pd.point.omega;
+    c.points.windows(2).any(|s| {
+        let (p, q) = (&s[0], &s[1]);
+        if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
+            return false;
+        }
+        let t = (w - p.omega) / (q.omega - p.omega);
+        let near = |a: f64, b: f64, want: f64| (a + t * (b - a) - want).abs() < 1e-2 * want.abs().max(1.0);
+        p.elements
+            .iter()
+            .zip(&q.elements)
+            .zip(&pd.point.elements)
+            .all(|((a, b), o)| near(a.u_max, b.u_max, o.u_max) && near(a.u_min, b.u_min, o.u_min))
     })
 }
 

@@ -77,6 +77,9 @@ pub enum StopReason {
     PointLimit,
     /// The solution norm exceeded [`ContinuationOptions::max_norm`].
     NormLimit,
+    /// The curve came back to its start: a closed curve, one full loop kept
+    /// (set by the plane driver, [`crate::plane::trace`]).
+    Closed,
 }
 
 /// One point on a branch.

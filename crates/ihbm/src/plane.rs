@@ -9,7 +9,9 @@
 //! boundary through turning points in `p`. Every extended system here keeps
 //! `Omega` as its last unknown.
 
-use crate::continuation::{BranchMonitor, Continuation, ContinuationError, ContinuationOptions, StopReason};
+use crate::continuation::{
+    BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError, ContinuationOptions, StopReason,
+};
 use crate::frc::{CurveEvent, EventKind};
 use crate::gear::{GearParams, Parameter};
 use crate::newton::{NewtonOptions, NewtonSolver};
@@ -47,10 +49,151 @@ fn options(opts: ContinuationOptions, within: (f64, f64)) -> ContinuationOptions
     ContinuationOptions { lambda_min: within.0, lambda_max: within.1, max_norm: f64::INFINITY, ..opts }
 }
 
+/// When a traced curve counts as closed: a segment `[y_(k-1), y_k]` of the
+/// extended state passes the start point `y_0` closer than `fraction` times its
+/// own length, the tangent at `y_k` has a positive product with the start
+/// tangent, and the curve has been farther from `y_0` than `away` times the
+/// segment length at some earlier point (so the first steps never count).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosureTest {
+    pub fraction: f64,
+    pub away: f64,
+}
+
+impl Default for ClosureTest {
+    fn default() -> Self {
+        // the chord of a step turning by at most `max_turn` = 0.35 rad misses the curve by < 0.05 of its length
+        ClosureTest { fraction: 0.25, away: 4.0 }
+    }
+}
+
+/// Points the driver takes between two closure checks.
+const CLOSURE_CHUNK: usize = 256;
+
+fn state(bp: &BranchPoint) -> impl Iterator<Item = f64> + '_ {
+    bp.a.iter().copied().chain(std::iter::once(bp.lambda))
+}
+
+fn distance(u: &BranchPoint, v: &BranchPoint) -> f64 {
+    state(u).zip(state(v)).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Distance of `y_0` from the segment `[y_(k-1), y_k]`, and the segment length.
+fn segment_distance(start: &BranchPoint, prev: &BranchPoint, next: &BranchPoint) -> (f64, f64) {
+    let seg: Vec<f64> = state(next).zip(state(prev)).map(|(x, y)| x - y).collect();
+    let to_start: Vec<f64> = state(start).zip(state(prev)).map(|(x, y)| x - y).collect();
+    let len2: f64 = seg.iter().map(|d| d * d).sum();
+    let t = (seg.iter().zip(&to_start).map(|(a, b)| a * b).sum::<f64>() / len2).clamp(0.0, 1.0);
+    let d2: f64 = seg.iter().zip(&to_start).map(|(a, b)| (b - t * a).powi(2)).sum();
+    (d2.sqrt(), len2.sqrt())
+}
+
+/// Scans a branch for its return to the start point, point by point as the branch grows.
+struct ClosureScan {
+    test: ClosureTest,
+    checked: usize,
+    away: bool,
+}
+
+impl ClosureScan {
+    /// The first index `k` (not yet scanned) at which the segment ending at `k` closes the curve.
+    fn closes(&mut self, points: &[BranchPoint]) -> Option<usize> {
+        let start = points.first()?;
+        for k in self.checked.max(1)..points.len() {
+            let (d, len) = segment_distance(start, &points[k - 1], &points[k]);
+            if !self.away {
+                self.away = distance(start, &points[k]) > self.test.away * len;
+                continue;
+            }
+            let same_way = points[k].tangent.iter().zip(&start.tangent).map(|(a, b)| a * b).sum::<f64>() > 0.0;
+            if d < self.test.fraction * len && same_way {
+                return Some(k);
+            }
+        }
+        self.checked = points.len();
+        None
+    }
+}
+
+/// Forwards to a system, skipping an `accept` of the point accepted last (a
+/// resumed run re-accepts its last point; a fold system re-normalises its
+/// borders there, which would change the run in the last bits).
+struct AcceptOnce<'a, S: HbSystem + ?Sized> {
+    sys: &'a mut S,
+    last: Vec<f64>,
+}
+
+impl<S: HbSystem + ?Sized> HbSystem for AcceptOnce<'_, S> {
+    fn dim(&self) -> usize {
+        self.sys.dim()
+    }
+
+    fn evaluate(
+        &mut self,
+        y: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), crate::system::SystemError> {
+        self.sys.evaluate(y, lambda, r, jac, dr_dl)
+    }
+
+    fn accept(&mut self, y: &[f64], lambda: f64) {
+        let same = self.last.len() == y.len() + 1 && self.last[..y.len()] == *y && self.last[y.len()] == lambda;
+        if !same {
+            self.last.clear();
+            self.last.extend_from_slice(y);
+            self.last.push(lambda);
+            self.sys.accept(y, lambda);
+        }
+    }
+}
+
+/// The branch from `y0` at `p0` in direction `dir`; with a closure test, run in
+/// chunks of [`CLOSURE_CHUNK`] points (resumed exactly) and cut where the curve
+/// closes: its points up to the closing segment and the start point again.
+fn run_closing<S: HbSystem>(
+    sys: &mut S,
+    y0: &[f64],
+    p0: f64,
+    dir: f64,
+    opts: ContinuationOptions,
+    closure: Option<ClosureTest>,
+) -> Result<(Vec<BranchPoint>, StopReason), ContinuationError> {
+    let mut sys = AcceptOnce { sys, last: Vec::new() };
+    let Some(test) = closure else {
+        let branch = Continuation::new(sys.dim(), opts).run(&mut sys, &mut NoEvents, y0, p0, dir)?;
+        return Ok((branch.points, branch.stop));
+    };
+    let mut scan = ClosureScan { test, checked: 0, away: false };
+    let mut cont =
+        Continuation::new(sys.dim(), ContinuationOptions { max_points: opts.max_points.min(CLOSURE_CHUNK), ..opts });
+    let mut ds = opts.ds_initial;
+    let mut branch = cont.run_observed(&mut sys, &mut NoEvents, y0, p0, dir, |p| ds = p.ds)?;
+    loop {
+        if let Some(k) = scan.closes(&branch.points) {
+            let mut points = branch.points;
+            points.truncate(k);
+            let mut end = points[0].clone();
+            end.s = points[k - 1].s + distance(&points[k - 1], &end);
+            points.push(end);
+            return Ok((points, StopReason::Closed));
+        }
+        if branch.stop != StopReason::PointLimit || branch.points.len() >= opts.max_points {
+            return Ok((branch.points, branch.stop));
+        }
+        cont.opts.max_points = (branch.points.len() + CLOSURE_CHUNK).min(opts.max_points);
+        let progress = BranchProgress { points: branch.points, events: branch.events, ds };
+        branch = cont.resume(&mut sys, &mut NoEvents, progress, |p| ds = p.ds)?;
+    }
+}
+
 /// Trace from `y0` at `p0` in the direction in which `p` moves towards `p_to`,
-/// within `within = (p_lo, p_hi)` (the curve may turn back in `p`). Wherever the
-/// curve crosses one of `stations`, a point corrected at exactly that `p` (Newton
-/// at fixed `p` from the interpolated state) is inserted.
+/// within `within = (p_lo, p_hi)` (the curve may turn back in `p`), stopping as
+/// [`StopReason::Closed`] when the curve comes back to its start ([`ClosureTest::default`]).
+/// Wherever the curve crosses one of `stations`, a point corrected at exactly that
+/// `p` (Newton at fixed `p` from the interpolated state) is inserted.
 pub fn trace<S: HbSystem>(
     sys: &mut S,
     y0: &[f64],
@@ -60,15 +203,29 @@ pub fn trace<S: HbSystem>(
     stations: &[f64],
     opts: ContinuationOptions,
 ) -> Result<(Vec<PlanePoint>, StopReason), ContinuationError> {
-    let mut cont = Continuation::new(sys.dim(), options(opts, within));
-    let branch = cont.run(sys, &mut NoEvents, y0, p0, (p_to - p0).signum())?;
+    trace_closing(sys, y0, p0, p_to, within, stations, opts, Some(ClosureTest::default()))
+}
+
+/// [`trace`] with the given closure test (`None`: never closed).
+#[allow(clippy::too_many_arguments)]
+pub fn trace_closing<S: HbSystem>(
+    sys: &mut S,
+    y0: &[f64],
+    p0: f64,
+    p_to: f64,
+    within: (f64, f64),
+    stations: &[f64],
+    opts: ContinuationOptions,
+    closure: Option<ClosureTest>,
+) -> Result<(Vec<PlanePoint>, StopReason), ContinuationError> {
+    let (points, stop) = run_closing(sys, y0, p0, (p_to - p0).signum(), options(opts, within), closure)?;
     let last = sys.dim() - 1;
     let nopts = NewtonOptions { step_tol: opts.step_tol, residual_tol: opts.residual_tol, ..Default::default() };
     let mut newton = NewtonSolver::new(sys.dim(), nopts);
-    let mut pts = Vec::with_capacity(branch.points.len());
-    for (k, bp) in branch.points.iter().enumerate() {
+    let mut pts = Vec::with_capacity(points.len());
+    for (k, bp) in points.iter().enumerate() {
         if k > 0 {
-            let prev = &branch.points[k - 1];
+            let prev = &points[k - 1];
             let mut crossed: Vec<(usize, f64)> = stations
                 .iter()
                 .enumerate()
@@ -88,10 +245,11 @@ pub fn trace<S: HbSystem>(
         let station = stations.iter().position(|&s| s == bp.lambda);
         pts.push(PlanePoint { p: bp.lambda, omega: bp.a[last], station });
     }
-    Ok((pts, branch.stop))
+    Ok((pts, stop))
 }
 
-/// Trace the whole curve through `y0` at `p0` within `within`: both directions, joined.
+/// Trace the whole curve through `y0` at `p0` within `within`: both directions,
+/// joined; a curve that closes in the first direction is its one loop.
 pub fn trace_through<S: HbSystem>(
     sys: &mut S,
     y0: &[f64],
@@ -100,16 +258,36 @@ pub fn trace_through<S: HbSystem>(
     stations: &[f64],
     opts: ContinuationOptions,
 ) -> Result<PlaneCurve, ContinuationError> {
+    trace_through_closing(sys, y0, p0, within, stations, opts, Some(ClosureTest::default()))
+}
+
+/// [`trace_through`] with the given closure test (`None`: never closed).
+pub fn trace_through_closing<S: HbSystem>(
+    sys: &mut S,
+    y0: &[f64],
+    p0: f64,
+    within: (f64, f64),
+    stations: &[f64],
+    opts: ContinuationOptions,
+    closure: Option<ClosureTest>,
+) -> Result<PlaneCurve, ContinuationError> {
     let (lo, hi) = within;
     let mut points = Vec::new();
     let mut stops = [StopReason::RangeEnd; 2];
     if p0 > lo {
-        let (down, stop) = trace(sys, y0, p0, lo, within, stations, opts)?;
+        let (down, stop) = trace_closing(sys, y0, p0, lo, within, stations, opts, closure)?;
         points.extend(down.into_iter().rev());
         stops[0] = stop;
+        if stop == StopReason::Closed {
+            return Ok(PlaneCurve { points, stops: [StopReason::Closed; 2] });
+        }
     }
     if p0 < hi {
-        let (up, stop) = trace(sys, y0, p0, hi, within, stations, opts)?;
+        let (up, stop) = trace_closing(sys, y0, p0, hi, within, stations, opts, closure)?;
+        if stop == StopReason::Closed {
+            // the loop passes through whatever the first direction traced
+            return Ok(PlaneCurve { points: up, stops: [StopReason::Closed; 2] });
+        }
         let skip = usize::from(!points.is_empty());
         points.extend(up.into_iter().skip(skip));
         stops[1] = stop;

@@ -304,6 +304,7 @@ pub fn stop_name(s: StopReason) -> &'static str {
         StopReason::StepBelowMinimum => "step_below_minimum",
         StopReason::PointLimit => "point_limit",
         StopReason::NormLimit => "norm_limit",
+        StopReason::Closed => "closed",
     }
 }
 

@@ -1,0 +1,99 @@
+//! The plane driver on a boundary known in closed form: a circle in the
+//! (Omega, p) plane, `(Omega - Omega_c)^2 + (p - p_c)^2 = R^2`, with one slaved
+//! unknown `a = sin(Omega)` in front (the driver's form: unknowns `(a, Omega)`,
+//! `p` the continuation parameter). The circle lies inside the rectangle, so the
+//! only way for the trace to end well is to recognise that it came back.
+
+use ihbm::continuation::{ContinuationOptions, StopReason};
+use ihbm::plane::{trace_through, trace_through_closing};
+use ihbm::system::{HbSystem, SystemError};
+
+const OMEGA_C: f64 = 1.2;
+const P_C: f64 = 0.4;
+const RADIUS: f64 = 0.15;
+
+struct Circle;
+
+impl HbSystem for Circle {
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn evaluate(
+        &mut self,
+        y: &[f64],
+        p: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        let (a, omega) = (y[0], y[1]);
+        r[0] = a - omega.sin();
+        r[1] = (omega - OMEGA_C).powi(2) + (p - P_C).powi(2) - RADIUS * RADIUS;
+        if let Some(j) = jac {
+            // column-major: column 0 is d/da, column 1 is d/dOmega
+            j.copy_from_slice(&[1.0, 0.0, -omega.cos(), 2.0 * (omega - OMEGA_C)]);
+        }
+        if let Some(d) = dr_dl {
+            d.copy_from_slice(&[0.0, 2.0 * (p - P_C)]);
+        }
+        Ok(())
+    }
+}
+
+fn opts() -> ContinuationOptions {
+    ContinuationOptions { ds_initial: 0.01, ds_max: 0.02, max_points: 5_000, ..Default::default() }
+}
+
+/// Seed on the circle at angle `theta` (from the Omega axis).
+fn seed(theta: f64) -> (Vec<f64>, f64) {
+    let omega = OMEGA_C + RADIUS * theta.cos();
+    (vec![omega.sin(), omega], P_C + RADIUS * theta.sin())
+}
+
+#[test]
+fn a_circle_stops_as_closed_after_one_loop_on_the_circle() {
+    let (y0, p0) = seed(0.7);
+    let curve = trace_through(&mut Circle, &y0, p0, (0.0, 1.0), &[], opts()).expect("trace");
+    assert_eq!(curve.stops, [StopReason::Closed; 2]);
+    let pts = &curve.points;
+    // on the circle: the corrector's tolerance, not the chord
+    for q in pts {
+        let r = ((q.omega - OMEGA_C).powi(2) + (q.p - P_C).powi(2)).sqrt();
+        assert!((r - RADIUS).abs() < 1e-9, "radius {r} at {q:?}");
+    }
+    // one loop: the polar angle, unwrapped along the points, turns by 2 pi once
+    let angle = |q: &ihbm::plane::PlanePoint| (q.p - P_C).atan2(q.omega - OMEGA_C);
+    let mut turned = 0.0;
+    for w in pts.windows(2) {
+        let mut d = angle(&w[1]) - angle(&w[0]);
+        d -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+        assert!(d.abs() < 0.2, "a jump of {d} rad between neighbours");
+        turned += d;
+    }
+    assert!((turned.abs() - std::f64::consts::TAU).abs() < 1e-9, "turned {turned}");
+    // the loop ends on its start
+    let (first, last) = (pts[0], pts[pts.len() - 1]);
+    assert!((first.p - last.p).abs() < 1e-14 && (first.omega - last.omega).abs() < 1e-14);
+    // the circumference over the largest step: no more points than one loop needs
+    let needed = (std::f64::consts::TAU * RADIUS / opts().ds_max).ceil() as usize;
+    assert!(pts.len() < 3 * needed, "{} points for a loop of {needed} steps", pts.len());
+}
+
+#[test]
+fn a_station_on_the_circle_is_met_twice() {
+    let (y0, p0) = seed(-2.0);
+    let curve = trace_through(&mut Circle, &y0, p0, (0.0, 1.0), &[P_C], opts()).expect("trace");
+    assert_eq!(curve.stops, [StopReason::Closed; 2]);
+    let mut on: Vec<f64> = curve.points.iter().filter(|q| q.station == Some(0)).map(|q| q.omega).collect();
+    on.sort_by(f64::total_cmp);
+    assert_eq!(on.len(), 2);
+    assert!((on[0] - (OMEGA_C - RADIUS)).abs() < 1e-9 && (on[1] - (OMEGA_C + RADIUS)).abs() < 1e-9, "{on:?}");
+}
+
+#[test]
+fn without_the_closure_test_the_circle_runs_to_the_point_limit() {
+    let (y0, p0) = seed(0.7);
+    let curve = trace_through_closing(&mut Circle, &y0, p0, (0.0, 1.0), &[], opts(), None).expect("trace");
+    assert_eq!(curve.stops, [StopReason::PointLimit; 2]);
+}

@@ -97,3 +97,78 @@ fn without_the_closure_test_the_circle_runs_to_the_point_limit() {
     let curve = trace_through_closing(&mut Circle, &y0, p0, (0.0, 1.0), &[], opts(), None).expect("trace");
     assert_eq!(curve.stops, [StopReason::PointLimit; 2]);
 }
+
+/// The geared rotor of `configs/geared_rotor.toml` (pinion and gear bearings
+/// with clearances, the mesh with backlash), in the generic model's units.
+fn geared_rotor() -> gearmodel::Model {
+    use gearmodel::{Element, SteHarmonic, StiffnessHarmonic};
+    let element = |name: &str, direction: Vec<f64>, stiffness: f64, gap: f64, damping: f64| Element {
+        name: name.into(),
+        direction,
+        stiffness,
+        gap,
+        damping,
+        stiffness_harmonics: vec![],
+        ste: vec![],
+    };
+    let mut mesh = element("mesh", vec![1.0, -1.0, 1.0], 1.0, 1.0, 0.04270831300812524);
+    mesh.stiffness_harmonics = vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase: 0.0 }];
+    mesh.ste = vec![SteHarmonic { harmonic: 1, cos: 0.4, sin: 0.0 }];
+    gearmodel::Model {
+        mass: vec![vec![1.52, 0.0, 0.0], vec![0.0, 3.04, 0.0], vec![0.0, 0.0, 1.0]],
+        damping: vec![],
+        stiffness: vec![],
+        load: vec![0.0, 0.0, 0.052631578947368425],
+        forcing: vec![],
+        elements: vec![
+            element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.4, 0.04270831300812524),
+            element("bearing_g", vec![0.0, 1.0, 0.0], 0.5, 0.4, 0.056944417344167),
+            mesh,
+        ],
+        spur_mu: None,
+    }
+}
+
+/// The gear bearing's grazing events `u_min = -b` of the rotor's row at `bearing_p.gap = p`.
+fn back_grazings(model: &gearmodel::Model, gap: gearmodel::ModelParam, p: f64) -> Vec<ihbm::mdof_frc::ModelCurveEvent> {
+    let mut m = model.clone();
+    m.set(gap, p);
+    let curves = ihbm::map_row::model_row_curves(&m, (0.2, 2.5), &ihbm::frc::CurveOptions::default());
+    let back =
+        |e: &ihbm::mdof_frc::ModelCurveEvent| e.element.as_deref() == Some("bearing_g") && e.detail == "u_min = -b";
+    curves.into_iter().flat_map(|c| c.events).filter(back).collect()
+}
+
+/// The rotor map's isola: the gear bearing's back-side grazing curve through
+/// row 2 of the map over `bearing_p.gap` 0.05 .. 0.8 closes inside the map.
+/// It leaves row 2 at one of that row's two grazing events and comes back
+/// through the other (on rows 3 and 4 it crosses a part of the solution set
+/// that the rows' curves, traced from the ends of the range, do not reach).
+#[test]
+fn the_rotor_maps_back_side_grazing_curve_closes_through_the_rows_events() {
+    let model = geared_rotor();
+    let gap = gearmodel::ModelParam::parse("bearing_p.gap", &model).expect("parameter");
+    let rows: Vec<f64> = (0..8).map(|i| 0.05 + 0.75 * i as f64 / 7.0).collect();
+    let events = back_grazings(&model, gap, rows[2]);
+    let co = ContinuationOptions::default();
+    let mut closed = 0;
+    for ev in &events {
+        let c = ihbm::mdof_plane::trace_model_event_through(&model, gap, rows[2], ev, 1, (0.05, 0.8), &rows, co)
+            .expect("trace");
+        if c.stops != [StopReason::Closed; 2] {
+            continue;
+        }
+        closed += 1;
+        assert!(c.points.len() < 1000, "{} points for one loop", c.points.len());
+        let (first, last) = (c.points[0], c.points[c.points.len() - 1]);
+        assert!((first.p - last.p).abs() < 1e-14 && (first.omega - last.omega).abs() < 1e-14);
+        let on_row: Vec<f64> = c.points.iter().filter(|q| q.station == Some(2)).map(|q| q.omega).collect();
+        let matched = events.iter().filter(|e| on_row.iter().any(|w| (w - e.point.omega).abs() < 1e-8)).count();
+        assert!(matched >= 2, "row 2 events {:?}, loop on row 2 at {on_row:?}", events.iter().map(|e| e.point.omega));
+        let without = ContinuationOptions { max_points: 3000, ..co };
+        let (mut sys, y) = ihbm::mdof_plane::ModelBoundarySystem::start(&model, gap, rows[2], ev, 1).expect("start");
+        let open = trace_through_closing(&mut sys, &y, rows[2], (0.05, 0.8), &rows, without, None).expect("trace");
+        assert_eq!(open.stops, [StopReason::PointLimit; 2], "without the closure test");
+    }
+    assert!(closed >= 1, "none of the {} back-side grazing curves of bearing_g through row 2 closes", events.len());
+}

@@ -80,6 +80,10 @@ pub enum StopReason {
     /// The curve came back to its start: a closed curve, one full loop kept
     /// (set by the plane driver, [`crate::plane::trace`]).
     Closed,
+    /// The monitor ended the branch ([`BranchMonitor::ends_branch`]): a branch
+    /// switched at a period doubling that has come back to the branch it was
+    /// switched from.
+    Rejoined,
 }
 
 /// One point on a branch.
@@ -116,6 +120,11 @@ pub trait BranchMonitor {
     }
     /// Test values, then payload values, at a corrected point (with its unit tangent) into `out`.
     fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]);
+    /// Whether the branch ends at this accepted point (after `previous`); the
+    /// run then stops with [`StopReason::Rejoined`]. Default: never.
+    fn ends_branch(&mut self, _previous: &BranchPoint, _point: &BranchPoint) -> bool {
+        false
+    }
 }
 
 /// A continuation run: the driver owning the bordered-system workspace.
@@ -441,10 +450,15 @@ impl Continuation {
             }
             let done = out_of_range;
             let too_large = max_abs(&pt.a) > o.max_norm;
+            let ended = mon.ends_branch(&last, &pt);
             sys.accept(&pt.a, pt.lambda);
             points.push(pt);
             if done {
                 stop = StopReason::RangeEnd;
+                break;
+            }
+            if ended {
+                stop = StopReason::Rejoined;
                 break;
             }
             if too_large {

@@ -15,7 +15,7 @@
 //! order-`2 nu` branch then leaves away from it, with its own Floquet
 //! multipliers (over the doubled period) and events.
 
-use crate::continuation::{Continuation, ContinuationError};
+use crate::continuation::{BranchMonitor, BranchPoint, Continuation, ContinuationError};
 use crate::frc::CurveOptions;
 use crate::mdof::ModelHb;
 use crate::mdof_floquet::{eigenvalue_nearest, floquet_multipliers, real_eigenvector, variational_samples};
@@ -158,6 +158,59 @@ pub fn switch_model_at_period_doubling(
     }
     let mut mon = ModelMonitor::new(&sys, opts.monodromy);
     let away: Vec<f64> = first.iter().zip(y).map(|(a, b)| a - b).collect();
-    let branch = cont.run_from(&mut sys, &mut mon, first, &away)?;
+    let mut watch = RejoinWatch { inner: &mut mon, dof: n, odd: vec![0.0; n * (2 * n1 + 1)] };
+    let branch = cont.run_from(&mut sys, &mut watch, first, &away)?;
     Ok(mon.curve(&branch, parameter.name(model)))
+}
+
+/// The test functions of a period-`2 nu` branch, ending it where it comes back
+/// to the branch of order `nu` it was switched from. The subharmonic part of
+/// the orbit (the odd harmonics of the doubled slow time, `o(y)`) vanishes on
+/// that branch: continuation either runs onto it (`|o| -> 0`) or straight
+/// through it onto the time-shifted copy of the period-2 orbit, where `o`
+/// changes sign (`o(y_k) . o(y_{k-1}) <= 0`). Either ends the branch; without
+/// this it goes round the loop period-2 branch, period-1 branch, period-2 copy
+/// to the point limit.
+struct RejoinWatch<'a> {
+    inner: &'a mut ModelMonitor,
+    dof: usize,
+    /// Workspace: the odd part of the previous point.
+    odd: Vec<f64>,
+}
+
+/// The odd-harmonic coefficients of every coordinate of `a` (`dof` blocks of `[a0, a_k.., b_k..]`) into `out`.
+fn odd_part(a: &[f64], dof: usize, out: &mut Vec<f64>) {
+    out.clear();
+    let d = a.len() / dof;
+    let harmonics = (d - 1) / 2;
+    for c in a.chunks_exact(d) {
+        for k in (1..=harmonics).step_by(2) {
+            out.push(c[k]);
+            out.push(c[harmonics + k]);
+        }
+    }
+}
+
+impl BranchMonitor for RejoinWatch<'_> {
+    fn count(&self) -> usize {
+        self.inner.count()
+    }
+
+    fn payload(&self) -> usize {
+        self.inner.payload()
+    }
+
+    fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) {
+        self.inner.tests(a, lambda, tangent, out)
+    }
+
+    fn ends_branch(&mut self, previous: &BranchPoint, point: &BranchPoint) -> bool {
+        let mut now = Vec::with_capacity(self.odd.len());
+        odd_part(&point.a, self.dof, &mut now);
+        odd_part(&previous.a, self.dof, &mut self.odd);
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let scale = norm(&point.a).max(1.0);
+        let dot: f64 = now.iter().zip(&self.odd).map(|(x, y)| x * y).sum();
+        norm(&now) <= 1e-9 * scale || dot <= 0.0
+    }
 }

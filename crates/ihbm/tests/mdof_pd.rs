@@ -146,3 +146,58 @@ impl KindName for EventKind {
         }
     }
 }
+
+/// A period-2 branch born at one period doubling and dying at another ends
+/// there (`StopReason::Rejoined`), next to that second period doubling of the
+/// period-1 curve, instead of going round period-2 branch, period-1 branch and
+/// the period-2 copy until the point limit.
+#[test]
+fn a_period2_bubble_ends_where_it_rejoins_the_period1_curve() {
+    let model = idler();
+    let opts = CurveOptions::default();
+    let (lo, hi) = (0.2, 2.0);
+    let c = trace_model(&model, ModelParam::Omega, f64::NAN, lo, hi, None, &opts).unwrap();
+    let pds: Vec<_> = c.events.iter().filter(|e| e.kind == ModelEventKind::PeriodDoubling).collect();
+    assert!(pds.len() >= 2, "{} period doublings", pds.len());
+    // how far the element extrema of a branch point are from the period-1 orbit `o`
+    let off = |p: &ihbm::mdof_frc::ModelCurvePoint, o: &ihbm::mdof_frc::ModelCurvePoint| {
+        p.elements
+            .iter()
+            .zip(&o.elements)
+            .map(|(e, f)| (e.u_max - f.u_max).abs().max((e.u_min - f.u_min).abs()))
+            .fold(0.0, f64::max)
+    };
+    let mut rejoined = 0;
+    for pd in &pds {
+        let Ok(b) = switch_model_at_period_doubling(&model, ModelParam::Omega, f64::NAN, pd, 1, lo, hi, &opts) else {
+            continue;
+        };
+        assert_ne!(b.stop, ihbm::StopReason::PointLimit, "branch from {} ran to the point limit", pd.point.omega);
+        if b.stop != ihbm::StopReason::Rejoined {
+            continue;
+        }
+        rejoined += 1;
+        let end = b.points.last().unwrap();
+        // the period doubling of the curve next to the end: within 1e-2 in Omega, and the
+        // branch has come back towards its period-1 orbit (less than half its largest distance)
+        let o = pds
+            .iter()
+            .min_by(|x, y| (x.point.omega - end.omega).abs().total_cmp(&(y.point.omega - end.omega).abs()))
+            .unwrap();
+        let widest = b.points.iter().map(|p| off(p, &o.point)).fold(0.0, f64::max);
+        assert!(
+            (end.omega - o.point.omega).abs() < 1e-2,
+            "branch from {} ended at Omega {}, nearest period doubling {}",
+            pd.point.omega,
+            end.omega,
+            o.point.omega
+        );
+        assert!(
+            off(end, &o.point) < 0.5 * widest,
+            "branch from {}: end {} from the orbit, widest {widest}",
+            pd.point.omega,
+            off(end, &o.point)
+        );
+    }
+    assert!(rejoined >= 2, "{rejoined} branches came back to the period-1 curve");
+}

@@ -469,19 +469,32 @@ const MAX_PERIOD2_POINTS: usize = 1000;
 /// period doubling often ends at another.
 fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
     let w = pd.point.omega;
-    c.points.windows(2).any(|s| {
-        let (p, q) = (&s[0], &s[1]);
-        if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
-            return false;
-        }
-        let t = (w - p.omega) / (q.omega - p.omega);
-        let near = |a: f64, b: f64, want: f64| (a + t * (b - a) - want).abs() < 1e-2 * want.abs().max(1.0);
-        p.elements
-            .iter()
-            .zip(&q.elements)
-            .zip(&pd.point.elements)
-            .all(|((a, b), o)| near(a.u_max, b.u_max, o.u_max) && near(a.u_min, b.u_min, o.u_min))
-    })
+    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
+    // a branch that came back to the period-1 branch ends next to the period
+    // doubling it came back at (on the side of the period-2 orbits, so no two of
+    // its points bracket that frequency)
+    let rejoins_here = c.stop == ihbm::StopReason::Rejoined
+        && c.points.last().is_some_and(|p| {
+            near(p.omega, w)
+                && p.elements
+                    .iter()
+                    .zip(&pd.point.elements)
+                    .all(|(a, o)| near(a.u_max, o.u_max) && near(a.u_min, o.u_min))
+        });
+    rejoins_here
+        || c.points.windows(2).any(|s| {
+            let (p, q) = (&s[0], &s[1]);
+            if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
+                return false;
+            }
+            let t = (w - p.omega) / (q.omega - p.omega);
+            let near = |a: f64, b: f64, want: f64| (a + t * (b - a) - want).abs() < 1e-2 * want.abs().max(1.0);
+            p.elements
+                .iter()
+                .zip(&q.elements)
+                .zip(&pd.point.elements)
+                .all(|((a, b), o)| near(a.u_max, b.u_max, o.u_max) && near(a.u_min, b.u_min, o.u_min))
+        })
 }
 
 /// The period-`2 nu` branches switched at the period doublings of the

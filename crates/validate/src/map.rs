@@ -305,6 +305,7 @@ pub fn stop_name(s: StopReason) -> &'static str {
         StopReason::PointLimit => "point_limit",
         StopReason::NormLimit => "norm_limit",
         StopReason::Closed => "closed",
+        StopReason::Rejoined => "rejoined",
     }
 }
 

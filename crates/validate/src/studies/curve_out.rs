@@ -80,6 +80,7 @@ pub fn stop_sentence(curve: &Curve) -> String {
         S::StepBelowMinimum => "the step fell below its minimum (a point the corrector cannot pass)".into(),
         S::PointLimit => "the point limit was reached".into(),
         S::Closed => "it came back to its start (a closed curve)".into(),
+        S::Rejoined => "it came back to the branch it was switched from (its subharmonic part vanished)".into(),
     }
 }
 

@@ -68,6 +68,10 @@ impl Default for ContinuationOptions {
     }
 }
 
+/// A branch the monitor ends is stepped up to its end again with steps cut by 4
+/// until they are this many times the minimal step.
+const REJOIN_STEPS: f64 = 16.0;
+
 /// Why a branch ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -425,6 +429,12 @@ impl Continuation {
             };
             let s = last.s + ds;
             let mut pt = self.make_point(mon, &yn, tn, s, iters);
+            let ended = mon.ends_branch(&last, &pt);
+            if ended && ds > REJOIN_STEPS * o.ds_min {
+                // the branch ends within this step: shorter steps bring its last point close to the end
+                ds *= 0.25;
+                continue;
+            }
             // range end: land exactly on the bound
             let out_of_range = pt.lambda > o.lambda_max || pt.lambda < o.lambda_min;
             if out_of_range {
@@ -450,7 +460,6 @@ impl Continuation {
             }
             let done = out_of_range;
             let too_large = max_abs(&pt.a) > o.max_norm;
-            let ended = mon.ends_branch(&last, &pt);
             sys.accept(&pt.a, pt.lambda);
             points.push(pt);
             if done {

@@ -178,22 +178,25 @@ fn a_period2_bubble_ends_where_it_rejoins_the_period1_curve() {
         }
         rejoined += 1;
         let end = b.points.last().unwrap();
-        // the period doubling of the curve next to the end: within 1e-2 in Omega, and the
-        // branch has come back towards its period-1 orbit (less than half its largest distance)
+        // the end is the period-1 orbit of the period doubling of the curve next to it: Omega
+        // to 5e-4, the element extrema to 1e-2 (the branch reached 0.05 or more away). Not
+        // closer: the branch leaves the curve where the Jacobian of the harmonic balance in the
+        // doubled period is singular (Hill's multiplier -1), the event is located on the
+        // monodromy's multiplier; at N = 11 the two differ by up to ~1e-4 in Omega here.
         let o = pds
             .iter()
             .min_by(|x, y| (x.point.omega - end.omega).abs().total_cmp(&(y.point.omega - end.omega).abs()))
             .unwrap();
         let widest = b.points.iter().map(|p| off(p, &o.point)).fold(0.0, f64::max);
         assert!(
-            (end.omega - o.point.omega).abs() < 1e-2,
+            (end.omega - o.point.omega).abs() < 5e-4,
             "branch from {} ended at Omega {}, nearest period doubling {}",
             pd.point.omega,
             end.omega,
             o.point.omega
         );
         assert!(
-            off(end, &o.point) < 0.5 * widest,
+            widest > 0.05 && off(end, &o.point) < 1e-2,
             "branch from {}: end {} from the orbit, widest {widest}",
             pd.point.omega,
             off(end, &o.point)

@@ -65,12 +65,7 @@ fn write_file(path: PathBuf, bytes: &[u8]) -> Result<(), RunError> {
 
 /// Run every study of a validated config into `out_dir`; returns whether every
 /// validation bound held. Files are written atomically; `report.md` last.
-pub fn run_config(
-    v: &config::Validated,
-    source: &str,
-    out_dir: &Path,
-    quiet: bool,
-) -> Result<bool, RunError> {
+pub fn run_config(v: &config::Validated, source: &str, out_dir: &Path, quiet: bool) -> Result<bool, RunError> {
     run_config_with(v, source, out_dir, quiet, false)
 }
 

@@ -25,7 +25,6 @@ pub mod cli;
 mod cli_generic;
 pub mod config;
 pub mod generic;
-mod generic_map;
 pub mod map;
 pub mod output;
 pub mod paper;

@@ -83,7 +83,7 @@ pub fn merge_map(
     boundary: &[String],
 ) -> Result<(String, crate::output::OutputFiles), StudyError> {
     if let Some(g) = &v.generic {
-        return crate::generic_map::merge(v, g, study, cells, boundary);
+        return crate::generic::map::merge(v, g, study, cells, boundary);
     }
     let Study::Map { name, parameter, from, to, rows, omega_from, omega_to, columns } = study else {
         return Err(StudyError::Map { study: study.name().into(), message: "not a map study".into() });

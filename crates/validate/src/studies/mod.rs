@@ -207,7 +207,7 @@ fn open_checkpoint(v: &Validated, study: &Study, ctx: &RunContext) -> Result<Opt
 pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<StudyOutput, StudyError> {
     if let Some(g) = &v.generic {
         if matches!(study, Study::Map { .. }) {
-            return crate::generic_map::resumable_map_study(v, g, study, open_checkpoint(v, study, ctx)?);
+            return crate::generic::map::resumable_map_study(v, g, study, open_checkpoint(v, study, ctx)?);
         }
         return crate::generic::run_study(v, g, study);
     }

@@ -12,9 +12,9 @@
 //! [`merge`] stitches them (sorted by row) and computes the curves, so the
 //! merged files equal an unsharded run's byte for byte.
 
+use super::{curve_opts, linspace, output};
 use crate::checkpoint::Checkpoint;
 use crate::config::{GenericModel, Study, Validated};
-use crate::generic::{curve_opts, linspace, output};
 use crate::output::{f, Csv, OutputFiles};
 use crate::studies::{StudyError, StudyOutput};
 use gearmodel::{Model, ModelParam};

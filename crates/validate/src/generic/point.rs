@@ -1,0 +1,88 @@
+//! `kind = "point"` on a generic model: IHBM orbits at listed frequencies with
+//! every coordinate's time history and phase portrait against RK45.
+
+use super::*;
+
+pub(super) fn point_study(
+    v: &Validated,
+    g: &GenericModel,
+    name: &str,
+    omegas: &[f64],
+) -> Result<StudyOutput, StudyError> {
+    let opts = solve_opts(v, None);
+    let mut md = format!("## {name}: IHBM periodic solutions of the {} model (N = {})\n\n", g.kind, opts.harmonics);
+    let mut head = vec!["omega".to_string(), "stable".into(), "spectral_radius".into(), "iterations".into()];
+    head.extend(super::curve::element_headers(&g.model));
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut csv = Csv::new(&refs);
+    md.push_str("| Omega | stable | max abs multiplier | elements (u_min .. u_max, regime) |\n|---|---|---|---|\n");
+    let (mut files, mut plots) = (Vec::new(), String::new());
+    for &w in omegas {
+        let p = orbit_at(&g.model, w, &opts).map_err(|source| StudyError::Solve {
+            study: name.into(),
+            omega: w,
+            source,
+        })?;
+        let els: Vec<String> = p
+            .elements
+            .iter()
+            .map(|e| format!("{}: {:.6} .. {:.6} {}", e.name, e.u_min, e.u_max, e.regime.as_str()))
+            .collect();
+        let _ = writeln!(md, "| {w} | {} | {:.6} | {} |", p.floquet.stable, p.floquet.spectral_radius, els.join("; "));
+        let mut row =
+            vec![f(w), p.floquet.stable.to_string(), f(p.floquet.spectral_radius), p.report.iterations.to_string()];
+        for e in &p.elements {
+            row.extend([f(e.u_max), f(e.u_min), e.regime.as_str().to_string()]);
+        }
+        csv.row(&row);
+        let fname = format!("{name}_point{}.svg", files.len());
+        let title = format!("{name}: Omega = {w} (IHBM N = {} vs RK45), every coordinate", opts.harmonics);
+        let (svg, dev) =
+            orbit_plot(&g.model, &p, &title).map_err(|message| StudyError::Plot { study: name.into(), message })?;
+        let _ = writeln!(plots, "- Omega = {w}: largest |q_IHBM - q_RK45| over one period (RK45 from the IHBM state at t = 0): {dev:.1e}\n\n![{fname}]({fname})\n");
+        files.push((fname, svg.into_bytes()));
+    }
+    md.push('\n');
+    md.push_str(&plots);
+    md.push('\n');
+    files.insert(0, (format!("{name}.csv"), csv.into_bytes()));
+    Ok(output(name, md, files, None))
+}
+
+/// The IHBM series of every coordinate of `p` over one orbit period against
+/// RK45 started from the series' state at `t = 0` (sampled at the same 121
+/// times), and the largest coordinate difference between the two.
+fn orbit_plot(model: &Model, p: &ModelPoint, title: &str) -> Result<(String, f64), String> {
+    let n = model.dof();
+    let w = p.omega / p.nu as f64;
+    let period = std::f64::consts::TAU / w;
+    // the last sample exactly at the period (the run's end, not an ulp beyond it)
+    let times: Vec<f64> = (0..=120).map(|k| (period * k as f64 / 120.0).min(period)).collect();
+    let ihbm: Vec<crate::plot::Trace> = (0..n)
+        .map(|i| {
+            let a = p.coordinate(i);
+            let h = p.harmonics;
+            times
+                .iter()
+                .map(|&t| {
+                    let (mut q, mut v) = (a[0], 0.0);
+                    for k in 1..=h {
+                        let (sn, cs) = (k as f64 * w * t).sin_cos();
+                        q += a[k] * cs + a[h + k] * sn;
+                        v += k as f64 * w * (a[h + k] * cs - a[k] * sn);
+                    }
+                    (t, q, v)
+                })
+                .collect()
+        })
+        .collect();
+    let y0 = state_at_zero(&p.coeffs, n, p.harmonics, p.omega, p.nu);
+    let ode = gearsim::ModelOde::new(model.clone(), p.omega).map_err(|e| e.to_string())?;
+    let mut sim = gearsim::ModelSim::new(ode, SimOptions { rtol: 1e-10, atol: 1e-12, ..Default::default() });
+    let (_, states) = sim.run_sampled(0.0, &y0, period, f64::INFINITY, &times).map_err(|e| e.to_string())?;
+    let rk45: Vec<crate::plot::Trace> =
+        (0..n).map(|i| times.iter().zip(&states).map(|(t, y)| (*t, y[i], y[n + i])).collect()).collect();
+    let dev =
+        ihbm.iter().zip(&rk45).flat_map(|(a, b)| a.iter().zip(b)).map(|(x, y)| (x.1 - y.1).abs()).fold(0.0, f64::max);
+    Ok((crate::plot::orbit_svg(title, &ihbm, &rk45)?, dev))
+}

@@ -162,3 +162,24 @@ fn a_steep_wiggle_through_a_crossing_is_never_missed() {
     assert_same(wiggled.view(), 0.0, &out).unwrap();
     assert_eq!(tracker.stats, fourier::roots::TrackingStats { tracked: 0, certified: 2 });
 }
+
+/// A repeated call on the same series is answered from the certificate, and
+/// after `forget` the next one runs the certified finder again, with the same roots.
+#[test]
+fn forget_drops_the_certificate() {
+    let coeffs = [0.3, 1.0, -0.2, 0.1, 0.4, 0.05, -0.1];
+    let x = SeriesView::new(&coeffs).unwrap();
+    let mut tracker = RootTracker::new(RootOptions::default());
+    let (mut first, mut again, mut after) = (Vec::new(), Vec::new(), Vec::new());
+    tracker.find_into(x, 0.1, &mut first);
+    tracker.find_into(x, 0.1, &mut again);
+    assert_eq!((tracker.stats.certified, tracker.stats.tracked), (1, 1));
+    tracker.forget();
+    tracker.find_into(x, 0.1, &mut after);
+    assert_eq!((tracker.stats.certified, tracker.stats.tracked), (2, 1));
+    assert!(!first.is_empty());
+    for (a, b) in first.iter().zip(&again).chain(first.iter().zip(&after)) {
+        assert_eq!(a.kind, b.kind);
+        assert!((a.tau - b.tau).abs() < 1e-12, "{} vs {}", a.tau, b.tau);
+    }
+}

@@ -349,10 +349,10 @@ impl Dopri5 {
                 if y1.iter().any(|v| !v.is_finite()) && h.abs() < 1e-300 {
                     return Err(OdeError::NonFiniteState { t });
                 }
-                // a failed step with the largest reduction, h fac_min (the
-                // former err = 1e10 gave the same with the default controller,
-                // and the compiler computed its constant err^expo1 on every step)
-                self.reject_with(h / facc1);
+                // a failed step as if err = 1e10 (the largest reduction, h fac_min, with
+                // the default controller); its power is taken here, in this rare branch,
+                // so the compiler does not compute the constant on every step
+                self.reject_with(h / facc1.min(1e10f64.powf(expo1) / self.opts.safety));
                 continue;
             }
             let fac11 = err.powf(expo1);

@@ -72,9 +72,10 @@ fn a_circle_stops_as_closed_after_one_loop_on_the_circle() {
         turned += d;
     }
     assert!((turned.abs() - std::f64::consts::TAU).abs() < 1e-9, "turned {turned}");
-    // the loop ends on its start
-    let (first, last) = (pts[0], pts[pts.len() - 1]);
-    assert!((first.p - last.p).abs() < 1e-14 && (first.omega - last.omega).abs() < 1e-14);
+    // the last traced point (before the start, appended to close the loop) is within a step of the start
+    let (first, before) = (pts[0], pts[pts.len() - 2]);
+    let gap = (first.p - before.p).hypot(first.omega - before.omega);
+    assert!(gap <= opts().ds_max, "the loop stops {gap} short of its start");
     // the circumference over the largest step: no more points than one loop needs
     let needed = (std::f64::consts::TAU * RADIUS / opts().ds_max).ceil() as usize;
     assert!(pts.len() < 3 * needed, "{} points for a loop of {needed} steps", pts.len());
@@ -160,8 +161,11 @@ fn the_rotor_maps_back_side_grazing_curve_closes_through_the_rows_events() {
         }
         closed += 1;
         assert!(c.points.len() < 1000, "{} points for one loop", c.points.len());
-        let (first, last) = (c.points[0], c.points[c.points.len() - 1]);
-        assert!((first.p - last.p).abs() < 1e-14 && (first.omega - last.omega).abs() < 1e-14);
+        // the last traced point (before the appended start) is close to the start in the map plane
+        let (first, before) = (c.points[0], c.points[c.points.len() - 2]);
+        let short = (first.p - before.p).hypot(first.omega - before.omega);
+        eprintln!("rotor loop: {} points, last traced point {short:.2e} from the start", c.points.len());
+        assert!(short < 2e-2, "the loop stops {short} short of its start");
         let on_row: Vec<f64> = c.points.iter().filter(|q| q.station == Some(2)).map(|q| q.omega).collect();
         let matched = events.iter().filter(|e| on_row.iter().any(|w| (w - e.point.omega).abs() < 1e-8)).count();
         assert!(matched >= 2, "row 2 events {:?}, loop on row 2 at {on_row:?}", events.iter().map(|e| e.point.omega));

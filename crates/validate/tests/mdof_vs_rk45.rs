@@ -224,7 +224,8 @@ fn compare_at_64(model: &Model, p: &ModelCurvePoint) {
 
 /// Strong impacts: the Floquet code on the RK45 orbit's switching times gives
 /// RK45's multipliers to 1e-8, IHBM's multiplier error falls like `N^-3`
-/// (measured order between N = 64 and 128 within 2.5 .. 3.5), and the
+/// (measured order between N = 64 and 128 within 2.5 .. 3.5; below 2e-3 at
+/// N = 64 and 2.5e-4 at N = 128), and the
 /// extrema are within 1e-6 at N = 128.
 fn compare_impacting(model: &Model, p: &ModelCurvePoint) {
     let hb64 = ihbm(model, p.omega, &p.coeffs, 11, 64);
@@ -248,6 +249,8 @@ fn compare_impacting(model: &Model, p: &ModelCurvePoint) {
     );
     assert!(exact_switching < 1e-8, "omega {}: Floquet on exact switching times {exact_switching:e}", p.omega);
     assert!((2.5..3.5).contains(&order), "omega {}: convergence order {order} ({e64:e}, {e128:e})", p.omega);
+    // and the size itself (measured 2.8e-4 .. 1.1e-3 at N = 64, 3.4e-5 .. 1.3e-4 at N = 128)
+    assert!(e64 < 2e-3 && e128 < 2.5e-4, "omega {}: multiplier errors {e64:e} (N = 64), {e128:e} (N = 128)", p.omega);
     assert!(extrema_error(&hb128, &orbit) < 1e-6);
 }
 

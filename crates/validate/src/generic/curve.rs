@@ -205,7 +205,13 @@ pub(super) fn curve_study(
         counts.join("; ")
     );
     if branches.len() > 1 {
-        md.push_str("The branch from the start turns back at a fold; branch 1 is traced from the other end.\n\n");
+        let folds = branches[0].events.iter().filter(|e| e.kind == ihbm::mdof_frc::ModelEventKind::Fold).count();
+        let why = if branches[0].stop == ihbm::StopReason::RangeEnd && folds > 0 {
+            format!("turns back at a fold ({folds} located on it) and leaves through the start of the range")
+        } else {
+            format!("ends short of the far end (stop {:?})", branches[0].stop)
+        };
+        let _ = writeln!(md, "The branch from the start {why}; branch 1 is traced from the other end.\n");
     }
     if parameter != ModelParam::Omega {
         let _ = writeln!(md, "At Omega = {omega}.\n");
@@ -320,7 +326,7 @@ fn period2_branches(
             continue;
         }
         if out.len() == MAX_PERIOD2 {
-            lines.push(format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per curve)."));
+            lines.push(format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per study)."));
             continue;
         }
         let mut co2 = *co;

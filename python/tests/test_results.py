@@ -60,7 +60,11 @@ def test_general_spur_pair_matches_spur_path():
 def test_idler_solve_frc_and_shoot():
     m = spurgear.Idler(**IDLER)
     assert m.dof == 2 and m.element_names == ["mesh1", "mesh2"] and m.mass.shape == (2, 2)
-    r = spurgear.solve(m, 0.9)
+    # Newton from the linear guess is not reliable this deep in the impacts (a0 ~ 3.5 b):
+    # start from the response continued up from 0.225, as `spurgear solve` does
+    up = spurgear.frc(m, 0.225, 0.9)
+    near = int(np.argmin(np.abs(up.omega - 0.9)))
+    r = spurgear.solve(m, 0.9, guess=up.coeffs[near])
     assert r.coeffs.shape == (2, 23) and r.multipliers.shape == (4,)
     assert r.u_max.shape == (2,) and len(r.element_regimes) == 2
     assert r.time_series(np.zeros(3)).shape == (3, 2)

@@ -120,7 +120,11 @@ class Solution:
             ``single_sided``, ``double_sided``) of ``x`` for a spur pair; for a
             general model those of the first element's deflection.
         multipliers: complex128 Floquet multipliers, shape ``(2,)`` or ``(2n,)``,
-            largest modulus first.
+            largest modulus first. For a general model they are computed on the
+            switching times refined on the exact piecewise-linear flow
+            (``extra["multipliers_from"]``; the series' own in
+            ``extra["series_multipliers"]``, the largest switching-time move in
+            ``extra["switching_shift"]``).
         stable: all multipliers inside the unit circle.
         residual, iterations: final Newton residual and iteration count.
         element_names, u_max, u_min, element_regimes: per element (general
@@ -186,7 +190,8 @@ def solve(model: Model, omega: float, harmonics: int = 11, nu: int = 1,
         harmonics: number of harmonics ``N``, 1..=512.
         nu: subharmonic order (orbits of ``nu`` forcing periods), 1..=16.
         guess: initial coefficients (the layout of ``Solution.coeffs``, flattened);
-            default: the linear full-contact solution.
+            default: the linear full-contact solution, and for a general model
+            where Newton fails from it, the response continued up from ``omega / 4``.
 
     Raises:
         InputError: a bad argument (``field`` names it); ConvergenceError: Newton failed.

@@ -40,6 +40,7 @@ pub mod mdof_frc;
 pub mod mdof_hill;
 pub mod mdof_pd;
 pub mod mdof_plane;
+pub mod mdof_refine;
 pub mod newton;
 pub mod plane;
 pub mod solution;

@@ -752,6 +752,7 @@ impl ModelHb {
 }
 
 use crate::mdof_floquet::{floquet_multipliers, ModelFloquet};
+use crate::mdof_refine::{refine_switching_times, RefineError, SwitchingRefinement};
 use crate::{MonodromyOptions, NewtonOptions, NewtonReport, NewtonSolver, SolveError};
 use serde::{Deserialize, Serialize};
 
@@ -813,11 +814,32 @@ pub struct ModelPoint {
     /// Stacked coefficients, coordinate by coordinate.
     pub coeffs: Vec<f64>,
     pub elements: Vec<ElementResponse>,
+    /// Multipliers of the series' switching times (off by `O(N^-3)` where impacts are strong).
     pub floquet: ModelFloquet,
     pub report: NewtonReport,
+    /// The orbit with its switching times refined on the exact piecewise-linear
+    /// flow and the multipliers on them (when [`ModelSolveOptions::refine_switching`] asks).
+    pub refinement: Option<SwitchingRefinement>,
+    /// Why the refinement asked for could not be done (the series' multipliers stand).
+    pub refinement_failure: Option<RefineError>,
 }
 
 impl ModelPoint {
+    /// The best multipliers available: on the refined switching times when
+    /// refined, else on the series' ones.
+    pub fn stability(&self) -> &ModelFloquet {
+        self.refinement.as_ref().map_or(&self.floquet, |r| &r.floquet)
+    }
+
+    /// Where [`ModelPoint::stability`] comes from, for reports.
+    pub fn multipliers_from(&self) -> &'static str {
+        match (&self.refinement, &self.refinement_failure) {
+            (Some(_), _) => "refined switching times",
+            (None, Some(_)) => "series switching times (refinement failed)",
+            (None, None) => "series switching times",
+        }
+    }
+
     /// The coefficients truncated to 11 harmonics (the layout of a default curve point).
     pub fn coeffs_n11(&self) -> Vec<f64> {
         self.truncated(11)
@@ -853,6 +875,9 @@ pub struct ModelSolveOptions {
     pub assembly: Assembly,
     pub newton: NewtonOptions,
     pub monodromy: MonodromyOptions,
+    /// Refine the switching times on the exact flow (`mdof_refine`) and give
+    /// the multipliers on them besides the series' ones.
+    pub refine_switching: bool,
 }
 
 impl Default for ModelSolveOptions {
@@ -864,6 +889,7 @@ impl Default for ModelSolveOptions {
             assembly: s.assembly,
             newton: s.newton,
             monodromy: s.monodromy,
+            refine_switching: false,
         }
     }
 }
@@ -887,7 +913,14 @@ pub fn solve_model(
     };
     let mut newton = NewtonSolver::new(dim, opts.newton);
     let report = newton.solve(&mut sys, &mut a, omega)?;
-    finish_model(&mut sys, omega, a, report, opts.monodromy)
+    let mut point = finish_model(&mut sys, omega, a, report, opts.monodromy)?;
+    if opts.refine_switching {
+        match refine_switching_times(model, &point, opts.monodromy) {
+            Ok(r) => point.refinement = Some(r),
+            Err(e) => point.refinement_failure = Some(e),
+        }
+    }
+    Ok(point)
 }
 
 /// Post-process converged coefficients: element deflections, regimes, Floquet multipliers.
@@ -926,7 +959,17 @@ pub fn finish_model(
     let floquet = floquet_multipliers(&sys.model, omega, sys.nu, &ivs, monodromy).map_err(|source| {
         crate::NewtonError::Linear { iteration: report.iterations, source, report: report.clone() }
     })?;
-    Ok(ModelPoint { omega, nu: sys.nu, harmonics: sys.harmonics, coeffs, elements, floquet, report })
+    Ok(ModelPoint {
+        omega,
+        nu: sys.nu,
+        harmonics: sys.harmonics,
+        coeffs,
+        elements,
+        floquet,
+        report,
+        refinement: None,
+        refinement_failure: None,
+    })
 }
 
 #[cfg(test)]

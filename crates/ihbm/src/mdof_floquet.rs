@@ -45,7 +45,7 @@ pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
 
 /// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
 /// to four coordinates with their sizes known at compile time.
-fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     match n {
         2 => matmul_fixed::<2>(a, b, c),
         4 => matmul_fixed::<4>(a, b, c),
@@ -106,7 +106,7 @@ fn taylor_degree(x: f64) -> usize {
 /// The Taylor polynomial by Paterson-Stockmeyer in blocks of three,
 /// `sum_i Y^i B_i` with `Y = X^3`, `B_i = c_3i I + c_3i+1 X + c_3i+2 X^2`:
 /// `2 + k / 3` products for degree `k` instead of `k`.
-fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
+pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
     if n == 2 {
         out.copy_from_slice(&expm2(a));
         return;
@@ -223,7 +223,7 @@ pub fn inverse(a: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// The pieces of the variational equation of one orbit.
-struct Tangent<'a> {
+pub(crate) struct Tangent<'a> {
     model: &'a Model,
     n: usize,
     omega: f64,
@@ -262,7 +262,7 @@ impl FlowScratch {
 }
 
 impl<'a> Tangent<'a> {
-    fn new(model: &'a Model, omega: f64) -> Self {
+    pub(crate) fn new(model: &'a Model, omega: f64) -> Self {
         let n = model.dof();
         let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let minv = inverse(&m, n);
@@ -291,7 +291,7 @@ impl<'a> Tangent<'a> {
 
     /// `A(t)` for the contact set `active` into `a` (row-major `2n x 2n`):
     /// `-M^-1 K(t) = -M^-1 K - sum_e g_e(t) (M^-1 w_e) w_e^T`.
-    fn matrix_into(&self, t: f64, active: &[bool], a: &mut [f64]) {
+    pub(crate) fn matrix_into(&self, t: f64, active: &[bool], a: &mut [f64]) {
         let (n, d) = (self.n, 2 * self.n);
         a.copy_from_slice(&self.base);
         for ((e, mww), _) in self.model.elements.iter().zip(&self.mww).zip(active).filter(|(_, &on)| on) {
@@ -476,8 +476,14 @@ pub fn floquet_multipliers(
     element_intervals: &[&[ContactInterval]],
     opts: MonodromyOptions,
 ) -> Result<ModelFloquet, DenseError> {
-    let d = 2 * model.dof();
     let phi = monodromy(model, omega, nu, element_intervals, opts);
+    floquet_from_monodromy(model, omega, nu, phi)
+}
+
+/// Multipliers, spectral radius and Liouville check of a monodromy `phi`
+/// (row-major `2n x 2n`) over the period `2 pi nu / omega`.
+pub fn floquet_from_monodromy(model: &Model, omega: f64, nu: usize, phi: Vec<f64>) -> Result<ModelFloquet, DenseError> {
+    let d = 2 * model.dof();
     // the eigenvalues of the transpose are those of the matrix: row-major is fine
     let mut mult = eigenvalues(&phi, d)?;
     sort_multipliers(&mut mult);

@@ -331,3 +331,93 @@ fn aft_converges_to_the_closed_form_for_three_coordinates() {
     assert!(errs[2] < 1e-3 && errs[2] < errs[0] / 20.0, "AFT errors {errs:?}");
     let _ = PI;
 }
+
+fn refined(model: &Model, omega: f64, n: usize, max_step: f64) -> ihbm::mdof::ModelPoint {
+    let monodromy = ihbm::MonodromyOptions { max_step };
+    solve_model(model, omega, None, &ModelSolveOptions { refine_switching: true, monodromy, ..mopts(n) }).unwrap()
+}
+
+fn multiplier_gap(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x.0 - y.0).hypot(x.1 - y.1)).fold(0.0, f64::max)
+}
+
+/// Without switching times (springs only, stiffness harmonics with a phase,
+/// STE, element dampers, forcing with and without `Omega^2`) the series orbit
+/// (geometric convergence, N = 40) is the exact orbit: the refinement's affine
+/// flow of the piece closes on the series' state up to the Magnus steps' own
+/// error, which falls at fourth order in the step (measured ratios 15.9 .. 16.0).
+#[test]
+fn refinement_of_an_orbit_without_switching_moves_nothing() {
+    let mut model = three_dof_linear();
+    model.elements[0].stiffness_harmonics = vec![
+        StiffnessHarmonic { harmonic: 1, eps: 0.08, phase: 0.3 },
+        StiffnessHarmonic { harmonic: 2, eps: 0.03, phase: -1.1 },
+    ];
+    let model = model.validated().unwrap();
+    for omega in [0.35, 0.9, 1.7] {
+        let shifts: Vec<f64> = [0.04, 0.02, 0.01, 0.0025]
+            .iter()
+            .map(|&h| {
+                let p = refined(&model, omega, 40, h);
+                let r = p.refinement.as_ref().expect("refined");
+                assert!(r.switching_times.iter().all(Vec::is_empty) && r.max_shift == 0.0);
+                assert!(multiplier_gap(&r.floquet.multipliers, &p.floquet.multipliers) < 1e-9);
+                r.state_shift
+            })
+            .collect();
+        eprintln!("omega {omega}: state moved by {shifts:?}");
+        assert!(shifts[3] < 1e-12, "omega {omega}: the state moved by {:e}", shifts[3]);
+        // halving the step (above rounding) divides the error by 16
+        for w in shifts[..3].windows(2).filter(|w| w[1] > 1e-13) {
+            assert!((12.0..20.0).contains(&(w[0] / w[1])), "omega {omega}: not fourth order: {shifts:?}");
+        }
+        assert!(shifts[1] > 1e-13, "omega {omega}: the order must be measurable: {shifts:?}");
+    }
+}
+
+/// With impacts the series' multipliers move with N (order N^-3), the refined
+/// ones do not: N = 24 and N = 96 give the same refined multipliers and
+/// switching times, for the spur pair and the 3-DOF model with three gaps
+/// (two losing contact).
+#[test]
+fn refined_multipliers_do_not_depend_on_the_number_of_harmonics() {
+    let spur = GearParams::baseline().to_model();
+    for (model, omega) in [(&spur, 1.0), (&three_dof_gaps(), 0.3)] {
+        let (lo, hi) = (refined(model, omega, 24, 0.005), refined(model, omega, 96, 0.005));
+        let (a, b) = (lo.refinement.as_ref().unwrap(), hi.refinement.as_ref().unwrap());
+        let series = multiplier_gap(&lo.floquet.multipliers, &hi.floquet.multipliers);
+        let refined = multiplier_gap(&a.floquet.multipliers, &b.floquet.multipliers);
+        let mut switching = 0.0f64;
+        for (x, y) in a.switching_times.iter().zip(&b.switching_times) {
+            assert_eq!(x.len(), y.len());
+            switching = x.iter().zip(y).map(|(s, t)| (s - t).abs()).fold(switching, f64::max);
+        }
+        // the series' switching times converge to the refined ones (about N^-3: 64x for 4x the harmonics)
+        let (e24, e96) = (series_switching_error(&lo, a), series_switching_error(&hi, a));
+        eprintln!(
+            "omega {omega}: N 24 vs 96: series {series:.2e}, refined {refined:.2e}, switching {switching:.2e}; \
+             series switching times off by {e24:.2e} (N = 24), {e96:.2e} (N = 96)"
+        );
+        assert!(e96 < e24 / 20.0 && e96 < 1e-5, "omega {omega}: series switching times {e24:e}, {e96:e}");
+        assert!(a.max_shift > 0.0, "omega {omega}: the orbit must switch");
+        assert!(refined < 1e-9 && switching < 1e-10, "omega {omega}: refined {refined:e}, switching {switching:e}");
+        assert!(series > 100.0 * refined, "omega {omega}: series {series:e} against refined {refined:e}");
+    }
+}
+
+/// Largest distance of the series' switching times (ends of the contact
+/// intervals where the state changes) from the refined ones.
+fn series_switching_error(p: &ihbm::mdof::ModelPoint, r: &ihbm::mdof_refine::SwitchingRefinement) -> f64 {
+    let mut worst = 0.0f64;
+    for (e, refined) in p.elements.iter().zip(&r.switching_times) {
+        let ivs = &e.intervals;
+        let mut ends: Vec<f64> = (0..ivs.len())
+            .filter(|&i| ivs[i].state != ivs[(i + 1) % ivs.len()].state)
+            .map(|i| ivs[i].end.rem_euclid(2.0 * PI))
+            .collect();
+        ends.sort_by(f64::total_cmp);
+        assert_eq!(ends.len(), refined.len());
+        worst = ends.iter().zip(refined).map(|(a, b)| (a - b).abs()).fold(worst, f64::max);
+    }
+    worst
+}

@@ -82,8 +82,13 @@ fn solve_job(m: AnyModel, omega: f64, harmonics: usize, nu: usize, guess: Option
             ihbm::solve_from(&p, omega, guess.as_deref(), &o).map(Point::Spur).map_err(solve_error)
         }
         AnyModel::General(model) => {
-            let o = ModelSolveOptions { harmonics, nu, ..Default::default() };
-            ihbm::mdof::solve_model(&model, omega, guess.as_deref(), &o).map(Point::General).map_err(solve_error)
+            let o = ModelSolveOptions { harmonics, nu, refine_switching: true, ..Default::default() };
+            // without a guess: from the linear guess, else from the response continued up (as `spurgear solve`)
+            let p = match guess.as_deref() {
+                Some(g) => ihbm::mdof::solve_model(&model, omega, Some(g), &o),
+                None => validate::generic::orbit_at(&model, omega, &o),
+            };
+            p.map(Point::General).map_err(solve_error)
         }
     }
 }
@@ -128,10 +133,15 @@ fn model_point_dict<'py>(py: Python<'py>, p: &ModelPoint) -> PyResult<Bound<'py,
     d.set_item("u_max", arr1(py, &p.elements.iter().map(|e| e.u_max).collect::<Vec<_>>())?)?;
     d.set_item("u_min", arr1(py, &p.elements.iter().map(|e| e.u_min).collect::<Vec<_>>())?)?;
     d.set_item("element_regimes", p.elements.iter().map(|e| e.regime.as_str()).collect::<Vec<_>>())?;
-    d.set_item("multipliers", arr1(py, &complex(&p.floquet.multipliers))?)?;
-    d.set_item("stable", p.floquet.stable)?;
-    d.set_item("spectral_radius", p.floquet.spectral_radius)?;
-    d.set_item("liouville_error", p.floquet.liouville_error)?;
+    let fl = p.stability();
+    d.set_item("multipliers", arr1(py, &complex(&fl.multipliers))?)?;
+    d.set_item("stable", fl.stable)?;
+    d.set_item("spectral_radius", fl.spectral_radius)?;
+    d.set_item("liouville_error", fl.liouville_error)?;
+    d.set_item("multipliers_from", p.multipliers_from())?;
+    d.set_item("series_multipliers", arr1(py, &complex(&p.floquet.multipliers))?)?;
+    d.set_item("switching_shift", p.refinement.as_ref().map(|r| r.max_shift))?;
+    d.set_item("refinement_failure", p.refinement_failure.as_ref().map(|e| e.to_string()))?;
     d.set_item("residual", p.report.final_residual)?;
     d.set_item("iterations", p.report.iterations)?;
     Ok(d)

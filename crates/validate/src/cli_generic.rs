@@ -2,8 +2,10 @@
 //! spur pair: the generic solvers, with the JSON contract
 //!
 //! * `solve --json`: `omega, nu, harmonics, stable, iterations, residual,
-//!   floquet_multipliers` (all `2n` as `[re, im]`, largest modulus first),
-//!   `elements: [{name, u_max, u_min, regime}]`,
+//!   floquet_multipliers` (all `2n` as `[re, im]`, largest modulus first;
+//!   on the refined switching times, `multipliers_from` says, with the
+//!   series' ones in `series_floquet_multipliers` and the refinement's
+//!   shifts in `switching_refinement`), `elements: [{name, u_max, u_min, regime}]`,
 //!   `coordinates: [{index, max, min, mean, a, b}]`;
 //! * `frc --json`: `points: [{omega, stable, elements: [...]}]`,
 //!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing);
@@ -18,7 +20,7 @@ use crate::cli::Fail;
 use crate::config::GenericModel;
 use crate::output::Csv;
 use gearmodel::ModelParam;
-use ihbm::mdof::{ElementRegime, ModelSolveOptions};
+use ihbm::mdof::{ElementRegime, ModelPoint, ModelSolveOptions};
 use ihbm::mdof_frc::trace_model;
 use ihbm::SolveOptions;
 use serde_json::{json, Value};
@@ -31,6 +33,19 @@ fn model_opts(o: &SolveOptions) -> ModelSolveOptions {
         assembly: o.assembly,
         newton: o.newton,
         monodromy: o.monodromy,
+        refine_switching: true,
+    }
+}
+
+/// The switching-time refinement of `p` as JSON (`null` when not refined).
+fn refinement_json(p: &ModelPoint) -> Value {
+    match (&p.refinement, &p.refinement_failure) {
+        (Some(r), _) => json!({
+            "max_shift": r.max_shift, "state_shift": r.state_shift, "multiplier_change": r.multiplier_change,
+            "iterations": r.iterations, "residual": r.residual, "switching_times": r.switching_times,
+        }),
+        (None, Some(e)) => json!({"failure": e.to_string()}),
+        (None, None) => Value::Null,
     }
 }
 
@@ -59,24 +74,42 @@ pub(crate) fn solve(g: &GenericModel, o: &SolveOptions, omega: f64, json: bool) 
         })
         .collect();
     let els = elements_json(p.elements.iter().map(|e| (e.name.as_str(), e.u_max, e.u_min, e.regime)));
+    let fl = p.stability();
     if json {
         let v = json!({
-            "model": g.kind, "omega": omega, "nu": p.nu, "harmonics": nh, "stable": p.floquet.stable,
+            "model": g.kind, "omega": omega, "nu": p.nu, "harmonics": nh, "stable": fl.stable,
             "iterations": p.report.iterations, "residual": p.report.final_residual,
-            "floquet_multipliers": multipliers_json(&p.floquet.multipliers),
-            "liouville_error": p.floquet.liouville_error,
+            "floquet_multipliers": multipliers_json(&fl.multipliers),
+            "liouville_error": fl.liouville_error,
+            "multipliers_from": p.multipliers_from(),
+            "series_floquet_multipliers": multipliers_json(&p.floquet.multipliers),
+            "switching_refinement": refinement_json(&p),
             "elements": els, "coordinates": coords,
         });
         println!("{v}");
     } else {
         println!(
-            "Omega = {omega} ({} model): stable {}, spectral radius {:.6}",
-            g.kind, p.floquet.stable, p.floquet.spectral_radius
+            "Omega = {omega} ({} model): stable {}, spectral radius {:.6} (multipliers on the {})",
+            g.kind,
+            fl.stable,
+            fl.spectral_radius,
+            p.multipliers_from()
         );
         for e in &p.elements {
             println!("  {}: u_max = {:.10}, u_min = {:.10}, {}", e.name, e.u_max, e.u_min, e.regime.as_str());
         }
         println!("{} iterations, residual {:.2e}", p.report.iterations, p.report.final_residual);
+        if let Some(r) = &p.refinement {
+            println!(
+                "switching times refined by up to {:.2e} (slow time) in {} Newton iterations: multipliers moved by {:.2e}",
+                r.max_shift, r.iterations, r.multiplier_change
+            );
+        }
+        if let Some(e) = &p.refinement_failure {
+            println!(
+                "switching times not refined ({e}): multipliers of the series, off by O(N^-3) where impacts are strong"
+            );
+        }
     }
     Ok(0)
 }

@@ -10,7 +10,10 @@
 //! meshes of the idler once per period, above resonance); for strongly
 //! impacting low-frequency orbits the error falls at third order in N, and the
 //! Floquet code on the RK45 orbit's own switching times gives RK45's
-//! multipliers to 1e-8 (no defect in the monodromy).
+//! multipliers to 1e-8 (no defect in the monodromy). With the switching times
+//! refined on the exact piecewise-linear flow (`ihbm::mdof_refine`, what
+//! `spurgear solve` reports) every multiplier of those orbits is within 1e-6
+//! at N = 64 too (measured 6e-12 .. 9e-12), and the rotor's extrema are.
 
 use backlash::{ContactInterval, ContactState};
 use gearmodel::{GearedRotor, IdlerSet, Model, ModelParam, SteTerm};
@@ -21,6 +24,7 @@ use ihbm::frc::CurveOptions;
 use ihbm::mdof::{solve_model, ElementRegime, ModelPoint, ModelSolveOptions};
 use ihbm::mdof_floquet::floquet_multipliers;
 use ihbm::mdof_frc::{trace_model, ModelCurvePoint};
+use ihbm::mdof_refine::refine_switching_times;
 use ihbm::{MonodromyOptions, NewtonOptions};
 use std::f64::consts::TAU;
 
@@ -225,9 +229,9 @@ fn compare_at_64(model: &Model, p: &ModelCurvePoint) {
 /// Strong impacts: the Floquet code on the RK45 orbit's switching times gives
 /// RK45's multipliers to 1e-8, IHBM's multiplier error falls like `N^-3`
 /// (measured order between N = 64 and 128 within 2.5 .. 3.5; below 2e-3 at
-/// N = 64 and 2.5e-4 at N = 128), and the
-/// extrema are within 1e-6 at N = 128.
-fn compare_impacting(model: &Model, p: &ModelCurvePoint) {
+/// N = 64 and 2.5e-4 at N = 128), the extrema are within 1e-6 at N = 128 and
+/// `extrema_64` at N = 64, and the refined multipliers within 1e-6 at N = 64.
+fn compare_impacting(model: &Model, p: &ModelCurvePoint, extrema_64: f64) {
     let hb64 = ihbm(model, p.omega, &p.coeffs, 11, 64);
     let hb128 = ihbm(model, p.omega, &hb64.coeffs, 64, 128);
     let orbit = shoot(model, &hb128);
@@ -243,8 +247,9 @@ fn compare_impacting(model: &Model, p: &ModelCurvePoint) {
     let order = (e64 / e128).log2();
     eprintln!(
         "omega {:.4}: multipliers on the RK45 switching times {exact_switching:.2e}; IHBM N = 64 {e64:.2e}, \
-         N = 128 {e128:.2e}, order {order:.2}; extrema N = 128 {:.2e}",
+         N = 128 {e128:.2e}, order {order:.2}; extrema N = 64 {:.2e}, N = 128 {:.2e}",
         p.omega,
+        extrema_error(&hb64, &orbit),
         extrema_error(&hb128, &orbit)
     );
     assert!(exact_switching < 1e-8, "omega {}: Floquet on exact switching times {exact_switching:e}", p.omega);
@@ -252,6 +257,33 @@ fn compare_impacting(model: &Model, p: &ModelCurvePoint) {
     // and the size itself (measured 2.8e-4 .. 1.1e-3 at N = 64, 3.4e-5 .. 1.3e-4 at N = 128)
     assert!(e64 < 2e-3 && e128 < 2.5e-4, "omega {}: multiplier errors {e64:e} (N = 64), {e128:e} (N = 128)", p.omega);
     assert!(extrema_error(&hb128, &orbit) < 1e-6);
+    assert!(extrema_error(&hb64, &orbit) < extrema_64, "omega {}: extrema at N = 64", p.omega);
+    compare_refined(model, &hb64, &orbit, &switches);
+}
+
+/// Refined switching times (`ihbm::mdof_refine`) of the N = 64 orbit: every
+/// multiplier to 1e-6 of RK45 and every switching time to 1e-8 of RK45's
+/// (slow time), the multipliers moved by at least 10 times the error left.
+fn compare_refined(model: &Model, hb: &ModelPoint, orbit: &ModelOrbit, rk45: &[Vec<f64>]) {
+    let refined = refine_switching_times(model, hb, MonodromyOptions { max_step: 0.005 }).unwrap();
+    let err = multiplier_error(&refined.floquet.multipliers, &orbit.multipliers);
+    let mut sw_err = 0.0f64;
+    for (mine, theirs) in refined.switching_times.iter().zip(rk45) {
+        assert_eq!(mine.len(), theirs.len(), "switching times per element: {mine:?} vs {theirs:?}");
+        let theirs = theirs.iter().map(|t| (t * orbit.omega).rem_euclid(TAU));
+        let mut theirs: Vec<f64> = theirs.collect();
+        theirs.sort_by(f64::total_cmp);
+        sw_err = mine.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(sw_err, f64::max);
+    }
+    eprintln!(
+        "omega {:.4}: refined N = 64 multiplier error {err:.2e} (moved {:.2e}), switching times {sw_err:.2e} \
+         (moved {:.2e}) in {} iterations, residual {:.1e}",
+        hb.omega, refined.multiplier_change, refined.max_shift, refined.iterations, refined.residual
+    );
+    assert!(err < 1e-6, "omega {}: refined multipliers {err:e}", hb.omega);
+    assert!(sw_err < 1e-8, "omega {}: refined switching times {sw_err:e}", hb.omega);
+    assert!(refined.multiplier_change > 10.0 * err, "the refinement must move the multipliers");
+    assert!(refined.floquet.liouville_error < 1e-9);
 }
 
 #[test]
@@ -273,16 +305,20 @@ fn idler_set_strongly_impacting_multipliers_converge_at_third_order() {
     let pts = contact_loss_points(&model, 0.2, 2.5);
     assert!(!pts.is_empty(), "the idler set must lose contact in both meshes somewhere in 0.2 .. 2.5");
     for p in pts.iter().take(2) {
-        compare_impacting(&model, p);
+        // measured 1.41e-6, 1.42e-6 at N = 64
+        compare_impacting(&model, p, 2e-6);
     }
 }
 
+/// The rotor's most stable orbits with two or more elements losing contact:
+/// every extremum (measured 2.0e-7, 5.3e-7) and every refined multiplier to
+/// 1e-6 at N = 64.
 #[test]
-fn geared_rotor_strongly_impacting_multipliers_converge_at_third_order() {
+fn geared_rotor_strongly_impacting_every_extremum_and_refined_multiplier_to_1e6_at_n64() {
     let model = rotor();
     let pts = contact_loss_points(&model, 0.2, 2.5);
     assert!(!pts.is_empty(), "the rotor must lose contact in two elements somewhere in 0.2 .. 2.5");
     for p in pts.iter().take(2) {
-        compare_impacting(&model, p);
+        compare_impacting(&model, p, 1e-6);
     }
 }

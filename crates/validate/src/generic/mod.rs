@@ -35,6 +35,7 @@ fn solve_opts(v: &Validated, harmonics: Option<usize>) -> ModelSolveOptions {
         assembly: s.assembly,
         newton: s.newton,
         monodromy: s.monodromy,
+        refine_switching: true,
     }
 }
 

@@ -13,10 +13,11 @@ pub(super) fn point_study(
     let mut md = format!("## {name}: IHBM periodic solutions of the {} model (N = {})\n\n", g.kind, opts.harmonics);
     let mut head = vec!["omega".to_string(), "stable".into(), "spectral_radius".into(), "iterations".into()];
     head.extend(super::curve::element_headers(&g.model));
+    head.extend(["multipliers_from".into(), "series_spectral_radius".into(), "switching_shift".into()]);
     let refs: Vec<&str> = head.iter().map(String::as_str).collect();
     let mut csv = Csv::new(&refs);
     md.push_str("| Omega | stable | max abs multiplier | elements (u_min .. u_max, regime) |\n|---|---|---|---|\n");
-    let (mut files, mut plots) = (Vec::new(), String::new());
+    let (mut files, mut plots, mut notes) = (Vec::new(), String::new(), String::new());
     for &w in omegas {
         let p = orbit_at(&g.model, w, &opts).map_err(|source| StudyError::Solve {
             study: name.into(),
@@ -28,13 +29,16 @@ pub(super) fn point_study(
             .iter()
             .map(|e| format!("{}: {:.6} .. {:.6} {}", e.name, e.u_min, e.u_max, e.regime.as_str()))
             .collect();
-        let _ = writeln!(md, "| {w} | {} | {:.6} | {} |", p.floquet.stable, p.floquet.spectral_radius, els.join("; "));
-        let mut row =
-            vec![f(w), p.floquet.stable.to_string(), f(p.floquet.spectral_radius), p.report.iterations.to_string()];
+        let fl = p.stability();
+        let _ = writeln!(md, "| {w} | {} | {:.6} | {} |", fl.stable, fl.spectral_radius, els.join("; "));
+        let mut row = vec![f(w), fl.stable.to_string(), f(fl.spectral_radius), p.report.iterations.to_string()];
         for e in &p.elements {
             row.extend([f(e.u_max), f(e.u_min), e.regime.as_str().to_string()]);
         }
+        let shift = p.refinement.as_ref().map_or(0.0, |r| r.max_shift);
+        row.extend([p.multipliers_from().to_string(), f(p.floquet.spectral_radius), f(shift)]);
         csv.row(&row);
+        refinement_note(&mut notes, w, &p);
         let fname = format!("{name}_point{}.svg", files.len());
         let title = format!("{name}: Omega = {w} (IHBM N = {} vs RK45), every coordinate", opts.harmonics);
         let (svg, dev) =
@@ -43,10 +47,30 @@ pub(super) fn point_study(
         files.push((fname, svg.into_bytes()));
     }
     md.push('\n');
+    md.push_str(&notes);
+    md.push('\n');
     md.push_str(&plots);
     md.push('\n');
     files.insert(0, (format!("{name}.csv"), csv.into_bytes()));
     Ok(output(name, md, files, None))
+}
+
+/// One report line on where the multipliers of the point at `w` come from.
+fn refinement_note(notes: &mut String, w: f64, p: &ModelPoint) {
+    let _ = match (&p.refinement, &p.refinement_failure) {
+        (Some(r), _) if r.max_shift > 0.0 => writeln!(
+            notes,
+            "- Omega = {w}: multipliers on switching times refined on the exact flow (moved by up to {:.1e} in slow time, \
+             {} Newton iterations); the series' switching times gave max |lambda| {:.6}, a change of {:.1e}.",
+            r.max_shift, r.iterations, p.floquet.spectral_radius, r.multiplier_change
+        ),
+        (Some(_), _) => Ok(()),
+        (None, Some(e)) => writeln!(
+            notes,
+            "- Omega = {w}: switching times not refined ({e}); the multipliers are the series' (off by O(N^-3) where impacts are strong)."
+        ),
+        (None, None) => Ok(()),
+    };
 }
 
 /// The IHBM series of every coordinate of `p` over one orbit period against

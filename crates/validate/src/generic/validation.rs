@@ -25,6 +25,10 @@ pub(super) fn validate_study(
     );
     let mut csv = Csv::new(&["omega", "element", "ihbm_u_max", "rk45_u_max", "ihbm_u_min", "rk45_u_min", "rel_error"]);
     let mut worst: f64 = 0.0;
+    let mut mult_md = String::from(
+        "| Omega | max multiplier error, series switching times | refined switching times | switching times moved (slow time) |\n|---|---|---|---|\n",
+    );
+    let mut mult_csv = Csv::new(&["omega", "series_error", "refined_error", "switching_shift"]);
     for &w in omegas {
         let hb: ModelPoint = orbit_at(&g.model, w, &opts).map_err(|source| StudyError::Solve {
             study: name.into(),
@@ -34,6 +38,13 @@ pub(super) fn validate_study(
         let y0 = state_at_zero(&hb.coeffs, n, opts.harmonics, w, opts.nu);
         let orbit = shoot_model(&g.model, w, opts.nu, &y0, &so)
             .map_err(|source| StudyError::ModelSimulation { study: name.into(), source })?;
+        let series = multiplier_distance(&hb.floquet.multipliers, &orbit.multipliers);
+        let (refined, shift) = match &hb.refinement {
+            Some(r) => (multiplier_distance(&r.floquet.multipliers, &orbit.multipliers), r.max_shift),
+            None => (f64::NAN, f64::NAN),
+        };
+        let _ = writeln!(mult_md, "| {w} | {series:.2e} | {refined:.2e} | {shift:.2e} |");
+        mult_csv.row(&[f(w), f(series), f(refined), f(shift)]);
         for (k, e) in hb.elements.iter().enumerate() {
             let scale = e.u_max.abs().max(e.u_min.abs()).max(1.0);
             let err = ((e.u_max - orbit.u_max[k]).abs()).max((e.u_min - orbit.u_min[k]).abs()) / scale;
@@ -52,5 +63,17 @@ pub(super) fn validate_study(
         "\nLargest relative error {worst:.2e} (relative to max(|u|, 1)): {}.\n",
         if ok { "within the bound" } else { "**the bound fails**" }
     );
-    Ok(output(name, md, vec![(format!("{name}.csv"), csv.into_bytes())], Some(ok)))
+    let _ = writeln!(
+        md,
+        "Floquet multipliers against RK45's (the monodromy of the shooting run), largest \
+         `max(|re - re'|, ||im| - |im'||)` over the sorted lists (reported, not part of the bound):\n\n{mult_md}"
+    );
+    let files =
+        vec![(format!("{name}.csv"), csv.into_bytes()), (format!("{name}_multipliers.csv"), mult_csv.into_bytes())];
+    Ok(output(name, md, files, Some(ok)))
+}
+
+/// Largest difference of two sorted multiplier lists (conjugates compared by `|im|`).
+fn multiplier_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x.0 - y.0).abs().max((x.1.abs() - y.1.abs()).abs())).fold(0.0, f64::max)
 }

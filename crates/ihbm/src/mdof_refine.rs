@@ -86,6 +86,9 @@ struct Plan {
     period: f64,
     switches: Vec<Switch>,
     states: Vec<Vec<ContactState>>,
+    /// Magnus steps of each piece, fixed from the series' piece lengths so that
+    /// the discrete flow (and the residual) is smooth in the switching times.
+    steps: Vec<usize>,
 }
 
 /// Refine the switching times of `point` and return the multipliers on them.
@@ -97,14 +100,14 @@ pub fn refine_switching_times(
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
     let w = point.omega / point.nu as f64;
-    let plan = plan(model, w, &ivs)?;
+    let plan = plan(model, w, &ivs, opts.max_step)?;
     let n = model.dof();
     let y0 = series_state(&point.coeffs, n, point.harmonics, w, plan.t0);
     let mut flow = AffineFlow::new(model, point.omega, opts);
     let mut x: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
     let iterations = newton(&mut flow, &plan, &mut x)?;
-    let mut r = vec![0.0; x.len()];
-    flow.residual(&plan, &x, &mut r, None)?;
+    let (mut r, mut jac) = (vec![0.0; x.len()], vec![0.0; x.len() * x.len()]);
+    flow.pass(&plan, &x, &mut r, &mut jac)?;
     let residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let phi = flow.monodromy(&plan, &x)?;
     let floquet = floquet_from_monodromy(model, point.omega, point.nu, phi)?;
@@ -175,7 +178,7 @@ fn element_switches(model: &Model, w: f64, ivs: &[&[ContactInterval]]) -> Result
 
 /// Start in the middle of the longest gap between switching times; put the
 /// switches in time order after it and fix each piece's contact set.
-fn plan(model: &Model, w: f64, ivs: &[&[ContactInterval]]) -> Result<Plan, RefineError> {
+fn plan(model: &Model, w: f64, ivs: &[&[ContactInterval]], max_step: f64) -> Result<Plan, RefineError> {
     let period = fourier::TWO_PI / w;
     let mut switches = element_switches(model, w, ivs)?;
     switches.sort_by(|a, b| a.time.total_cmp(&b.time));
@@ -206,7 +209,8 @@ fn plan(model: &Model, w: f64, ivs: &[&[ContactInterval]]) -> Result<Plan, Refin
             ivs.iter().map(|list| state_at(list, tau)).collect()
         })
         .collect();
-    Ok(Plan { t0, period, switches, states })
+    let steps = cuts.windows(2).map(|c| ((c[1] - c[0]) / max_step).ceil().max(1.0) as usize).collect();
+    Ok(Plan { t0, period, switches, states, steps })
 }
 
 /// The contact state of an element at slow time `tau` (drive for a spring).
@@ -214,61 +218,29 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
     intervals.iter().find(|iv| iv.start <= tau && tau < iv.end).map_or(ContactState::Drive, |iv| iv.state)
 }
 
-/// Newton on `x = (y(t0), s_1 .. s_m)` with a central-difference Jacobian;
+/// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
 /// returns the number of iterations.
 fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<usize, RefineError> {
-    let (dim, d) = (x.len(), 2 * flow.n);
+    let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));
-    let (q_scale, v_scale) = (scale(x, 0, flow.n), scale(x, flow.n, d));
+    let (q_scale, v_scale) = (scale(x, 0, n), scale(x, n, d));
     let mut lu = DenseLu::new(dim);
-    let (mut r, mut rp, mut rm) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
-    let mut jac = vec![0.0; dim * dim];
+    let (mut jac, mut r) = (vec![0.0; dim * dim], vec![0.0; dim]);
     let mut residual = f64::INFINITY;
     for it in 1..=MAX_ITERATIONS {
-        flow.residual(plan, x, &mut r, None)?;
+        flow.pass(plan, x, &mut r, &mut jac)?;
         residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let shortest = shortest_piece(plan, x, d);
-        for j in 0..dim {
-            let h = if j < flow.n {
-                1e-6 * q_scale
-            } else if j < d {
-                1e-6 * v_scale
-            } else {
-                (1e-6 * plan.period).min(0.25 * shortest)
-            };
-            let keep = x[j];
-            x[j] = keep + h;
-            flow.residual(plan, x, &mut rp, None)?;
-            x[j] = keep - h;
-            flow.residual(plan, x, &mut rm, None)?;
-            x[j] = keep;
-            // column-major for the LU
-            for i in 0..dim {
-                jac[j * dim + i] = (rp[i] - rm[i]) / (2.0 * h);
-            }
-        }
         lu.factor(&jac, 1e-14)?;
-        r.iter_mut().for_each(|v| *v = -*v);
-        lu.solve_factored(&mut r, false)?;
-        x.iter_mut().zip(&r).for_each(|(x, dx)| *x += dx);
-        let step_y = (0..d).map(|i| r[i].abs() / if i < flow.n { q_scale } else { v_scale }).fold(0.0, f64::max);
-        let step_s = r[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
+        let mut step: Vec<f64> = r.iter().map(|v| -v).collect();
+        lu.solve_factored(&mut step, false)?;
+        x.iter_mut().zip(&step).for_each(|(x, dx)| *x += dx);
+        let step_y = (0..d).map(|i| step[i].abs() / if i < n { q_scale } else { v_scale }).fold(0.0, f64::max);
+        let step_s = step[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
         if step_y < 1e-12 && step_s < 1e-13 {
             return Ok(it);
         }
     }
     Err(RefineError::NoConvergence { iterations: MAX_ITERATIONS, residual })
-}
-
-/// The shortest piece between consecutive cuts `t0, s_1 .. s_m, t0 + T`.
-fn shortest_piece(plan: &Plan, x: &[f64], d: usize) -> f64 {
-    let mut prev = plan.t0;
-    let mut min = f64::INFINITY;
-    for &t in x[d..].iter().chain(std::iter::once(&(plan.t0 + plan.period))) {
-        min = min.min(t - prev);
-        prev = t;
-    }
-    min
 }
 
 /// The flow of the augmented system `(y, 1)` over pieces of fixed contact set.
@@ -348,13 +320,19 @@ impl<'a> AffineFlow<'a> {
         }
     }
 
-    /// Advance `y` (length `2n + 1`, last entry 1) from `t0` to `t1` with the
-    /// contact set `states`; multiply `phi` (order `2n + 1`) by the step flows when given.
-    fn advance(&mut self, t0: f64, t1: f64, states: &[ContactState], y: &mut [f64], mut phi: Option<&mut [f64]>) {
+    /// Advance `y` (length `2n + 1`, last entry 1) from `t0` to `t1` in
+    /// `steps` Magnus steps with the contact set `states`, and multiply `phi`
+    /// (order `2n + 1`) by the step flows when given.
+    fn advance(
+        &mut self,
+        (t0, t1): (f64, f64),
+        states: &[ContactState],
+        steps: usize,
+        y: &mut [f64],
+        mut phi: Option<&mut [f64]>,
+    ) {
         let big = 2 * self.n + 1;
-        let len = t1 - t0;
-        let steps = (len / self.max_step).ceil().max(1.0) as usize;
-        let h = len / steps as f64;
+        let h = (t1 - t0) / steps as f64;
         let g = 3f64.sqrt() / 6.0;
         let f = 3f64.sqrt() / 12.0 * h * h;
         for s in 0..steps {
@@ -368,9 +346,7 @@ impl<'a> AffineFlow<'a> {
                 self.om[k] = 0.5 * h * (self.b1[k] + self.b2[k]) + f * (self.p[k] - self.q[k]);
             }
             expm_into(&self.om, big, &mut self.e, &mut self.exp);
-            for (zi, row) in self.z.iter_mut().zip(self.e.chunks_exact(big)) {
-                *zi = row.iter().zip(y.iter()).map(|(a, b)| a * b).sum();
-            }
+            mat_vec(&self.e, y, &mut self.z);
             y.copy_from_slice(&self.z);
             if let Some(phi) = phi.as_deref_mut() {
                 matmul_into(&self.e, phi, big, &mut self.p);
@@ -379,76 +355,228 @@ impl<'a> AffineFlow<'a> {
         }
     }
 
-    /// `u_e - sigma b_e` of a switch at time `t` and state `y`.
-    fn surface_residual(&self, s: &Switch, t: f64, y: &[f64]) -> f64 {
+    /// `(u_e, u_e')` of a switch's element at time `t` and state `y`.
+    fn deflection(&self, s: &Switch, t: f64, y: &[f64]) -> (f64, f64) {
         let el = &self.model.elements[s.element];
-        let u = el.direction.iter().zip(&y[..self.n]).map(|(w, q)| w * q).sum::<f64>() - el.ste_at(self.omega * t).0;
-        u - s.surface
+        let n = self.n;
+        let (ste, dste) = el.ste_at(self.omega * t);
+        let w = &el.direction;
+        let u: f64 = w.iter().zip(&y[..n]).map(|(w, q)| w * q).sum();
+        let du: f64 = w.iter().zip(&y[n..2 * n]).map(|(w, v)| w * v).sum();
+        (u - ste, du - self.omega * dste)
     }
 
     /// Checks that the switching times of `x` keep their order inside `(t0, t0 + T)`.
     fn check_order(plan: &Plan, x: &[f64], d: usize) -> Result<(), RefineError> {
         let s = &x[d..];
-        let end = plan.t0 + plan.period;
-        match s.first() {
-            Some(&first) if first <= plan.t0 => return Err(RefineError::Sequence(0, 0)),
-            _ => {}
+        if s.first().is_some_and(|&first| first <= plan.t0) {
+            return Err(RefineError::Sequence(0, 0));
         }
         if let Some(k) = s.windows(2).position(|w| w[1] <= w[0]) {
             return Err(RefineError::Sequence(k, k + 1));
         }
         match s.last() {
-            Some(&last) if last >= end => Err(RefineError::Sequence(s.len() - 1, s.len() - 1)),
+            Some(&last) if last >= plan.t0 + plan.period => Err(RefineError::Sequence(s.len() - 1, s.len() - 1)),
             _ => Ok(()),
         }
     }
 
-    /// The residual of the refinement at `x = (y(t0), s_1 .. s_m)` into `r`.
-    /// With `split` the flow from `t0` to `split` goes into `split_phi.0` and the rest into `.1`.
-    fn residual(
-        &mut self,
-        plan: &Plan,
-        x: &[f64],
-        r: &mut [f64],
-        split: Option<(f64, &mut [f64], &mut [f64])>,
-    ) -> Result<(), RefineError> {
-        let d = 2 * self.n;
+    /// `t0, s_1 .. s_m, t0 + T` of `x`.
+    fn cuts(plan: &Plan, x: &[f64], d: usize) -> Vec<f64> {
+        std::iter::once(plan.t0).chain(x[d..].iter().copied()).chain([plan.t0 + plan.period]).collect()
+    }
+
+    /// One pass over the period at `x = (y(t0), s_1 .. s_m)`: the residual
+    /// `(y(t0 + T) - y(t0), u_{e_k}(s_k) - sigma_k b_{e_k})` into `r` and its
+    /// Jacobian into `jac` (column-major).
+    fn pass(&mut self, plan: &Plan, x: &[f64], r: &mut [f64], jac: &mut [f64]) -> Result<(), RefineError> {
+        let (d, big, m) = (2 * self.n, 2 * self.n + 1, plan.switches.len());
         Self::check_order(plan, x, d)?;
-        let mut y: Vec<f64> = x[..d].iter().copied().chain(std::iter::once(1.0)).collect();
-        let mut cuts = vec![plan.t0];
-        cuts.extend_from_slice(&x[d..]);
-        cuts.push(plan.t0 + plan.period);
-        let (at, mut first, mut second) = match split {
-            Some((t, a, b)) => (t, Some(a), Some(b)),
-            None => (f64::NAN, None, None),
-        };
-        for (k, c) in cuts.windows(2).enumerate() {
-            let states = &plan.states[k];
-            if c[0] < at && at < c[1] {
-                self.advance(c[0], at, states, &mut y, first.as_deref_mut());
-                self.advance(at, c[1], states, &mut y, second.as_deref_mut());
-            } else {
-                let phi = if c[1] <= at { first.as_deref_mut() } else { second.as_deref_mut() };
-                self.advance(c[0], c[1], states, &mut y, phi);
-            }
+        let cuts = Self::cuts(plan, x, d);
+        let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
+        // the state at every cut, the flow of every piece, the flow from t0 to every cut
+        let (mut at_cut, mut flows, mut upto) = (vec![y.clone()], Vec::with_capacity(m + 1), vec![identity(big)]);
+        for k in 0..=m {
+            let mut e = identity(big);
+            self.advance((cuts[k], cuts[k + 1]), &plan.states[k], plan.steps[k], &mut y, Some(&mut e));
+            upto.push(matmul_new(&e, &upto[k], big));
+            flows.push(e);
+            at_cut.push(y.clone());
             if let Some(s) = plan.switches.get(k) {
-                r[d + k] = self.surface_residual(s, c[1], &y);
+                r[d + k] = self.deflection(s, cuts[k + 1], &y).0 - s.surface;
             }
         }
         r[..d].iter_mut().zip(y.iter().zip(&x[..d])).for_each(|(r, (a, b))| *r = a - b);
+        let dim = d + m;
+        jac.iter_mut().for_each(|v| *v = 0.0);
+        // columns of y(t0): the flow from t0 to the end and to each switch
+        for j in 0..d {
+            for i in 0..d {
+                jac[j * dim + i] = upto[m + 1][i * big + j] - if i == j { 1.0 } else { 0.0 };
+            }
+            for (k, s) in plan.switches.iter().enumerate() {
+                let w = &self.model.elements[s.element].direction;
+                jac[j * dim + d + k] = (0..self.n).map(|l| w[l] * upto[k + 1][l * big + j]).sum();
+            }
+        }
+        // columns of s_j: the vector field's jump at s_j carried to the later switches and the end
+        for j in 0..m {
+            let col = &mut jac[(d + j) * dim..(d + j + 1) * dim];
+            col[d + j] = self.deflection(&plan.switches[j], cuts[j + 1], &at_cut[j + 1]).1;
+            let mut v = self.field_jump(plan, j, cuts[j + 1], &at_cut[j + 1]);
+            for (k, e) in flows.iter().enumerate().skip(j + 1) {
+                let mut next = vec![0.0; big];
+                mat_vec(e, &v, &mut next);
+                v = next;
+                if let Some(s) = plan.switches.get(k) {
+                    let w = &self.model.elements[s.element].direction;
+                    col[d + k] = (0..self.n).map(|l| w[l] * v[l]).sum();
+                }
+            }
+            col[..d].copy_from_slice(&v[..d]);
+        }
         Ok(())
     }
 
-    /// `Phi(T, 0)` (row-major `2n x 2n`) of the orbit `x`: with `P1 = Phi(T, t0)`,
-    /// `P2 = Phi(t0 + T, T) = Phi(t0, 0)`, `Phi(T, 0) = P1 P2`.
+    /// `(B_before(t) - B_after(t)) y` at switch `j`: the derivative of the end
+    /// state's flow with respect to moving the switch.
+    fn field_jump(&mut self, plan: &Plan, j: usize, t: f64, y: &[f64]) -> Vec<f64> {
+        let big = 2 * self.n + 1;
+        self.augmented_into(t, &plan.states[j], false);
+        self.augmented_into(t, &plan.states[j + 1], true);
+        let diff: Vec<f64> = self.b1.iter().zip(&self.b2).map(|(a, b)| a - b).collect();
+        let mut out = vec![0.0; big];
+        mat_vec(&diff, y, &mut out);
+        out
+    }
+
+    /// `Phi(T, 0)` (row-major `2n x 2n`) of the orbit `x`: with the pieces cut
+    /// at `t = T` as well, `P1 = Phi(T, t0)`, `P2 = Phi(t0 + T, T) = Phi(t0, 0)`
+    /// and `Phi(T, 0) = P1 P2`.
     fn monodromy(&mut self, plan: &Plan, x: &[f64]) -> Result<Vec<f64>, RefineError> {
         let (d, big) = (2 * self.n, 2 * self.n + 1);
-        let identity = || (0..big * big).map(|k| f64::from(u8::from(k % (big + 1) == 0))).collect::<Vec<f64>>();
-        let (mut p1, mut p2) = (identity(), identity());
-        let mut r = vec![0.0; x.len()];
-        self.residual(plan, x, &mut r, Some((plan.period, &mut p1, &mut p2)))?;
-        let mut prod = vec![0.0; big * big];
-        matmul_into(&p1, &p2, big, &mut prod);
+        Self::check_order(plan, x, d)?;
+        let cuts = Self::cuts(plan, x, d);
+        let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
+        let (mut p1, mut p2) = (identity(big), identity(big));
+        for (k, c) in cuts.windows(2).enumerate() {
+            let states = &plan.states[k];
+            let max_step = self.max_step;
+            let steps = |a: f64, b: f64| ((b - a) / max_step).ceil().max(1.0) as usize;
+            let t = plan.period;
+            if c[0] < t && t < c[1] {
+                self.advance((c[0], t), states, steps(c[0], t), &mut y, Some(&mut p1));
+                self.advance((t, c[1]), states, steps(t, c[1]), &mut y, Some(&mut p2));
+            } else {
+                let phi = if c[1] <= t { &mut p1 } else { &mut p2 };
+                self.advance((c[0], c[1]), states, steps(c[0], c[1]), &mut y, Some(phi));
+            }
+        }
+        let prod = matmul_new(&p1, &p2, big);
         Ok((0..d * d).map(|k| prod[(k / d) * big + k % d]).collect())
+    }
+}
+
+fn identity(n: usize) -> Vec<f64> {
+    (0..n * n).map(|k| f64::from(u8::from(k % (n + 1) == 0))).collect()
+}
+
+fn matmul_new(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
+    let mut c = vec![0.0; n * n];
+    matmul_into(a, b, n, &mut c);
+    c
+}
+
+/// `out = a y` for a row-major square `a`.
+fn mat_vec(a: &[f64], y: &[f64], out: &mut [f64]) {
+    let n = y.len();
+    for (o, row) in out.iter_mut().zip(a.chunks_exact(n)) {
+        *o = row.iter().zip(y).map(|(a, b)| a * b).sum();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gearmodel::{Element, Forcing, SteHarmonic, StiffnessHarmonic};
+
+    /// Two coordinates, a mesh with a stiffness harmonic and STE, a bearing
+    /// clearance; forcing with and without `Omega^2`.
+    fn model() -> Model {
+        let el = |name: &str, w: Vec<f64>, gap: f64| Element {
+            name: name.into(),
+            direction: w,
+            stiffness: 1.3,
+            gap,
+            damping: 0.03,
+            stiffness_harmonics: vec![],
+            ste: vec![],
+        };
+        let mut mesh = el("mesh", vec![1.0, -0.8], 0.4);
+        mesh.stiffness_harmonics = vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase: 0.4 }];
+        mesh.ste = vec![SteHarmonic { harmonic: 1, cos: 0.05, sin: -0.02 }];
+        Model {
+            mass: vec![vec![1.0, 0.1], vec![0.1, 2.0]],
+            damping: vec![vec![0.02, 0.0], vec![0.0, 0.01]],
+            stiffness: vec![vec![0.2, 0.0], vec![0.0, 0.1]],
+            load: vec![0.3, -0.1],
+            forcing: vec![Forcing {
+                harmonic: 1,
+                cos: vec![0.1, 0.0],
+                sin: vec![],
+                omega2_cos: vec![0.0, -0.05],
+                omega2_sin: vec![0.02, 0.0],
+            }],
+            elements: vec![mesh, el("bearing", vec![0.0, 1.0], 0.3)],
+            spur_mu: None,
+        }
+        .validated()
+        .unwrap()
+    }
+
+    fn iv(start: f64, end: f64, state: ContactState) -> ContactInterval {
+        ContactInterval { start, end, state }
+    }
+
+    /// The pass's Jacobian (vector-field jumps carried through the later
+    /// pieces, the switch rates on the diagonal) against central differences
+    /// of its residual, away from an orbit so that every jump is nonzero.
+    #[test]
+    fn jacobian_matches_central_differences() {
+        use ContactState::{Back, Drive, Separated};
+        let model = model();
+        let two_pi = fourier::TWO_PI;
+        let mesh = [iv(0.0, 1.0, Drive), iv(1.0, 2.2, Separated), iv(2.2, 4.0, Back), iv(4.0, 5.1, Separated)];
+        let mesh: Vec<_> = mesh.into_iter().chain([iv(5.1, two_pi, Drive)]).collect();
+        let bearing = [iv(0.0, 0.7, Separated), iv(0.7, 3.1, Drive), iv(3.1, two_pi, Separated)];
+        let ivs: Vec<&[ContactInterval]> = vec![&mesh, &bearing];
+        let (omega, nu) = (0.9, 1);
+        let plan = plan(&model, omega / nu as f64, &ivs, 0.02).unwrap();
+        assert_eq!(plan.switches.len(), 6);
+        let mut flow = AffineFlow::new(&model, omega, MonodromyOptions { max_step: 0.02 });
+        let mut x = vec![0.2, -0.1, 0.05, 0.3];
+        x.extend(plan.switches.iter().map(|s| s.time + 0.01));
+        let dim = x.len();
+        let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
+        flow.pass(&plan, &x, &mut r, &mut jac).unwrap();
+        let (mut rp, mut rm, mut scratch) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim * dim]);
+        let mut worst = 0.0f64;
+        for j in 0..dim {
+            let h = 1e-6;
+            let mut xp = x.clone();
+            xp[j] += h;
+            flow.pass(&plan, &xp, &mut rp, &mut scratch).unwrap();
+            xp[j] -= 2.0 * h;
+            flow.pass(&plan, &xp, &mut rm, &mut scratch).unwrap();
+            for i in 0..dim {
+                let fd = (rp[i] - rm[i]) / (2.0 * h);
+                let err = (jac[j * dim + i] - fd).abs() / (1.0 + fd.abs());
+                assert!(err < 1e-7, "entry ({i}, {j}): analytic {} vs differences {fd}", jac[j * dim + i]);
+                worst = worst.max(err);
+            }
+        }
+        // the jumps are really exercised: a switching-time column has entries off its diagonal
+        assert!((0..dim).any(|i| i != 4 && jac[4 * dim + i].abs() > 1e-3));
+        assert!(worst < 1e-7);
     }
 }

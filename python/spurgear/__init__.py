@@ -301,7 +301,9 @@ def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, n
     """The frequency-response curve over ``[omega_from, omega_to]`` by continuation.
 
     Folds, period doublings, Neimark-Sacker points (general models) and grazing
-    (impact-regime boundaries) are located as ``Curve.events``. For a
+    (impact-regime boundaries) are located as ``Curve.events``. For a general
+    model every point's multipliers are computed on switching times refined on
+    the exact piecewise-linear flow (as the studies' default). For a
     ``SpurPair`` the curve equals ``spurgear frc --from A --to B --json`` to the
     last bit. Ctrl-C stops the continuation at its next point.
 

@@ -88,6 +88,10 @@ pub struct CurveOptions {
     /// `None`: `20 (b + |f0| + 1)` for the largest `f0`, `b` along the curve.
     #[serde(default)]
     pub amplitude_limit: Option<f64>,
+    /// Generic model only: the multipliers of every point on switching times
+    /// refined on the exact flow (`mdof_refine`), the series' where that fails.
+    #[serde(default)]
+    pub refine_switching: bool,
 }
 
 impl Default for CurveOptions {
@@ -98,6 +102,7 @@ impl Default for CurveOptions {
             continuation: ContinuationOptions::default(),
             monodromy: MonodromyOptions::default(),
             amplitude_limit: None,
+            refine_switching: false,
         }
     }
 }

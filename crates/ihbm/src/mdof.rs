@@ -1114,6 +1114,38 @@ mod curve_regression {
     fn idler_curve_at_n11_keeps_its_events() {
         check(&idler(), 11, IDLER);
     }
+
+    /// Multiplier events (period doubling, Neimark-Sacker) of the idler curve
+    /// with every point refined (`refine_switching`): N = 11 and N = 24 locate
+    /// them at the same frequencies, where the series' N = 11 events are off by
+    /// up to 4.7e-4 (the refined orbit is the exact one, whatever N).
+    #[test]
+    fn refined_multiplier_events_do_not_depend_on_the_number_of_harmonics() {
+        let events = |harmonics: usize, refine: bool| -> Vec<(K, f64)> {
+            let co = CurveOptions { harmonics, refine_switching: refine, ..Default::default() };
+            let c = trace_model(&idler(), ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &co).expect("curve");
+            c.events
+                .iter()
+                .filter(|e| matches!(e.kind, PeriodDoubling | NeimarkSacker))
+                .map(|e| (e.kind, e.point.omega))
+                .collect()
+        };
+        let (series, lo, hi) = (events(11, false), events(11, true), events(24, true));
+        assert!(lo.len() >= 10 && lo.len() == hi.len() && lo.len() == series.len(), "{lo:?} {hi:?} {series:?}");
+        let gap = |a: &[(K, f64)], b: &[(K, f64)]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| {
+                    assert_eq!(x.0, y.0);
+                    (x.1 - y.1).abs()
+                })
+                .fold(0.0, f64::max)
+        };
+        let (refined, unrefined) = (gap(&lo, &hi), gap(&series, &hi));
+        eprintln!("refined N = 11 vs 24: {refined:.2e}; series N = 11 vs refined N = 24: {unrefined:.2e}");
+        assert!(refined < 1e-9, "refined events move by {refined:e} between N = 11 and 24");
+        assert!(unrefined > 1e-4, "the series' events must be off: {unrefined:e}");
+    }
 }
 
 #[cfg(test)]

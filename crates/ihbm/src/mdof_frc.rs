@@ -101,14 +101,16 @@ pub(crate) struct ModelMonitor {
     gaps: Vec<usize>,
     mono: crate::MonodromyOptions,
     r: Vec<f64>,
+    /// Multipliers on refined switching times (`mdof_refine`) where the refinement succeeds.
+    refine: bool,
 }
 
 impl ModelMonitor {
     /// The monitor of a branch of `sys` (a copy of it evaluates the test functions).
-    pub(crate) fn new(sys: &ModelHb, mono: crate::MonodromyOptions) -> Self {
+    pub(crate) fn new(sys: &ModelHb, mono: crate::MonodromyOptions, refine: bool) -> Self {
         let model = sys.model();
         let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
-        ModelMonitor { sys: sys.clone(), gaps, mono, r: vec![0.0; sys.dim()] }
+        ModelMonitor { sys: sys.clone(), gaps, mono, r: vec![0.0; sys.dim()], refine }
     }
 
     fn tests_len(&self) -> usize {
@@ -167,9 +169,17 @@ impl BranchMonitor for ModelMonitor {
             })
             .collect();
         let ivs: Vec<&[backlash::ContactInterval]> = states.iter().map(|s| s.intervals.as_slice()).collect();
-        let Ok(fl) = floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) else {
+        let Ok(mut fl) = floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) else {
             return;
         };
+        if self.refine {
+            let orbit =
+                crate::mdof_refine::Orbit { omega, nu: self.sys.nu(), harmonics: self.sys.harmonics(), coeffs: a };
+            if let Ok(r) = crate::mdof_refine::refine_orbit(self.sys.model(), &orbit, &ivs, &fl.multipliers, self.mono)
+            {
+                fl = r.floquet;
+            }
+        }
         let d = fl.multipliers.len();
         let mut plus = fl.monodromy.clone();
         for i in 0..d {
@@ -279,7 +289,7 @@ pub fn trace_model_observed(
     co.lambda_max = from.max(to);
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
     let dim = sys.dim();
-    let mut mon = ModelMonitor::new(&sys, opts.monodromy);
+    let mut mon = ModelMonitor::new(&sys, opts.monodromy, opts.refine_switching);
     let mut cont = Continuation::new(dim, co);
     let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;
     Ok(mon.curve(&branch, parameter.name(model)))

@@ -156,7 +156,7 @@ pub fn switch_model_at_period_doubling(
             event.point.lambda
         )));
     }
-    let mut mon = ModelMonitor::new(&sys, opts.monodromy);
+    let mut mon = ModelMonitor::new(&sys, opts.monodromy, opts.refine_switching);
     let away: Vec<f64> = first.iter().zip(y).map(|(a, b)| a - b).collect();
     let mut watch = RejoinWatch { inner: &mut mon, dof: n, odd: vec![0.0; n * (2 * n1 + 1)] };
     let branch = cont.run_from(&mut sys, &mut watch, first, &away)?;

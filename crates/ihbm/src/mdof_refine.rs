@@ -91,6 +91,16 @@ struct Plan {
     steps: Vec<usize>,
 }
 
+/// A harmonic-balance orbit: stacked coefficients (`[a_0, a_1..a_N, b_1..b_N]`
+/// per coordinate) in slow time `tau_s = (omega / nu) t`.
+#[derive(Debug, Clone, Copy)]
+pub struct Orbit<'a> {
+    pub omega: f64,
+    pub nu: usize,
+    pub harmonics: usize,
+    pub coeffs: &'a [f64],
+}
+
 /// Refine the switching times of `point` and return the multipliers on them.
 /// An orbit without switching times is returned with its own multipliers.
 pub fn refine_switching_times(
@@ -99,18 +109,31 @@ pub fn refine_switching_times(
     opts: MonodromyOptions,
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
-    let w = point.omega / point.nu as f64;
-    let plan = plan(model, w, &ivs, opts.max_step)?;
+    let orbit = Orbit { omega: point.omega, nu: point.nu, harmonics: point.harmonics, coeffs: &point.coeffs };
+    refine_orbit(model, &orbit, &ivs, &point.floquet.multipliers, opts)
+}
+
+/// Refine the switching times of `orbit`, whose elements have the contact
+/// intervals `ivs` (slow time) and the series' multipliers `series`.
+pub fn refine_orbit(
+    model: &Model,
+    orbit: &Orbit,
+    ivs: &[&[ContactInterval]],
+    series: &[(f64, f64)],
+    opts: MonodromyOptions,
+) -> Result<SwitchingRefinement, RefineError> {
+    let w = orbit.omega / orbit.nu as f64;
+    let plan = plan(model, w, ivs, opts.max_step)?;
     let n = model.dof();
-    let y0 = series_state(&point.coeffs, n, point.harmonics, w, plan.t0);
-    let mut flow = AffineFlow::new(model, point.omega, opts);
+    let y0 = series_state(orbit.coeffs, n, orbit.harmonics, w, plan.t0);
+    let mut flow = AffineFlow::new(model, orbit.omega, opts);
     let mut x: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
     let iterations = newton(&mut flow, &plan, &mut x)?;
     let (mut r, mut jac) = (vec![0.0; x.len()], vec![0.0; x.len() * x.len()]);
     flow.pass(&plan, &x, &mut r, &mut jac)?;
     let residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let phi = flow.monodromy(&plan, &x)?;
-    let floquet = floquet_from_monodromy(model, point.omega, point.nu, phi)?;
+    let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
     let d = 2 * n;
     let mut switching_times = vec![Vec::new(); ivs.len()];
     for (s, t) in plan.switches.iter().zip(&x[d..]) {
@@ -120,9 +143,8 @@ pub fn refine_switching_times(
     let max_abs = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, |m, v| m.max(v.abs()));
     let max_shift = max_abs(&mut plan.switches.iter().zip(&x[d..]).map(|(s, t)| w * (t - s.time)));
     let state_shift = max_abs(&mut y0.iter().zip(&x[..d]).map(|(a, b)| a - b));
-    let old = &point.floquet.multipliers;
     let multiplier_change =
-        max_abs(&mut old.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)));
+        max_abs(&mut series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)));
     Ok(SwitchingRefinement {
         floquet,
         switching_times,

@@ -255,7 +255,8 @@ pub fn trace_raw<'py>(
     let job = call(py, || {
         check_orders(harmonics, nu)?;
         let m = AnyModel::from_py(model)?;
-        let opts = CurveOptions { harmonics, nu, ..Default::default() };
+        // general models: multipliers on refined switching times, as the studies' default
+        let opts = CurveOptions { harmonics, nu, refine_switching: true, ..Default::default() };
         resolve_trace(m, parameter, omega, from_, to, opts, guess)
     })?;
     match interruptible(py, move |c| trace_job(job, c))? {

@@ -122,7 +122,7 @@ pub(crate) fn frc(
     csv: Option<&Path>,
     json: bool,
 ) -> Result<u8, Fail> {
-    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, refine_switching: true, ..Default::default() };
     let c = trace_model(&g.model, ModelParam::Omega, f64::NAN, from, to, None, &co)
         .map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {

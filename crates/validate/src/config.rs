@@ -174,6 +174,39 @@ pub struct SolverConfig {
     /// it is cut (default: `20 (b + |f0| + 1)`, evaluated along the curve).
     #[serde(default)]
     pub amplitude_limit: Option<f64>,
+    /// Generic models: where the Floquet multipliers are computed on switching
+    /// times refined on the exact piecewise-linear flow (docs/theory.md 4.3.4.3).
+    #[serde(default)]
+    pub refine_switching: RefineSwitching,
+}
+
+/// `[solver] refine_switching`: which orbits of a generic model get their
+/// multipliers on refined switching times (the series' are off by `O(N^-3)`
+/// where impacts are strong).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RefineSwitching {
+    /// None: the series' switching times everywhere.
+    None,
+    /// Point solves (`point`, `validate` studies); curves keep the series'.
+    Points,
+    /// Points, and every point and event trial of `frc` and `param` curves
+    /// (about 4x the time of a curve whose points impact).
+    #[default]
+    Curves,
+    /// Also the rows of `map` studies.
+    All,
+}
+
+impl RefineSwitching {
+    /// Refine the points of a curve (`map_row`: a map's row) under this setting?
+    pub fn curves(self, map_row: bool) -> bool {
+        match self {
+            RefineSwitching::None | RefineSwitching::Points => false,
+            RefineSwitching::Curves => !map_row,
+            RefineSwitching::All => true,
+        }
+    }
 }
 
 /// Where a `param` study's continuation starts.
@@ -227,6 +260,7 @@ impl Default for SolverConfig {
             residual_tol: 1e-10,
             max_iter: 50,
             amplitude_limit: None,
+            refine_switching: RefineSwitching::Curves,
         }
     }
 }

@@ -193,9 +193,9 @@ fn generic_frc_study_has_the_period2_branch() {
     assert_eq!(&head[..3], &["branch", "nu", "omega"]);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let nu2: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "2").collect();
-    // the library's branch from the same period doubling
+    // the library's branch from the same period doubling (multipliers refined, as the study's default)
     let model = idler();
-    let co = CurveOptions::default();
+    let co = CurveOptions { refine_switching: true, ..Default::default() };
     let curve = trace_model(&model, ModelParam::Omega, f64::NAN, 0.75, 0.95, None, &co).unwrap();
     let pd = curve.events.iter().find(|e| e.kind == ModelEventKind::PeriodDoubling).expect("a period doubling");
     let mut co2 = co;

@@ -144,7 +144,7 @@ pub(super) fn curve_study(
     sweep_points: usize,
     worst_stable: bool,
 ) -> Result<StudyOutput, StudyError> {
-    let co = curve_opts(v, harmonics);
+    let co = curve_opts(v, harmonics, false);
     let mut start_note = String::new();
     // a parameter curve starts on the response continued in frequency up to its
     // Omega, or with `worst_stable` on the stable orbit of largest u_max of element 0

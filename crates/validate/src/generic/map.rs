@@ -338,7 +338,7 @@ fn map_study_with(
 ) -> Result<StudyOutput, StudyError> {
     let gr = grid(g, name, parameter, p_range, w_range)?;
     let (k, nshards) = v.shard;
-    let co = curve_opts(v, None);
+    let co = curve_opts(v, None, true);
     let rows = shard_rows(v, g, &gr, &co, ck)?;
     let mut md = format!(
         "## {name}: design map of the {} model over (Omega, {parameter}), {} x {} cells{}\n\n",
@@ -398,7 +398,7 @@ pub fn merge(
             gr.ws.len()
         )));
     }
-    let (text, files) = full_outputs(&g.model, &gr, &curve_opts(v, None), &res).map_err(err)?;
+    let (text, files) = full_outputs(&g.model, &gr, &curve_opts(v, None, true), &res).map_err(err)?;
     for (file, bytes) in &files {
         let expect = if file.ends_with("_cells.csv") {
             Some(&merged_cells)

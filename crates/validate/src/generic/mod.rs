@@ -7,7 +7,7 @@
 //! helpers they share are here. Every finding stated in a report is computed
 //! from the study's own data.
 
-use crate::config::{GenericModel, Study, Validated};
+use crate::config::{GenericModel, RefineSwitching, Study, Validated};
 use crate::output::{f, Csv};
 use crate::studies::{StudyError, StudyOutput};
 use gearmodel::{Model, ModelParam};
@@ -35,15 +35,17 @@ fn solve_opts(v: &Validated, harmonics: Option<usize>) -> ModelSolveOptions {
         assembly: s.assembly,
         newton: s.newton,
         monodromy: s.monodromy,
-        refine_switching: true,
+        refine_switching: v.config.solver.refine_switching != RefineSwitching::None,
     }
 }
 
-pub(crate) fn curve_opts(v: &Validated, harmonics: Option<usize>) -> CurveOptions {
+/// Continuation options of a generic study (`map_row`: for the rows of a map).
+pub(crate) fn curve_opts(v: &Validated, harmonics: Option<usize>, map_row: bool) -> CurveOptions {
     CurveOptions {
         harmonics: harmonics.unwrap_or(v.solve.harmonics),
         nu: v.solve.nu,
         amplitude_limit: v.config.solver.amplitude_limit,
+        refine_switching: v.config.solver.refine_switching.curves(map_row),
         ..Default::default()
     }
 }

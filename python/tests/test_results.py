@@ -80,6 +80,21 @@ def test_idler_solve_frc_and_shoot():
     assert abs(o.x_max - r.x_max) < 1e-4
 
 
+def test_idler_solve_without_guess_refines_its_multipliers():
+    m = spurgear.Idler(**IDLER)
+    # no guess: Newton from the linear guess fails this deep in the impacts,
+    # the response continued up from omega / 4 is the fallback (as `spurgear solve`)
+    r = spurgear.solve(m, 0.9, harmonics=32)
+    assert r.extra["multipliers_from"] == "refined switching times"
+    assert r.extra["switching_shift"] > 0.0 and r.extra["refinement_failure"] is None
+    series = np.sort_complex(r.extra["series_multipliers"])
+    refined = np.sort_complex(r.multipliers)
+    shot = np.sort_complex(spurgear.shoot(m, 0.9, y0=None).multipliers)
+    # the refined multipliers are the shooting run's (measured 4.1e-9), the series' at N = 32 are not (2.2e-5)
+    assert np.max(np.abs(refined - shot)) < 1e-6
+    assert np.max(np.abs(series - shot)) > 10 * np.max(np.abs(refined - shot))
+
+
 def test_general_model_by_hand():
     el = spurgear.Element("mesh", direction=[1.0], stiffness=1.0, gap=1.0, stiffness_harmonics=[(1, 0.05)])
     f = [spurgear.Forcing(j + 1, omega2_cos=[-((j + 1) ** 2) * fj]) for j, fj in enumerate([0.05, 0.02, 0.01])]

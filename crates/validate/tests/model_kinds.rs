@@ -226,6 +226,24 @@ fn solve_and_frc_json_contract_for_a_model_with_elements() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `spurgear solve` on the shipped rotor at Omega 0.9, where Newton fails from
+/// the linear guess and the response continued up from 0.225 turns back at a
+/// fold near 0.242: the response continued down from 1.8 gives the orbit,
+/// its multipliers on refined switching times, the series' beside them.
+#[test]
+fn solve_finds_the_rotor_orbit_from_above_and_refines_its_multipliers() {
+    let cfg = repo().join("configs/geared_rotor.toml");
+    let out = bin().args(["solve", "--config", cfg.to_str().unwrap(), "--omega", "0.9", "--json"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["multipliers_from"], "refined switching times");
+    let r = &v["switching_refinement"];
+    assert!(r["max_shift"].as_f64().unwrap() > 0.0 && r["residual"].as_f64().unwrap() < 1e-10, "{r}");
+    let (a, b) = (v["floquet_multipliers"].as_array().unwrap(), v["series_floquet_multipliers"].as_array().unwrap());
+    assert_eq!((a.len(), b.len()), (6, 6));
+    assert!(v["liouville_error"].as_f64().unwrap() < 1e-9);
+}
+
 /// The validation tables of the shipped multi-DOF configs: IHBM against RK45 within 1e-6.
 #[test]
 fn shipped_multi_dof_validation_tables_hold() {

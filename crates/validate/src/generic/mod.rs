@@ -118,12 +118,15 @@ pub(crate) fn resize_coeffs(a: &[f64], n: usize, from: usize, to: usize) -> Vec<
 
 /// A guess at `omega`: the point nearest to `omega` (within 2 %) of the
 /// frequency-response curve (N = 11) continued up from a quarter of `omega`,
-/// padded to `harmonics`.
+/// or where that curve turns back before `omega`, continued down from twice
+/// `omega`; padded to `harmonics`.
 fn continued_guess(model: &Model, omega: f64, harmonics: usize, nu: usize) -> Option<Vec<f64>> {
     let co = CurveOptions { harmonics: 11, nu, ..Default::default() };
-    let c = trace_model(model, ModelParam::Omega, f64::NAN, 0.25 * omega, omega, None, &co).ok()?;
-    let near = c.points.iter().min_by(|a, b| (a.omega - omega).abs().total_cmp(&(b.omega - omega).abs()))?;
-    ((near.omega - omega).abs() < 0.02 * omega).then(|| resize_coeffs(&near.coeffs, model.dof(), 11, harmonics))
+    [0.25 * omega, 2.0 * omega].into_iter().find_map(|start| {
+        let c = trace_model(model, ModelParam::Omega, f64::NAN, start, omega, None, &co).ok()?;
+        let near = c.points.iter().min_by(|a, b| (a.omega - omega).abs().total_cmp(&(b.omega - omega).abs()))?;
+        ((near.omega - omega).abs() < 0.02 * omega).then(|| resize_coeffs(&near.coeffs, model.dof(), 11, harmonics))
+    })
 }
 
 /// The orbit at `omega`: from the linear guess, or when Newton does not

@@ -237,25 +237,44 @@ pub(crate) struct Tangent<'a> {
 
 /// Scratch of the flow, all row-major `2n x 2n`: the two Gauss-point
 /// matrices, their products, the Magnus exponent, its exponential.
-struct FlowScratch {
-    a1: Vec<f64>,
-    a2: Vec<f64>,
+pub(crate) struct FlowScratch {
+    pub(crate) a1: Vec<f64>,
+    pub(crate) a2: Vec<f64>,
     p: Vec<f64>,
     q: Vec<f64>,
     om: Vec<f64>,
-    e: Vec<f64>,
+    pub(crate) e: Vec<f64>,
     tmp: Vec<f64>,
     exp: [Vec<f64>; 4],
 }
 
 impl FlowScratch {
-    fn new(d: usize) -> Self {
+    pub(crate) fn new(d: usize) -> Self {
         let z = || vec![0.0; d * d];
         FlowScratch { a1: z(), a2: z(), p: z(), q: z(), om: z(), e: z(), tmp: z(), exp: [z(), z(), z(), z()] }
     }
 
+    /// The step flow of Magnus-4 over a step `h` into `e`, from the matrices
+    /// at the two Gauss points in `a1`, `a2`:
+    /// `exp(h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1])`.
+    pub(crate) fn magnus_step(&mut self, h: f64, d: usize) {
+        matmul_into(&self.a2, &self.a1, d, &mut self.p);
+        matmul_into(&self.a1, &self.a2, d, &mut self.q);
+        let f = 3f64.sqrt() / 12.0 * h * h;
+        for k in 0..d * d {
+            self.om[k] = 0.5 * h * (self.a1[k] + self.a2[k]) + f * (self.p[k] - self.q[k]);
+        }
+        expm_into(&self.om, d, &mut self.e, &mut self.exp);
+    }
+
+    /// The Gauss points `(1/2 -+ sqrt(3)/6) h` of a step.
+    pub(crate) fn gauss_points(h: f64) -> (f64, f64) {
+        let g = 3f64.sqrt() / 6.0;
+        ((0.5 - g) * h, (0.5 + g) * h)
+    }
+
     /// `phi = e phi`.
-    fn apply_exp(&mut self, phi: &mut [f64], d: usize) {
+    pub(crate) fn apply_exp(&mut self, phi: &mut [f64], d: usize) {
         matmul_into(&self.e, phi, d, &mut self.tmp);
         phi.copy_from_slice(&self.tmp);
     }
@@ -314,21 +333,14 @@ impl<'a> Tangent<'a> {
             w.apply_exp(phi, d);
             return;
         }
-        let g = 3f64.sqrt() / 6.0;
         let steps = (len / opts.max_step).ceil().max(1.0) as usize;
         let h = len / steps as f64;
-        let f = 3f64.sqrt() / 12.0 * h * h;
+        let (g1, g2) = FlowScratch::gauss_points(h);
         for s in 0..steps {
             let ts = t0 + h * s as f64;
-            self.matrix_into(ts + (0.5 - g) * h, active, &mut w.a1);
-            self.matrix_into(ts + (0.5 + g) * h, active, &mut w.a2);
-            matmul_into(&w.a2, &w.a1, d, &mut w.p);
-            matmul_into(&w.a1, &w.a2, d, &mut w.q);
-            // Magnus-4: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1]
-            for k in 0..d * d {
-                w.om[k] = 0.5 * h * (w.a1[k] + w.a2[k]) + f * (w.p[k] - w.q[k]);
-            }
-            expm_into(&w.om, d, &mut w.e, &mut w.exp);
+            self.matrix_into(ts + g1, active, &mut w.a1);
+            self.matrix_into(ts + g2, active, &mut w.a2);
+            w.magnus_step(h, d);
             w.apply_exp(phi, d);
         }
     }

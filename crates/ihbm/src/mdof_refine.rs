@@ -32,7 +32,7 @@
 use crate::dense::{DenseError, DenseLu};
 use crate::floquet::MonodromyOptions;
 use crate::mdof::ModelPoint;
-use crate::mdof_floquet::{expm_into, floquet_from_monodromy, matmul_into, ModelFloquet, Tangent};
+use crate::mdof_floquet::{floquet_from_monodromy, matmul_into, FlowScratch, ModelFloquet, Tangent};
 use backlash::{ContactInterval, ContactState};
 use gearmodel::Model;
 use serde::{Deserialize, Serialize};
@@ -274,14 +274,10 @@ struct AffineFlow<'a> {
     /// `M^-1`, row-major `n x n`.
     minv: Vec<f64>,
     max_step: f64,
+    /// `A(t)` of the variational equation.
     a: Vec<f64>,
-    b1: Vec<f64>,
-    b2: Vec<f64>,
-    p: Vec<f64>,
-    q: Vec<f64>,
-    om: Vec<f64>,
-    e: Vec<f64>,
-    exp: [Vec<f64>; 4],
+    /// The Magnus scratch of order `2n + 1`: `a1`, `a2` hold the augmented matrices.
+    w: FlowScratch,
     force: Vec<f64>,
     z: Vec<f64>,
 }
@@ -300,13 +296,7 @@ impl<'a> AffineFlow<'a> {
             minv: crate::mdof_floquet::inverse(&m, n),
             max_step: opts.max_step,
             a: z(d * d),
-            b1: z(big * big),
-            b2: z(big * big),
-            p: z(big * big),
-            q: z(big * big),
-            om: z(big * big),
-            e: z(big * big),
-            exp: std::array::from_fn(|_| z(big * big)),
+            w: FlowScratch::new(big),
             force: z(n),
             z: z(big),
         }
@@ -332,7 +322,7 @@ impl<'a> AffineFlow<'a> {
             let load = stiff + el.damping * self.omega * dste;
             self.force.iter_mut().zip(&el.direction).for_each(|(f, w)| *f += w * load);
         }
-        let out = if out_second { &mut self.b2 } else { &mut self.b1 };
+        let out = if out_second { &mut self.w.a2 } else { &mut self.w.a1 };
         out.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..d {
             out[i * big..i * big + d].copy_from_slice(&self.a[i * d..(i + 1) * d]);
@@ -355,24 +345,16 @@ impl<'a> AffineFlow<'a> {
     ) {
         let big = 2 * self.n + 1;
         let h = (t1 - t0) / steps as f64;
-        let g = 3f64.sqrt() / 6.0;
-        let f = 3f64.sqrt() / 12.0 * h * h;
+        let (g1, g2) = FlowScratch::gauss_points(h);
         for s in 0..steps {
             let ts = t0 + h * s as f64;
-            self.augmented_into(ts + (0.5 - g) * h, states, false);
-            self.augmented_into(ts + (0.5 + g) * h, states, true);
-            matmul_into(&self.b2, &self.b1, big, &mut self.p);
-            matmul_into(&self.b1, &self.b2, big, &mut self.q);
-            // Magnus-4: Omega = h/2 (B1 + B2) + sqrt(3)/12 h^2 [B2, B1]
-            for k in 0..big * big {
-                self.om[k] = 0.5 * h * (self.b1[k] + self.b2[k]) + f * (self.p[k] - self.q[k]);
-            }
-            expm_into(&self.om, big, &mut self.e, &mut self.exp);
-            mat_vec(&self.e, y, &mut self.z);
+            self.augmented_into(ts + g1, states, false);
+            self.augmented_into(ts + g2, states, true);
+            self.w.magnus_step(h, big);
+            mat_vec(&self.w.e, y, &mut self.z);
             y.copy_from_slice(&self.z);
             if let Some(phi) = phi.as_deref_mut() {
-                matmul_into(&self.e, phi, big, &mut self.p);
-                phi.copy_from_slice(&self.p);
+                self.w.apply_exp(phi, big);
             }
         }
     }
@@ -466,7 +448,7 @@ impl<'a> AffineFlow<'a> {
         let big = 2 * self.n + 1;
         self.augmented_into(t, &plan.states[j], false);
         self.augmented_into(t, &plan.states[j + 1], true);
-        let diff: Vec<f64> = self.b1.iter().zip(&self.b2).map(|(a, b)| a - b).collect();
+        let diff: Vec<f64> = self.w.a1.iter().zip(&self.w.a2).map(|(a, b)| a - b).collect();
         let mut out = vec![0.0; big];
         mat_vec(&diff, y, &mut out);
         out

@@ -67,7 +67,7 @@ pub struct SwitchingRefinement {
     /// Largest multiplier change `max_k |lambda_k - lambda_k^series|` (both lists sorted).
     pub multiplier_change: f64,
     pub iterations: usize,
-    /// Max-norm of the residual at the refined orbit.
+    /// Max-norm of the residual at the last Newton iterate (whose step was below tolerance).
     pub residual: f64,
 }
 
@@ -128,10 +128,7 @@ pub fn refine_orbit(
     let y0 = series_state(orbit.coeffs, n, orbit.harmonics, w, plan.t0);
     let mut flow = AffineFlow::new(model, orbit.omega, opts);
     let mut x: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
-    let iterations = newton(&mut flow, &plan, &mut x)?;
-    let (mut r, mut jac) = (vec![0.0; x.len()], vec![0.0; x.len() * x.len()]);
-    flow.pass(&plan, &x, &mut r, &mut jac)?;
-    let residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (iterations, residual) = newton(&mut flow, &plan, &mut x)?;
     let phi = flow.monodromy(&plan, &x)?;
     let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
     let d = 2 * n;
@@ -242,7 +239,8 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
 
 /// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
 /// returns the number of iterations.
-fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<usize, RefineError> {
+/// Returns the iterations and the residual of the last pass (whose step was below tolerance).
+fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f64), RefineError> {
     let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));
     let (q_scale, v_scale) = (scale(x, 0, n), scale(x, n, d));
@@ -259,7 +257,7 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<usize, Re
         let step_y = (0..d).map(|i| step[i].abs() / if i < n { q_scale } else { v_scale }).fold(0.0, f64::max);
         let step_s = step[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
         if step_y < 1e-12 && step_s < 1e-13 {
-            return Ok(it);
+            return Ok((it, residual));
         }
     }
     Err(RefineError::NoConvergence { iterations: MAX_ITERATIONS, residual })

@@ -238,8 +238,7 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
 }
 
 /// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
-/// returns the number of iterations.
-/// Returns the iterations and the residual of the last pass (whose step was below tolerance).
+/// returns the iterations and the residual of the last pass (whose step was below tolerance).
 fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f64), RefineError> {
     let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));
@@ -310,13 +309,14 @@ impl<'a> AffineFlow<'a> {
         self.model.forcing_at(self.omega, tau, &mut self.force);
         for (el, s) in self.model.elements.iter().zip(states) {
             let (ste, dste) = el.ste_at(tau);
+            // the constant part a_e of the contact force g_e (u_e - ...) moved to the right-hand side
             let offset = match (el.has_gap(), s) {
-                (false, _) => ste,
-                (true, ContactState::Drive) => ste + el.gap,
-                (true, ContactState::Back) => ste - el.gap,
-                (true, ContactState::Separated) => f64::NAN,
+                (false, _) => Some(ste),
+                (true, ContactState::Drive) => Some(ste + el.gap),
+                (true, ContactState::Back) => Some(ste - el.gap),
+                (true, ContactState::Separated) => None,
             };
-            let stiff = if offset.is_nan() { 0.0 } else { el.stiffness_at(tau) * offset };
+            let stiff = offset.map_or(0.0, |a| el.stiffness_at(tau) * a);
             let load = stiff + el.damping * self.omega * dste;
             self.force.iter_mut().zip(&el.direction).for_each(|(f, w)| *f += w * load);
         }

@@ -311,10 +311,16 @@ impl<'a> Tangent<'a> {
     /// `A(t)` for the contact set `active` into `a` (row-major `2n x 2n`):
     /// `-M^-1 K(t) = -M^-1 K - sum_e g_e(t) (M^-1 w_e) w_e^T`.
     pub(crate) fn matrix_into(&self, t: f64, active: &[bool], a: &mut [f64]) {
+        let tau = self.omega * t;
+        self.matrix_with(active, |e| self.model.elements[e].stiffness_at(tau), a);
+    }
+
+    /// `A` for the contact set `active` with element `e`'s stiffness `g(e)`.
+    fn matrix_with(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64]) {
         let (n, d) = (self.n, 2 * self.n);
         a.copy_from_slice(&self.base);
-        for ((e, mww), _) in self.model.elements.iter().zip(&self.mww).zip(active).filter(|(_, &on)| on) {
-            let g = e.stiffness_at(self.omega * t);
+        for (e, (mww, _)) in self.mww.iter().zip(active).enumerate().filter(|(_, (_, &on))| on) {
+            let g = g(e);
             for (row, m) in a[n * d..].chunks_exact_mut(d).zip(mww.chunks_exact(n)) {
                 row[..n].iter_mut().zip(m).for_each(|(a, m)| *a -= g * m);
             }
@@ -336,12 +342,55 @@ impl<'a> Tangent<'a> {
         let steps = (len / opts.max_step).ceil().max(1.0) as usize;
         let h = len / steps as f64;
         let (g1, g2) = FlowScratch::gauss_points(h);
-        for s in 0..steps {
-            let ts = t0 + h * s as f64;
-            self.matrix_into(ts + g1, active, &mut w.a1);
-            self.matrix_into(ts + g2, active, &mut w.a2);
+        // the stiffness at the Gauss points of successive steps by rotating phasors
+        let wave = |at: f64| -> Vec<StiffnessWave> {
+            let elements = self.model.elements.iter();
+            elements.map(|e| StiffnessWave::new(e, self.omega * (t0 + at), self.omega * h)).collect()
+        };
+        let (mut w1, mut w2) = (wave(g1), wave(g2));
+        for _ in 0..steps {
+            self.matrix_with(active, |e| w1[e].value(), &mut w.a1);
+            self.matrix_with(active, |e| w2[e].value(), &mut w.a2);
             w.magnus_step(h, d);
             w.apply_exp(phi, d);
+            w1.iter_mut().chain(w2.iter_mut()).for_each(StiffnessWave::step);
+        }
+    }
+}
+
+/// `g_e(tau)` at `tau_0, tau_0 + dtau, ..` by rotating each harmonic's phasor
+/// `(cos, sin)(h tau + phase)` by `h dtau` per step instead of evaluating `cos`
+/// (the rotation's rounding grows like the number of steps: ~1e-13 after 1000).
+struct StiffnessWave {
+    mean: f64,
+    terms: Vec<WaveTerm>,
+}
+
+/// One stiffness harmonic: `2 eps`, the phasor `(cos, sin)`, its rotation per step.
+type WaveTerm = (f64, (f64, f64), (f64, f64));
+
+impl StiffnessWave {
+    fn new(e: &gearmodel::Element, tau0: f64, dtau: f64) -> Self {
+        let terms = e
+            .stiffness_harmonics
+            .iter()
+            .map(|h| {
+                let hf = h.harmonic as f64;
+                let (s, c) = (hf * tau0 + h.phase).sin_cos();
+                let (sr, cr) = (hf * dtau).sin_cos();
+                (2.0 * h.eps, (c, s), (cr, sr))
+            })
+            .collect();
+        StiffnessWave { mean: e.stiffness, terms }
+    }
+
+    fn value(&self) -> f64 {
+        self.mean * (1.0 + self.terms.iter().map(|(a, (c, _), _)| a * c).sum::<f64>())
+    }
+
+    fn step(&mut self) {
+        for (_, (c, s), (cr, sr)) in &mut self.terms {
+            (*c, *s) = (*c * *cr - *s * *sr, *s * *cr + *c * *sr);
         }
     }
 }

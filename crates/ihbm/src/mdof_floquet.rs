@@ -581,7 +581,34 @@ pub fn sort_multipliers(m: &mut [(f64, f64)]) {
 
 #[cfg(test)]
 mod tests {
-    use super::expm;
+    use super::{expm, StiffnessWave};
+    use gearmodel::{Element, StiffnessHarmonic};
+
+    /// The rotated phasors against `Element::stiffness_at` over 5000 steps.
+    #[test]
+    fn stiffness_wave_follows_the_stiffness() {
+        let e = Element {
+            name: "mesh".into(),
+            direction: vec![1.0],
+            stiffness: 1.7,
+            gap: 1.0,
+            damping: 0.0,
+            stiffness_harmonics: vec![
+                StiffnessHarmonic { harmonic: 1, eps: 0.2, phase: 0.3 },
+                StiffnessHarmonic { harmonic: 3, eps: 0.05, phase: -2.0 },
+            ],
+            ste: vec![],
+        };
+        let (tau0, dtau) = (0.37, 0.0123);
+        let mut w = StiffnessWave::new(&e, tau0, dtau);
+        let mut worst = 0.0f64;
+        for k in 0..5000 {
+            worst = worst.max((w.value() - e.stiffness_at(tau0 + k as f64 * dtau)).abs());
+            w.step();
+        }
+        eprintln!("largest difference over 5000 steps: {worst:.1e}");
+        assert!(worst < 1e-12, "{worst:e}");
+    }
 
     /// A 6x6 block-diagonal matrix with known exponential: a rotation, a Jordan
     /// block and two real eigenvalues, at norms on both sides of the scaling threshold.

@@ -124,7 +124,8 @@ class Solution:
             switching times refined on the exact piecewise-linear flow
             (``extra["multipliers_from"]``; the series' own in
             ``extra["series_multipliers"]``, the largest switching-time move in
-            ``extra["switching_shift"]``).
+            ``extra["switching_shift"]``, the refined orbit's extrema per element
+            in ``extra["refined_u_max"]``, ``extra["refined_u_min"]``).
         stable: all multipliers inside the unit circle.
         residual, iterations: final Newton residual and iteration count.
         element_names, u_max, u_min, element_regimes: per element (general

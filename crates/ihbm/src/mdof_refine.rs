@@ -69,6 +69,9 @@ pub struct SwitchingRefinement {
     pub iterations: usize,
     /// Max-norm of the residual at the last Newton iterate (whose step was below tolerance).
     pub residual: f64,
+    /// `(u_max, u_min)` of every element over the refined orbit (empty from
+    /// [`refine_orbit`] unless asked: the curves do not need them).
+    pub extrema: Vec<(f64, f64)>,
 }
 
 /// One switching time: the element, `sigma_k b_e`, and the time of the series' orbit.
@@ -110,17 +113,29 @@ pub fn refine_switching_times(
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
     let orbit = Orbit { omega: point.omega, nu: point.nu, harmonics: point.harmonics, coeffs: &point.coeffs };
-    refine_orbit(model, &orbit, &ivs, &point.floquet.multipliers, opts)
+    refine(model, &orbit, &ivs, &point.floquet.multipliers, opts, true)
 }
 
 /// Refine the switching times of `orbit`, whose elements have the contact
-/// intervals `ivs` (slow time) and the series' multipliers `series`.
+/// intervals `ivs` (slow time) and the series' multipliers `series`; without
+/// the extrema.
 pub fn refine_orbit(
     model: &Model,
     orbit: &Orbit,
     ivs: &[&[ContactInterval]],
     series: &[(f64, f64)],
     opts: MonodromyOptions,
+) -> Result<SwitchingRefinement, RefineError> {
+    refine(model, orbit, ivs, series, opts, false)
+}
+
+fn refine(
+    model: &Model,
+    orbit: &Orbit,
+    ivs: &[&[ContactInterval]],
+    series: &[(f64, f64)],
+    opts: MonodromyOptions,
+    with_extrema: bool,
 ) -> Result<SwitchingRefinement, RefineError> {
     let w = orbit.omega / orbit.nu as f64;
     let plan = plan(model, w, ivs, opts.max_step)?;
@@ -131,6 +146,7 @@ pub fn refine_orbit(
     let (iterations, residual) = newton(&mut flow, &plan, &mut x)?;
     let phi = flow.monodromy(&plan, &x)?;
     let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
+    let extrema = if with_extrema { flow.extrema(&plan, &x) } else { Vec::new() };
     let d = 2 * n;
     let mut switching_times = vec![Vec::new(); ivs.len()];
     for (s, t) in plan.switches.iter().zip(&x[d..]) {
@@ -150,6 +166,7 @@ pub fn refine_orbit(
         multiplier_change,
         iterations,
         residual,
+        extrema,
     })
 }
 
@@ -359,13 +376,7 @@ impl<'a> AffineFlow<'a> {
 
     /// `(u_e, u_e')` of a switch's element at time `t` and state `y`.
     fn deflection(&self, s: &Switch, t: f64, y: &[f64]) -> (f64, f64) {
-        let el = &self.model.elements[s.element];
-        let n = self.n;
-        let (ste, dste) = el.ste_at(self.omega * t);
-        let w = &el.direction;
-        let u: f64 = w.iter().zip(&y[..n]).map(|(w, q)| w * q).sum();
-        let du: f64 = w.iter().zip(&y[n..2 * n]).map(|(w, v)| w * v).sum();
-        (u - ste, du - self.omega * dste)
+        self.element_deflection(s.element, t, y)
     }
 
     /// Checks that the switching times of `x` keep their order inside `(t0, t0 + T)`.
@@ -450,6 +461,83 @@ impl<'a> AffineFlow<'a> {
         let mut out = vec![0.0; big];
         mat_vec(&diff, y, &mut out);
         out
+    }
+
+    /// `(u_max, u_min)` of every element over the orbit `x`: `u_e` at the ends
+    /// of every Magnus step, and inside a step where `u_e'` changes sign at
+    /// the zero of `u_e'`, found by regula falsi (Illinois) on partial steps.
+    fn extrema(&mut self, plan: &Plan, x: &[f64]) -> Vec<(f64, f64)> {
+        let d = 2 * self.n;
+        let cuts = Self::cuts(plan, x, d);
+        let ne = self.model.elements.len();
+        let mut ex = vec![(f64::NEG_INFINITY, f64::INFINITY); ne];
+        let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
+        for (k, c) in cuts.windows(2).enumerate() {
+            let states = &plan.states[k];
+            let h = (c[1] - c[0]) / plan.steps[k] as f64;
+            for s in 0..plan.steps[k] {
+                let ta = c[0] + h * s as f64;
+                let start = y.clone();
+                self.advance((ta, ta + h), states, 1, &mut y, None);
+                for (e, ex) in ex.iter_mut().enumerate() {
+                    let (ua, dua) = self.element_deflection(e, ta, &start);
+                    let (ub, dub) = self.element_deflection(e, ta + h, &y);
+                    let mut cover = |u: f64| *ex = (ex.0.max(u), ex.1.min(u));
+                    cover(ua);
+                    cover(ub);
+                    if dua * dub < 0.0 {
+                        cover(self.extremum_in_step(e, (ta, h), states, &start, (dua, dub)));
+                    }
+                }
+            }
+        }
+        ex
+    }
+
+    /// `u_e` where `u_e'` vanishes inside the step `[ta, ta + h]` from the
+    /// state `start` (`du` the rates at the ends, of opposite signs).
+    fn extremum_in_step(
+        &mut self,
+        e: usize,
+        (ta, h): (f64, f64),
+        states: &[ContactState],
+        start: &[f64],
+        du: (f64, f64),
+    ) -> f64 {
+        let at = |flow: &mut Self, tau: f64| {
+            let mut y = start.to_vec();
+            flow.advance((ta, ta + tau), states, 1, &mut y, None);
+            flow.element_deflection(e, ta + tau, &y)
+        };
+        let (mut lo, mut hi, mut flo, mut fhi) = (0.0, h, du.0, du.1);
+        let mut u = f64::NAN;
+        for _ in 0..40 {
+            let tau = (lo - flo * (hi - lo) / (fhi - flo)).clamp(lo, hi);
+            let (ut, f) = at(self, tau);
+            u = ut;
+            if f == 0.0 || hi - lo <= 1e-15 * h.max(1.0) {
+                break;
+            }
+            if (f < 0.0) == (flo < 0.0) {
+                (lo, flo) = (tau, f);
+                fhi *= 0.5;
+            } else {
+                (hi, fhi) = (tau, f);
+                flo *= 0.5;
+            }
+        }
+        u
+    }
+
+    /// `(u_e, u_e')` of element `e` at time `t` and state `y`.
+    fn element_deflection(&self, e: usize, t: f64, y: &[f64]) -> (f64, f64) {
+        let el = &self.model.elements[e];
+        let n = self.n;
+        let (ste, dste) = el.ste_at(self.omega * t);
+        let w = &el.direction;
+        let u: f64 = w.iter().zip(&y[..n]).map(|(w, q)| w * q).sum();
+        let du: f64 = w.iter().zip(&y[n..2 * n]).map(|(w, v)| w * v).sum();
+        (u - ste, du - self.omega * dste)
     }
 
     /// `Phi(T, 0)` (row-major `2n x 2n`) of the orbit `x`: with the pieces cut

@@ -362,6 +362,10 @@ fn refinement_of_an_orbit_without_switching_moves_nothing() {
                 let r = p.refinement.as_ref().expect("refined");
                 assert!(r.switching_times.iter().all(Vec::is_empty) && r.max_shift == 0.0);
                 assert!(multiplier_gap(&r.floquet.multipliers, &p.floquet.multipliers) < 1e-9);
+                // the extrema of the integrated orbit are the series' (Magnus error aside)
+                for (e, (mx, mn)) in p.elements.iter().zip(&r.extrema) {
+                    assert!((e.u_max - mx).abs() < 1e-7 && (e.u_min - mn).abs() < 1e-7, "{e:?} vs {mx}, {mn}");
+                }
                 r.state_shift
             })
             .collect();

@@ -141,6 +141,9 @@ fn model_point_dict<'py>(py: Python<'py>, p: &ModelPoint) -> PyResult<Bound<'py,
     d.set_item("multipliers_from", p.multipliers_from())?;
     d.set_item("series_multipliers", arr1(py, &complex(&p.floquet.multipliers))?)?;
     d.set_item("switching_shift", p.refinement.as_ref().map(|r| r.max_shift))?;
+    let refined_extrema = |f: fn(&(f64, f64)) -> f64| p.refinement.as_ref().map(|r| r.extrema.iter().map(f).collect::<Vec<_>>());
+    d.set_item("refined_u_max", refined_extrema(|e| e.0))?;
+    d.set_item("refined_u_min", refined_extrema(|e| e.1))?;
     d.set_item("refinement_failure", p.refinement_failure.as_ref().map(|e| e.to_string()))?;
     d.set_item("residual", p.report.final_residual)?;
     d.set_item("iterations", p.report.iterations)?;

@@ -5,7 +5,8 @@
 //!   floquet_multipliers` (all `2n` as `[re, im]`, largest modulus first;
 //!   on the refined switching times, `multipliers_from` says, with the
 //!   series' ones in `series_floquet_multipliers` and the refinement's
-//!   shifts in `switching_refinement`), `elements: [{name, u_max, u_min, regime}]`,
+//!   shifts and per-element extrema of the refined orbit in
+//!   `switching_refinement`), `elements: [{name, u_max, u_min, regime}]`,
 //!   `coordinates: [{index, max, min, mean, a, b}]`;
 //! * `frc --json`: `points: [{omega, stable, elements: [...]}]`,
 //!   `events: [{kind, omega, element, detail}]` (`element` null but for grazing);
@@ -43,6 +44,8 @@ fn refinement_json(p: &ModelPoint) -> Value {
         (Some(r), _) => json!({
             "max_shift": r.max_shift, "state_shift": r.state_shift, "multiplier_change": r.multiplier_change,
             "iterations": r.iterations, "residual": r.residual, "switching_times": r.switching_times,
+            "u_max": r.extrema.iter().map(|e| e.0).collect::<Vec<_>>(),
+            "u_min": r.extrema.iter().map(|e| e.1).collect::<Vec<_>>(),
         }),
         (None, Some(e)) => json!({"failure": e.to_string()}),
         (None, None) => Value::Null,

@@ -280,6 +280,11 @@ fn compare_refined(model: &Model, hb: &ModelPoint, orbit: &ModelOrbit, rk45: &[V
          (moved {:.2e}) in {} iterations, residual {:.1e}",
         hb.omega, refined.multiplier_change, refined.max_shift, refined.iterations, refined.residual
     );
+    let ex = refined.extrema.iter().enumerate();
+    let ex_err =
+        ex.map(|(k, (mx, mn))| (mx - orbit.u_max[k]).abs().max((mn - orbit.u_min[k]).abs())).fold(0.0, f64::max);
+    eprintln!("omega {:.4}: refined extrema {ex_err:.2e} (series N = 64 {:.2e})", hb.omega, extrema_error(hb, orbit));
+    assert!(ex_err < 1e-8, "omega {}: refined extrema {ex_err:e}", hb.omega);
     assert!(err < 1e-6, "omega {}: refined multipliers {err:e}", hb.omega);
     assert!(sw_err < 1e-8, "omega {}: refined switching times {sw_err:e}", hb.omega);
     assert!(refined.multiplier_change > 10.0 * err, "the refinement must move the multipliers");

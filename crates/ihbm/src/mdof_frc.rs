@@ -169,17 +169,19 @@ impl BranchMonitor for ModelMonitor {
             })
             .collect();
         let ivs: Vec<&[backlash::ContactInterval]> = states.iter().map(|s| s.intervals.as_slice()).collect();
-        let Ok(mut fl) = floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) else {
-            return;
-        };
-        if self.refine {
+        // refined multipliers where asked and possible, else the series' (computed only then)
+        let refined = self.refine.then(|| {
             let orbit =
                 crate::mdof_refine::Orbit { omega, nu: self.sys.nu(), harmonics: self.sys.harmonics(), coeffs: a };
-            if let Ok(r) = crate::mdof_refine::refine_orbit(self.sys.model(), &orbit, &ivs, &fl.multipliers, self.mono)
-            {
-                fl = r.floquet;
-            }
-        }
+            crate::mdof_refine::refine_orbit(self.sys.model(), &orbit, &ivs, None, self.mono).ok()
+        });
+        let fl = match refined.flatten() {
+            Some(r) => r.floquet,
+            None => match floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) {
+                Ok(fl) => fl,
+                Err(_) => return,
+            },
+        };
         let d = fl.multipliers.len();
         let mut plus = fl.monodromy.clone();
         for i in 0..d {

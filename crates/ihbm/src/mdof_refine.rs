@@ -64,7 +64,8 @@ pub struct SwitchingRefinement {
     pub max_shift: f64,
     /// Largest move of a component of `y(t0)` from the series' state.
     pub state_shift: f64,
-    /// Largest multiplier change `max_k |lambda_k - lambda_k^series|` (both lists sorted).
+    /// Largest multiplier change `max_k |lambda_k - lambda_k^series|` (both lists
+    /// sorted; NaN when the series' multipliers were not given).
     pub multiplier_change: f64,
     pub iterations: usize,
     /// Max-norm of the residual at the last Newton iterate (whose step was below tolerance).
@@ -82,13 +83,20 @@ struct Switch {
     time: f64,
 }
 
+/// The contact set of one piece: every element's state, and whether its
+/// stiffness acts (in contact, or a spring).
+struct Piece {
+    states: Vec<ContactState>,
+    active: Vec<bool>,
+}
+
 /// The fixed data of one refinement: start time, period, switches in time
 /// order after `t0`, and the contact set of each of the `m + 1` pieces.
 struct Plan {
     t0: f64,
     period: f64,
     switches: Vec<Switch>,
-    states: Vec<Vec<ContactState>>,
+    pieces: Vec<Piece>,
     /// Magnus steps of each piece, fixed from the series' piece lengths so that
     /// the discrete flow (and the residual) is smooth in the switching times.
     steps: Vec<usize>,
@@ -113,17 +121,17 @@ pub fn refine_switching_times(
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
     let orbit = Orbit { omega: point.omega, nu: point.nu, harmonics: point.harmonics, coeffs: &point.coeffs };
-    refine(model, &orbit, &ivs, &point.floquet.multipliers, opts, true)
+    refine(model, &orbit, &ivs, Some(&point.floquet.multipliers), opts, true)
 }
 
 /// Refine the switching times of `orbit`, whose elements have the contact
-/// intervals `ivs` (slow time) and the series' multipliers `series`; without
-/// the extrema.
+/// intervals `ivs` (slow time) and, when known, the series' multipliers
+/// `series`; without the extrema.
 pub fn refine_orbit(
     model: &Model,
     orbit: &Orbit,
     ivs: &[&[ContactInterval]],
-    series: &[(f64, f64)],
+    series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
 ) -> Result<SwitchingRefinement, RefineError> {
     refine(model, orbit, ivs, series, opts, false)
@@ -133,7 +141,7 @@ fn refine(
     model: &Model,
     orbit: &Orbit,
     ivs: &[&[ContactInterval]],
-    series: &[(f64, f64)],
+    series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
     with_extrema: bool,
 ) -> Result<SwitchingRefinement, RefineError> {
@@ -156,8 +164,9 @@ fn refine(
     let max_abs = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, |m, v| m.max(v.abs()));
     let max_shift = max_abs(&mut plan.switches.iter().zip(&x[d..]).map(|(s, t)| w * (t - s.time)));
     let state_shift = max_abs(&mut y0.iter().zip(&x[..d]).map(|(a, b)| a - b));
-    let multiplier_change =
-        max_abs(&mut series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)));
+    let multiplier_change = series.map_or(f64::NAN, |series| {
+        max_abs(&mut series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)))
+    });
     Ok(SwitchingRefinement {
         floquet,
         switching_times,
@@ -238,15 +247,18 @@ fn plan(model: &Model, w: f64, ivs: &[&[ContactInterval]], max_step: f64) -> Res
     let mut cuts = vec![t0];
     cuts.extend(switches.iter().map(|s| s.time));
     cuts.push(t0 + period);
-    let states = cuts
+    let pieces = cuts
         .windows(2)
         .map(|c| {
             let tau = (0.5 * (c[0] + c[1]) * w).rem_euclid(fourier::TWO_PI);
-            ivs.iter().map(|list| state_at(list, tau)).collect()
+            let states: Vec<ContactState> = ivs.iter().map(|list| state_at(list, tau)).collect();
+            let elements = model.elements.iter().zip(&states);
+            let active = elements.map(|(e, s)| !e.has_gap() || s.in_contact()).collect();
+            Piece { states, active }
         })
         .collect();
     let steps = cuts.windows(2).map(|c| ((c[1] - c[0]) / max_step).ceil().max(1.0) as usize).collect();
-    Ok(Plan { t0, period, switches, states, steps })
+    Ok(Plan { t0, period, switches, pieces, steps })
 }
 
 /// The contact state of an element at slow time `tau` (drive for a spring).
@@ -316,15 +328,13 @@ impl<'a> AffineFlow<'a> {
         }
     }
 
-    /// `[[A(t), (0; M^-1 r(t))], [0, 0]]` for the contact set `states` into `out`.
-    fn augmented_into(&mut self, t: f64, states: &[ContactState], out_second: bool) {
+    /// `[[A(t), (0; M^-1 r(t))], [0, 0]]` for the contact set of `piece` into `out`.
+    fn augmented_into(&mut self, t: f64, piece: &Piece, out_second: bool) {
         let (n, d, big) = (self.n, 2 * self.n, 2 * self.n + 1);
-        let active: Vec<bool> =
-            self.model.elements.iter().zip(states).map(|(e, s)| !e.has_gap() || s.in_contact()).collect();
-        self.tangent.matrix_into(t, &active, &mut self.a);
+        self.tangent.matrix_into(t, &piece.active, &mut self.a);
         let tau = self.omega * t;
         self.model.forcing_at(self.omega, tau, &mut self.force);
-        for (el, s) in self.model.elements.iter().zip(states) {
+        for (el, s) in self.model.elements.iter().zip(&piece.states) {
             let (ste, dste) = el.ste_at(tau);
             // the constant part a_e of the contact force g_e (u_e - ...) moved to the right-hand side
             let offset = match (el.has_gap(), s) {
@@ -348,12 +358,12 @@ impl<'a> AffineFlow<'a> {
     }
 
     /// Advance `y` (length `2n + 1`, last entry 1) from `t0` to `t1` in
-    /// `steps` Magnus steps with the contact set `states`, and multiply `phi`
+    /// `steps` Magnus steps with the contact set of `piece`, and multiply `phi`
     /// (order `2n + 1`) by the step flows when given.
     fn advance(
         &mut self,
         (t0, t1): (f64, f64),
-        states: &[ContactState],
+        piece: &Piece,
         steps: usize,
         y: &mut [f64],
         mut phi: Option<&mut [f64]>,
@@ -363,8 +373,8 @@ impl<'a> AffineFlow<'a> {
         let (g1, g2) = FlowScratch::gauss_points(h);
         for s in 0..steps {
             let ts = t0 + h * s as f64;
-            self.augmented_into(ts + g1, states, false);
-            self.augmented_into(ts + g2, states, true);
+            self.augmented_into(ts + g1, piece, false);
+            self.augmented_into(ts + g2, piece, true);
             self.w.magnus_step(h, big);
             mat_vec(&self.w.e, y, &mut self.z);
             y.copy_from_slice(&self.z);
@@ -411,7 +421,7 @@ impl<'a> AffineFlow<'a> {
         let (mut at_cut, mut flows, mut upto) = (vec![y.clone()], Vec::with_capacity(m + 1), vec![identity(big)]);
         for k in 0..=m {
             let mut e = identity(big);
-            self.advance((cuts[k], cuts[k + 1]), &plan.states[k], plan.steps[k], &mut y, Some(&mut e));
+            self.advance((cuts[k], cuts[k + 1]), &plan.pieces[k], plan.steps[k], &mut y, Some(&mut e));
             upto.push(matmul_new(&e, &upto[k], big));
             flows.push(e);
             at_cut.push(y.clone());
@@ -455,8 +465,8 @@ impl<'a> AffineFlow<'a> {
     /// state's flow with respect to moving the switch.
     fn field_jump(&mut self, plan: &Plan, j: usize, t: f64, y: &[f64]) -> Vec<f64> {
         let big = 2 * self.n + 1;
-        self.augmented_into(t, &plan.states[j], false);
-        self.augmented_into(t, &plan.states[j + 1], true);
+        self.augmented_into(t, &plan.pieces[j], false);
+        self.augmented_into(t, &plan.pieces[j + 1], true);
         let diff: Vec<f64> = self.w.a1.iter().zip(&self.w.a2).map(|(a, b)| a - b).collect();
         let mut out = vec![0.0; big];
         mat_vec(&diff, y, &mut out);
@@ -473,12 +483,12 @@ impl<'a> AffineFlow<'a> {
         let mut ex = vec![(f64::NEG_INFINITY, f64::INFINITY); ne];
         let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
         for (k, c) in cuts.windows(2).enumerate() {
-            let states = &plan.states[k];
+            let piece = &plan.pieces[k];
             let h = (c[1] - c[0]) / plan.steps[k] as f64;
             for s in 0..plan.steps[k] {
                 let ta = c[0] + h * s as f64;
                 let start = y.clone();
-                self.advance((ta, ta + h), states, 1, &mut y, None);
+                self.advance((ta, ta + h), piece, 1, &mut y, None);
                 for (e, ex) in ex.iter_mut().enumerate() {
                     let (ua, dua) = self.element_deflection(e, ta, &start);
                     let (ub, dub) = self.element_deflection(e, ta + h, &y);
@@ -486,7 +496,7 @@ impl<'a> AffineFlow<'a> {
                     cover(ua);
                     cover(ub);
                     if dua * dub < 0.0 {
-                        cover(self.extremum_in_step(e, (ta, h), states, &start, (dua, dub)));
+                        cover(self.extremum_in_step(e, (ta, h), piece, &start, (dua, dub)));
                     }
                 }
             }
@@ -496,17 +506,10 @@ impl<'a> AffineFlow<'a> {
 
     /// `u_e` where `u_e'` vanishes inside the step `[ta, ta + h]` from the
     /// state `start` (`du` the rates at the ends, of opposite signs).
-    fn extremum_in_step(
-        &mut self,
-        e: usize,
-        (ta, h): (f64, f64),
-        states: &[ContactState],
-        start: &[f64],
-        du: (f64, f64),
-    ) -> f64 {
+    fn extremum_in_step(&mut self, e: usize, (ta, h): (f64, f64), piece: &Piece, start: &[f64], du: (f64, f64)) -> f64 {
         let at = |flow: &mut Self, tau: f64| {
             let mut y = start.to_vec();
-            flow.advance((ta, ta + tau), states, 1, &mut y, None);
+            flow.advance((ta, ta + tau), piece, 1, &mut y, None);
             flow.element_deflection(e, ta + tau, &y)
         };
         let (mut lo, mut hi, mut flo, mut fhi) = (0.0, h, du.0, du.1);
@@ -550,16 +553,16 @@ impl<'a> AffineFlow<'a> {
         let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
         let (mut p1, mut p2) = (identity(big), identity(big));
         for (k, c) in cuts.windows(2).enumerate() {
-            let states = &plan.states[k];
+            let piece = &plan.pieces[k];
             let max_step = self.max_step;
             let steps = |a: f64, b: f64| ((b - a) / max_step).ceil().max(1.0) as usize;
             let t = plan.period;
             if c[0] < t && t < c[1] {
-                self.advance((c[0], t), states, steps(c[0], t), &mut y, Some(&mut p1));
-                self.advance((t, c[1]), states, steps(t, c[1]), &mut y, Some(&mut p2));
+                self.advance((c[0], t), piece, steps(c[0], t), &mut y, Some(&mut p1));
+                self.advance((t, c[1]), piece, steps(t, c[1]), &mut y, Some(&mut p2));
             } else {
                 let phi = if c[1] <= t { &mut p1 } else { &mut p2 };
-                self.advance((c[0], c[1]), states, steps(c[0], c[1]), &mut y, Some(phi));
+                self.advance((c[0], c[1]), piece, steps(c[0], c[1]), &mut y, Some(phi));
             }
         }
         let prod = matmul_new(&p1, &p2, big);

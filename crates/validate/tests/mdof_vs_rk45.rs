@@ -27,6 +27,7 @@ use ihbm::mdof_frc::{trace_model, ModelCurvePoint};
 use ihbm::mdof_refine::refine_switching_times;
 use ihbm::{MonodromyOptions, NewtonOptions};
 use std::f64::consts::TAU;
+use validate::generic::state_at_zero;
 
 fn idler() -> Model {
     IdlerSet {
@@ -64,19 +65,6 @@ fn rotor() -> Model {
     .to_model()
     .unwrap()
     .0
-}
-
-/// `(q, q')` at `t = 0` of an IHBM orbit (`tau_s = (omega / nu) t`).
-fn state_at_zero(coeffs: &[f64], n: usize, harmonics: usize, omega: f64, nu: usize) -> Vec<f64> {
-    let d1 = 2 * harmonics + 1;
-    let w = omega / nu as f64;
-    let mut y = vec![0.0; 2 * n];
-    for i in 0..n {
-        let a = &coeffs[i * d1..(i + 1) * d1];
-        y[i] = a[..=harmonics].iter().sum();
-        y[n + i] = w * (1..=harmonics).map(|k| k as f64 * a[harmonics + k]).sum::<f64>();
-    }
-    y
 }
 
 /// Stable points of the N = 11 curves traced up from `from` and down from `to`

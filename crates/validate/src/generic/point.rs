@@ -82,24 +82,10 @@ fn orbit_plot(model: &Model, p: &ModelPoint, title: &str) -> Result<(String, f64
     let period = std::f64::consts::TAU / w;
     // the last sample exactly at the period (the run's end, not an ulp beyond it)
     let times: Vec<f64> = (0..=120).map(|k| (period * k as f64 / 120.0).min(period)).collect();
-    let ihbm: Vec<crate::plot::Trace> = (0..n)
-        .map(|i| {
-            let a = p.coordinate(i);
-            let h = p.harmonics;
-            times
-                .iter()
-                .map(|&t| {
-                    let (mut q, mut v) = (a[0], 0.0);
-                    for k in 1..=h {
-                        let (sn, cs) = (k as f64 * w * t).sin_cos();
-                        q += a[k] * cs + a[h + k] * sn;
-                        v += k as f64 * w * (a[h + k] * cs - a[k] * sn);
-                    }
-                    (t, q, v)
-                })
-                .collect()
-        })
-        .collect();
+    let series: Vec<Vec<f64>> =
+        times.iter().map(|&t| ihbm::mdof_refine::series_state(&p.coeffs, n, p.harmonics, w, t)).collect();
+    let ihbm: Vec<crate::plot::Trace> =
+        (0..n).map(|i| times.iter().zip(&series).map(|(t, y)| (*t, y[i], y[n + i])).collect()).collect();
     let y0 = state_at_zero(&p.coeffs, n, p.harmonics, p.omega, p.nu);
     let ode = gearsim::ModelOde::new(model.clone(), p.omega).map_err(|e| e.to_string())?;
     let mut sim = gearsim::ModelSim::new(ode, SimOptions { rtol: 1e-10, atol: 1e-12, ..Default::default() });

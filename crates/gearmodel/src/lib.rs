@@ -22,6 +22,7 @@ pub mod error;
 pub mod model;
 pub mod named;
 pub mod params;
+pub mod reference;
 pub mod spur;
 
 pub use error::ModelError;

@@ -4,7 +4,7 @@
 //! and the kernels of one continuation point (evaluation, bare LU of the
 //! bordered system, Floquet multipliers, element extrema).
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use gearmodel::{Element, Model, StiffnessHarmonic};
+use gearmodel::Model;
 use ihbm::dense::DenseLu;
 use ihbm::frc::CurveOptions;
 use ihbm::mdof::{solve_model, ModelHb, ModelSolveOptions};
@@ -12,44 +12,8 @@ use ihbm::mdof_floquet::floquet_multipliers;
 use ihbm::mdof_frc::trace_model;
 use ihbm::{GearParams, HbSystem, ModelParam, MonodromyOptions};
 
-fn element(name: &str, w: Vec<f64>, gap: f64, eps: f64, phase: f64) -> Element {
-    Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap,
-        damping: 0.02,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase }],
-        ste: vec![],
-    }
-}
-
 fn models() -> Vec<(usize, Model)> {
-    let two = Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![
-            element("mesh1", vec![1.0, 0.0], 1.0, 0.1, 0.0),
-            element("mesh2", vec![0.0, 1.0], 1.0, 0.1, 1.0),
-        ],
-        spur_mu: None,
-    };
-    let three = Model {
-        mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.0, 0.0, 0.05],
-        forcing: vec![],
-        elements: vec![
-            element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0, 0.0),
-            element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0, 0.0),
-            element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1, 0.0),
-        ],
-        spur_mu: None,
-    };
+    let (two, three) = (gearmodel::reference::idler_2dof(), gearmodel::reference::rotor_3dof());
     vec![(1, GearParams::baseline().to_model()), (2, two), (3, three)]
 }
 

@@ -980,51 +980,16 @@ mod curve_regression {
     use crate::frc::CurveOptions;
     use crate::mdof_frc::trace_model;
     use crate::mdof_frc::ModelEventKind::{self as K, Fold, Grazing, NeimarkSacker, PeriodDoubling};
-    use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
+    use gearmodel::{Model, ModelParam};
 
-    fn element(name: &str, w: Vec<f64>, gap: f64, eps: f64, phase: f64) -> Element {
-        Element {
-            name: name.into(),
-            direction: w,
-            stiffness: 1.0,
-            gap,
-            damping: 0.02,
-            stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase }],
-            ste: vec![],
-        }
-    }
-
-    /// The 3-DOF rotor of `benches/mdof.rs`: two bearings with clearance and a mesh.
+    /// The 3-DOF rotor of `benches/mdof.rs`.
     pub(crate) fn rotor() -> Model {
-        Model {
-            mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
-            damping: vec![],
-            stiffness: vec![],
-            load: vec![0.0, 0.0, 0.05],
-            forcing: vec![],
-            elements: vec![
-                element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0, 0.0),
-                element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0, 0.0),
-                element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1, 0.0),
-            ],
-            spur_mu: None,
-        }
+        gearmodel::reference::rotor_3dof()
     }
 
     /// The 2-DOF idler-type model of `benches/mdof.rs`.
     pub(crate) fn idler() -> Model {
-        Model {
-            mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-            damping: vec![],
-            stiffness: vec![],
-            load: vec![0.6, 0.6],
-            forcing: vec![],
-            elements: vec![
-                element("mesh1", vec![1.0, 0.0], 1.0, 0.1, 0.0),
-                element("mesh2", vec![0.0, 1.0], 1.0, 0.1, 1.0),
-            ],
-            spur_mu: None,
-        }
+        gearmodel::reference::idler_2dof()
     }
 
     const ROTOR: &[(K, Option<&str>, &str, f64)] = &[

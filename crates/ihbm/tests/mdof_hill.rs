@@ -4,7 +4,7 @@
 //! block's multipliers), and a 3-DOF rotor with three elements losing contact
 //! (agreement improving with N).
 
-use gearmodel::{Element, Forcing, Model, ModelParam, StiffnessHarmonic};
+use gearmodel::{Forcing, Model, ModelParam};
 use ihbm::frc::CurveOptions;
 use ihbm::mdof::{solve_model, ModelPoint, ModelSolveOptions};
 use ihbm::mdof_floquet::sort_multipliers;
@@ -122,42 +122,13 @@ fn uncoupled_copies_give_each_blocks_hill_multipliers() {
     }
 }
 
-fn element(name: &str, w: Vec<f64>, gap: f64, eps: f64) -> Element {
-    Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap,
-        damping: 0.02,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase: 0.0 }],
-        ste: vec![],
-    }
-}
-
-/// The 3-DOF rotor of `benches/mdof.rs`: two bearings with clearance and a mesh with stiffness variation.
-fn rotor() -> Model {
-    Model {
-        mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.0, 0.0, 0.05],
-        forcing: vec![],
-        elements: vec![
-            element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0),
-            element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0),
-            element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1),
-        ],
-        spur_mu: None,
-    }
-}
-
 /// Orbits of the rotor with contact loss in two or three elements, stable and
 /// unstable (a real multiplier above 1, one below -1): Hill and monodromy
 /// approach each other as N grows (by a factor above 4 per doubling of N)
 /// and agree to 5e-5 at N = 64.
 #[test]
 fn rotor_with_three_elements_hill_converges_to_the_monodromy() {
-    let model = rotor();
+    let model = gearmodel::reference::rotor_3dof();
     let co = CurveOptions { harmonics: 16, ..Default::default() };
     let curve = trace_model(&model, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &co).unwrap();
     let lost = |q: &&ihbm::mdof_frc::ModelCurvePoint| {

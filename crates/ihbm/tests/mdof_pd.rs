@@ -113,24 +113,7 @@ fn start_direction_has_only_odd_harmonics_of_the_doubled_period() {
 
 /// The 2-DOF idler-type model of `benches/mdof.rs` (two meshes, phase 1 between them).
 fn idler() -> gearmodel::Model {
-    let mesh = |name: &str, w: Vec<f64>, phase: f64| gearmodel::Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping: 0.02,
-        stiffness_harmonics: vec![gearmodel::StiffnessHarmonic { harmonic: 1, eps: 0.1, phase }],
-        ste: vec![],
-    };
-    gearmodel::Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], 1.0)],
-        spur_mu: None,
-    }
+    gearmodel::reference::idler_2dof()
 }
 
 trait KindName {

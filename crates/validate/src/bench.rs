@@ -2,7 +2,7 @@
 //!
 //! Ratios, not absolute times, are the result: the machines are shared.
 
-use gearmodel::{Element, Model, StiffnessHarmonic};
+use gearmodel::Model;
 use gearsim::sweep::sweep;
 use gearsim::SteadyOptions;
 use ihbm::mdof::{JACOBIAN_EVALUATIONS, ROOTS_CERTIFIED, ROOTS_TRACKED};
@@ -92,35 +92,6 @@ fn residual_and_jac(sys: &mut GearHb, a: &[f64], omega: f64, r: &mut [f64], j: &
     sys.evaluate(a, omega, r, Some(j), None).expect("evaluation");
 }
 
-fn element(name: &str, direction: Vec<f64>, gap: f64, eps: f64) -> Element {
-    Element {
-        name: name.into(),
-        direction,
-        stiffness: 1.0,
-        gap,
-        damping: 0.02,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase: 0.0 }],
-        ste: vec![],
-    }
-}
-
-/// The 3-DOF model of `crates/ihbm/benches/mdof.rs`: a rotor on two bearings with clearance and a mesh.
-fn rotor() -> Model {
-    Model {
-        mass: vec![vec![1.5, 0.0, 0.0], vec![0.0, 3.0, 0.0], vec![0.0, 0.0, 1.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.0, 0.0, 0.05],
-        forcing: vec![],
-        elements: vec![
-            element("bearing_p", vec![1.0, 0.0, 0.0], 0.4, 0.0),
-            element("bearing_g", vec![0.0, 1.0, 0.0], 0.4, 0.0),
-            element("mesh", vec![1.0, -1.0, 1.0], 1.0, 0.1),
-        ],
-        spur_mu: None,
-    }
-}
-
 fn curve(model: &Model, from: f64, to: f64, harmonics: usize) -> ModelCurve {
     let co = CurveOptions { harmonics, ..Default::default() };
     trace_model(model, ModelParam::Omega, f64::NAN, from, to, None, &co).expect("generic curve")
@@ -201,7 +172,7 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let lu_solves_per_point = solves as f64 / points as f64;
     let per_point_us = frc_s / points as f64 * 1e6;
     let lu_per_point_us = lu_solves_per_point * lu_solve_s * 1e6;
-    let model3 = rotor();
+    let model3 = gearmodel::reference::rotor_3dof();
     let mut c3 = None;
     let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), reps);
     let c3 = c3.expect("3-DOF curve");

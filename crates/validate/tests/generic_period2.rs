@@ -5,7 +5,7 @@
 //! element's `u_max` and `u_min` to 1e-6 at N = 128, the multipliers to 1e-4
 //! relative, and the orbit is truly of period two.
 
-use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
+use gearmodel::{Model, ModelParam};
 use gearsim::model_periodic::shoot_model;
 use gearsim::{ShootingOptions, SimOptions};
 use ihbm::frc::CurveOptions;
@@ -16,24 +16,7 @@ use ihbm::NewtonOptions;
 
 /// The 2-DOF idler-type model of `benches/mdof.rs` (two meshes a phase 1 apart).
 fn idler() -> Model {
-    let mesh = |name: &str, w: Vec<f64>, phase: f64| Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping: 0.02,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase }],
-        ste: vec![],
-    };
-    Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], 1.0)],
-        spur_mu: None,
-    }
+    gearmodel::reference::idler_2dof()
 }
 
 fn resized(a: &[f64], n: usize, from: usize, to: usize) -> Vec<f64> {

@@ -52,3 +52,15 @@ pub fn rotor_3dof() -> Model {
         spur_mu: None,
     }
 }
+
+/// The idler-type model with a supercritical Neimark-Sacker point (Omega
+/// 2.3865): modes 1 and sqrt 3, `c_e = 0.01`, the meshes' stiffness
+/// variations a quarter period apart, a transmission error `0.6 cos tau` on
+/// `mesh1` (which then loses contact once per period).
+pub fn torus_2dof() -> Model {
+    let mut m = idler_2dof();
+    m.elements.iter_mut().for_each(|e| e.damping = 0.01);
+    m.elements[1].stiffness_harmonics[0].phase = std::f64::consts::FRAC_PI_2;
+    m.elements[0].ste = vec![crate::model::SteHarmonic { harmonic: 1, cos: 0.6, sin: 0.0 }];
+    m
+}

@@ -10,7 +10,7 @@
 //! Writes `OUT_DIR/torus_section.csv` (`omega, k, q0, q1, q0', q1'` of every
 //! section point), `OUT_DIR/torus_section.svg` and `.png`.
 
-use gearmodel::{Element, Model, ModelParam, SteHarmonic, StiffnessHarmonic};
+use gearmodel::{Model, ModelParam};
 use gearsim::spectrum::poincare_section;
 use gearsim::SimOptions;
 use ihbm::frc::CurveOptions;
@@ -28,39 +28,12 @@ const BEYOND: [f64; 2] = [2e-3, 4e-3];
 /// The model of `tests/neimark_sacker.rs`: modes 1 and sqrt 3, mesh stiffness
 /// variations a quarter period apart, transmission error 0.6 on mesh1.
 fn torus_model() -> Model {
-    let mesh = |name: &str, w: Vec<f64>, phase: f64, ste: Vec<SteHarmonic>| Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping: 0.01,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase }],
-        ste,
-    };
-    Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![
-            mesh("mesh1", vec![1.0, 0.0], 0.0, vec![SteHarmonic { harmonic: 1, cos: 0.6, sin: 0.0 }]),
-            mesh("mesh2", vec![0.0, 1.0], std::f64::consts::FRAC_PI_2, vec![]),
-        ],
-        spur_mu: None,
-    }
+    gearmodel::reference::torus_2dof()
 }
 
 /// `(q, q')` at `t = 0` of a period-1 IHBM orbit with `harmonics` harmonics.
 fn orbit_state(coeffs: &[f64], n: usize, harmonics: usize, omega: f64) -> Vec<f64> {
-    let d1 = 2 * harmonics + 1;
-    let mut y = vec![0.0; 2 * n];
-    for i in 0..n {
-        let a = &coeffs[i * d1..(i + 1) * d1];
-        y[i] = a[..=harmonics].iter().sum();
-        y[n + i] = omega * (1..=harmonics).map(|k| k as f64 * a[harmonics + k]).sum::<f64>();
-    }
-    y
+    validate::generic::state_at_zero(coeffs, n, harmonics, omega, 1)
 }
 
 fn run(out: &Path) -> Result<(), Box<dyn Error>> {

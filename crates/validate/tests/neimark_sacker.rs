@@ -3,7 +3,7 @@
 //! beyond a subcritical one they jump away, beyond a supercritical one they
 //! settle on a small closed invariant curve (quasi-periodic motion).
 
-use gearmodel::{Element, Model, ModelParam, SteHarmonic, StiffnessHarmonic};
+use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
 use gearsim::lyapunov::{lyapunov_model, BenettinOptions, LyapunovOptions};
 use gearsim::spectrum::poincare_section;
 use gearsim::{ModelOde, ModelSim, SimOptions};
@@ -85,39 +85,12 @@ fn rk45_confirms_the_stability_change_at_the_neimark_sacker_point() {
 /// Neimark-Sacker point already crosses a contact surface, so the section
 /// map is smooth there and the contact-loss nonlinearity bounds the torus.
 fn torus_model() -> Model {
-    let mesh = |name: &str, w: Vec<f64>, phase: f64, ste: Vec<SteHarmonic>| Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping: 0.01,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase }],
-        ste,
-    };
-    Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![
-            mesh("mesh1", vec![1.0, 0.0], 0.0, vec![SteHarmonic { harmonic: 1, cos: 0.6, sin: 0.0 }]),
-            mesh("mesh2", vec![0.0, 1.0], std::f64::consts::FRAC_PI_2, vec![]),
-        ],
-        spur_mu: None,
-    }
+    gearmodel::reference::torus_2dof()
 }
 
 /// `(q, q')` at `t = 0` of a period-1 IHBM orbit.
 fn orbit_state(coeffs: &[f64], n: usize, harmonics: usize, omega: f64) -> Vec<f64> {
-    let d1 = 2 * harmonics + 1;
-    let mut y = vec![0.0; 2 * n];
-    for i in 0..n {
-        let a = &coeffs[i * d1..(i + 1) * d1];
-        y[i] = a[..=harmonics].iter().sum();
-        y[n + i] = omega * (1..=harmonics).map(|k| k as f64 * a[harmonics + k]).sum::<f64>();
-    }
-    y
+    validate::generic::state_at_zero(coeffs, n, harmonics, omega, 1)
 }
 
 /// The first Neimark-Sacker event of the IHBM branch over 2.2 .. 2.5.

@@ -403,3 +403,19 @@ pub fn full_outputs(
     let _ = writeln!(md, "![{name}]({name}.svg)\n");
     Ok((md, files))
 }
+
+/// The first of a merged map's output `files` whose cells or boundary table
+/// is not byte for byte the table read back from the shards (`cells`,
+/// `boundary`), if any.
+pub(crate) fn unfaithful_table<'a>(files: &'a [(String, Vec<u8>)], cells: &str, boundary: &str) -> Option<&'a str> {
+    files.iter().find_map(|(file, bytes)| {
+        let expect = if file.ends_with("_cells.csv") {
+            Some(cells)
+        } else if file.ends_with("_boundary.csv") {
+            Some(boundary)
+        } else {
+            None
+        };
+        expect.is_some_and(|e| e.as_bytes() != bytes.as_slice()).then_some(file.as_str())
+    })
+}

@@ -106,17 +106,8 @@ pub fn merge_map(
     }
     let (text, files) =
         crate::map::full_outputs(name, &v.params, par, parameter, &ps, &ws, &curve_opts, &res).map_err(err)?;
-    for (file, bytes) in &files {
-        let expect = if file.ends_with("_cells.csv") {
-            Some(&merged_cells)
-        } else if file.ends_with("_boundary.csv") {
-            Some(&merged_boundary)
-        } else {
-            None
-        };
-        if expect.is_some_and(|e| e.as_bytes() != bytes.as_slice()) {
-            return Err(err(format!("{file}: the shards do not read back to the same table")));
-        }
+    if let Some(file) = crate::map::unfaithful_table(&files, &merged_cells, &merged_boundary) {
+        return Err(err(format!("{file}: the shards do not read back to the same table")));
     }
     let md = format!(
         "## {name}: design map merged from {} shards, Omega {omega_from} .. {omega_to} ({columns} columns) x {parameter} {from} .. {to} ({rows} rows)\n\n{text}",

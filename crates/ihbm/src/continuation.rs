@@ -9,6 +9,22 @@
 //! between branches). Test functions from a [`BranchMonitor`] are evaluated at
 //! every point; a sign change is an event, located by the Illinois method on
 //! the arclength with every trial point corrected onto the branch.
+//!
+//! Two economies keep the work per point near the linear algebra it needs:
+//!
+//! * The corrector's convergence test at a new iterate `y_k` is the Newton
+//!   step there, estimated with the LU factors of the previous iterate (one
+//!   triangular solve instead of a factorisation): `J_{k-1}^-1 r(y_k)` differs
+//!   from `J_k^-1 r(y_k)` by a relative `O(|y_k - y_{k-1}|)`. When the
+//!   estimate is below `step_tol` it is taken and the point accepted; the
+//!   Jacobian at `y_k` (within `step_tol` of the point) serves the tangent.
+//!   This is the step the full test would have taken and then confirmed with
+//!   one more evaluation, so the iteration counts and with them the step
+//!   control are those of the full test.
+//! * An event's trial points start from the cubic Hermite interpolant of the
+//!   two bracketing points and their tangents (error `O(h^4)` instead of the
+//!   tangent predictor's `O(h^2)`), and only the bracketed test function is
+//!   evaluated at them ([`BranchMonitor::test`]); the located point gets all.
 
 use crate::dense::{DenseError, DenseLu};
 use crate::newton::{max_abs, NewtonOptions, NewtonSolver};
@@ -124,6 +140,14 @@ pub trait BranchMonitor {
     }
     /// Test values, then payload values, at a corrected point (with its unit tangent) into `out`.
     fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]);
+    /// Test function `k` alone at a corrected point (event location). Default:
+    /// all of [`BranchMonitor::tests`]; a monitor overrides it where one test
+    /// is much cheaper than all.
+    fn test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> f64 {
+        let mut out = vec![0.0; self.count() + self.payload()];
+        self.tests(a, lambda, tangent, &mut out);
+        out[k]
+    }
     /// Whether the branch ends at this accepted point (after `previous`); the
     /// run then stops with [`StopReason::Rejoined`]. Default: never.
     fn ends_branch(&mut self, _previous: &BranchPoint, _point: &BranchPoint) -> bool {
@@ -140,6 +164,8 @@ pub struct Continuation {
     rl: Vec<f64>,
     big: Vec<f64>,
     rhs: Vec<f64>,
+    /// The corrector's Newton step estimated with the previous iterate's factors.
+    estimate: Vec<f64>,
     lu: DenseLu,
     /// `big` and `r` belong to `(fresh_y, fresh_border)`: the corrector's
     /// convergence check evaluates with the Jacobian, and the tangent at the
@@ -179,6 +205,7 @@ impl Continuation {
             rl: vec![0.0; dim],
             big: vec![0.0; m * m],
             rhs: vec![0.0; m],
+            estimate: vec![0.0; m],
             lu: DenseLu::new(m),
             fresh: false,
             fresh_y: vec![0.0; m],
@@ -228,10 +255,12 @@ impl Continuation {
         Ok(self.rhs.iter().map(|v| v / norm).collect())
     }
 
-    /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`. Returns iterations.
+    /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`. Returns the
+    /// iterations (Newton steps, the accepting one counted; module docs).
     fn correct<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], t: &[f64]) -> Option<usize> {
         let n = self.n;
         let pred = y.to_vec();
+        let mut factored = false;
         for it in 0..self.opts.max_corrector_iter {
             if self.bordered(sys, y, t).is_err() {
                 return None;
@@ -242,24 +271,30 @@ impl Continuation {
             }
             self.rhs[..n].copy_from_slice(&self.r);
             self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
+            if factored && res < self.opts.residual_tol && self.estimated_step_converges() {
+                for (yi, d) in y.iter_mut().zip(&self.estimate) {
+                    *yi -= d;
+                }
+                // the evaluation at the last iterate stands for the accepted point
+                self.fresh_y.copy_from_slice(y);
+                return Some(it + 1);
+            }
             if self.lu.solve(&self.big, &mut self.rhs, 1e-15).is_err() {
                 return None;
             }
+            factored = true;
             for (yi, d) in y.iter_mut().zip(&self.rhs) {
                 *yi -= d;
             }
-            if max_abs(&self.rhs) < self.opts.step_tol {
-                // confirm the residual at the updated point, with the Jacobian
-                // the tangent or the next step needs there
-                if self.bordered(sys, y, t).is_err() {
-                    return None;
-                }
-                if max_abs(&self.r) < self.opts.residual_tol {
-                    return Some(it + 1);
-                }
-            }
         }
         None
+    }
+
+    /// The Newton step for the right-hand side in `rhs` with the factors of
+    /// the previous iterate into `estimate`: is it below `step_tol`?
+    fn estimated_step_converges(&mut self) -> bool {
+        self.estimate.copy_from_slice(&self.rhs);
+        self.lu.solve_factored(&mut self.estimate, false).is_ok() && max_abs(&self.estimate) < self.opts.step_tol
     }
 
     fn make_point<M: BranchMonitor + ?Sized>(
@@ -453,7 +488,7 @@ impl Continuation {
             // events between last and pt
             for k in 0..mon.count() {
                 if last.tests[k] * pt.tests[k] < 0.0 {
-                    if let Some(ev) = self.locate(sys, mon, &last, pt.s - last.s, k) {
+                    if let Some(ev) = self.locate(sys, mon, &last, &pt, k) {
                         events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1 });
                     }
                 }
@@ -488,44 +523,55 @@ impl Continuation {
         Ok(Branch { points, events, stop })
     }
 
-    /// The point at arclength offset `sigma` from `from`, corrected on the branch.
-    fn point_at<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+    /// The branch point at arclength offset `sigma` between `from` and `to`
+    /// (`h = to.s - from.s`): the cubic Hermite interpolant of the two points
+    /// and their tangents at `sigma`, corrected in the hyperplane through it
+    /// normal to `from`'s tangent. Returns `(y, tangent, iterations)`.
+    fn trial_at<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
-        mon: &mut M,
         from: &BranchPoint,
+        to: &BranchPoint,
         sigma: f64,
-    ) -> Option<BranchPoint> {
-        let mut y: Vec<f64> =
-            from.a.iter().chain(std::iter::once(&from.lambda)).zip(&from.tangent).map(|(y, t)| y + sigma * t).collect();
+    ) -> Option<(Vec<f64>, Vec<f64>, usize)> {
+        let h = to.s - from.s;
+        let th = sigma / h;
+        let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));
+        let (h01, h11) = (th * th * (3.0 - 2.0 * th), th * th * (th - 1.0));
+        let ends = |p: &BranchPoint| p.a.iter().copied().chain(std::iter::once(p.lambda)).collect::<Vec<f64>>();
+        let (y0, y1) = (ends(from), ends(to));
+        let mut y: Vec<f64> = (0..y0.len())
+            .map(|i| h00 * y0[i] + h10 * h * from.tangent[i] + h01 * y1[i] + h11 * h * to.tangent[i])
+            .collect();
         let iters = self.correct(sys, &mut y, &from.tangent)?;
         let t = self.tangent(sys, &y, &from.tangent).ok()?;
-        Some(self.make_point(mon, &y, t, from.s + sigma, iters))
+        Some((y, t, iters))
     }
 
-    /// Illinois on `sigma in (0, h)` for a sign change of test `k`; every trial
-    /// point is corrected onto the branch.
+    /// Illinois on `sigma in (0, h)` for a sign change of test `k` between
+    /// `from` and `to`; every trial point is corrected onto the branch and
+    /// only its test `k` evaluated, the located point gets all tests.
     fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
         mon: &mut M,
         from: &BranchPoint,
-        h: f64,
+        to: &BranchPoint,
         k: usize,
     ) -> Option<BranchPoint> {
-        let end = self.point_at(sys, mon, from, h)?;
+        let n = self.n;
         let tol = self.opts.event_tol;
-        fourier::roots::illinois(
+        let (sigma, (y, t, iters)) = fourier::roots::illinois(
             |sig| {
-                let p = self.point_at(sys, mon, from, sig)?;
-                Some((p.tests[k], p))
+                let (y, t, iters) = self.trial_at(sys, from, to, sig)?;
+                Some((mon.test(k, &y[..n], y[n], &t), (y, t, iters)))
             },
             0.0,
-            h,
+            to.s - from.s,
             from.tests[k],
-            end.tests[k],
+            to.tests[k],
             tol,
-        )
-        .map(|(_, p)| p)
+        )?;
+        Some(self.make_point(mon, &y, t, from.s + sigma, iters))
     }
 }

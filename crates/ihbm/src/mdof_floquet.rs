@@ -145,15 +145,18 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
     }
 }
 
-/// `exp(M)` of a real row-major 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`
-/// (the closed form of the spur path, `floquet.rs`).
+/// `exp(M)` of a real row-major 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`,
+/// `exp(M) = exp(t/2) (cosh(sqrt d) I + sinh(sqrt d)/sqrt d N)` (the closed
+/// form of the spur path, `floquet.rs`). A Magnus step has `|d|` and `|t/2|`
+/// small; there both factors are their Taylor polynomials (remainders below
+/// `1e-19` relative), which spares the transcendental calls.
 fn expm2(m: &[f64]) -> [f64; 4] {
     let half = 0.5 * (m[0] + m[3]);
     let nm = [m[0] - half, m[1], m[2], m[3] - half];
     let d = nm[0] * nm[0] + nm[1] * nm[2];
     // cosh(sqrt d) and sinh(sqrt d)/sqrt d, continued to d < 0 and d ~ 0
-    let (ch, sh) = if d.abs() < 1e-6 {
-        (1.0 + d / 2.0 + d * d / 24.0 + d * d * d / 720.0, 1.0 + d / 6.0 + d * d / 120.0 + d * d * d / 5040.0)
+    let (ch, sh) = if d.abs() < SMALL_EXPONENT {
+        (horner(&COSH_SQRT, d), horner(&SINH_SQRT, d))
     } else if d > 0.0 {
         let s = d.sqrt();
         (s.cosh(), s.sinh() / s)
@@ -161,8 +164,49 @@ fn expm2(m: &[f64]) -> [f64; 4] {
         let s = (-d).sqrt();
         (s.cos(), s.sin() / s)
     };
-    let e = half.exp();
+    let e = if half.abs() < SMALL_EXPONENT { horner(&EXP, half) } else { half.exp() };
     [e * (ch + sh * nm[0]), e * sh * nm[1], e * sh * nm[2], e * (ch + sh * nm[3])]
+}
+
+/// Below this `|d|` (and `|t/2|`) [`expm2`] uses the Taylor polynomials:
+/// `x^8 / 16! < 2e-24`, `x^8 / 17! < 1e-25` and `x^10 / 10! < 3e-20` there.
+const SMALL_EXPONENT: f64 = 0.05;
+
+/// `cosh(sqrt x) = sum x^j / (2j)!`, `j <= 7`.
+const COSH_SQRT: [f64; 8] = taylor_coefficients(0);
+/// `sinh(sqrt x) / sqrt x = sum x^j / (2j + 1)!`, `j <= 7`.
+const SINH_SQRT: [f64; 8] = taylor_coefficients(1);
+/// `exp(x) = sum x^j / j!`, `j <= 9`.
+const EXP: [f64; 10] = {
+    let mut c = [1.0; 10];
+    let mut j = 1;
+    while j < 10 {
+        c[j] = c[j - 1] / j as f64;
+        j += 1;
+    }
+    c
+};
+
+/// `1 / (2j + offset)!` for `j = 0 .. 7`.
+const fn taylor_coefficients(offset: usize) -> [f64; 8] {
+    let mut c = [0.0; 8];
+    let mut j = 0;
+    while j < 8 {
+        let mut f = 1.0;
+        let mut k = 2;
+        while k <= 2 * j + offset {
+            f *= k as f64;
+            k += 1;
+        }
+        c[j] = 1.0 / f;
+        j += 1;
+    }
+    c
+}
+
+/// `sum c_j x^j` by Horner's rule.
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &cj| acc * x + cj)
 }
 
 /// Determinant of a row-major matrix by Gaussian elimination with partial pivoting.
@@ -348,6 +392,10 @@ impl<'a> Tangent<'a> {
             elements.map(|e| StiffnessWave::new(e, self.omega * (t0 + at), self.omega * h)).collect()
         };
         let (mut w1, mut w2) = (wave(g1), wave(g2));
+        if d == 2 {
+            self.advance_one_coordinate(steps, h, active, (&mut w1, &mut w2), phi);
+            return;
+        }
         for _ in 0..steps {
             self.matrix_with(active, |e| w1[e].value(), &mut w.a1);
             self.matrix_with(active, |e| w2[e].value(), &mut w.a2);
@@ -355,6 +403,50 @@ impl<'a> Tangent<'a> {
             w.apply_exp(phi, d);
             w1.iter_mut().chain(w2.iter_mut()).for_each(StiffnessWave::step);
         }
+    }
+
+    /// [`Tangent::advance`]'s Magnus steps for one coordinate (`2 x 2`), the
+    /// step exponent in closed form: with `A_i = B + delta_i E` (`E` the unit
+    /// matrix at row 1, column 0, `delta_i = -sum_e g_e(t_i) (M^-1 w_e) w_e`),
+    /// `h/2 (A1 + A2) = h B + h/2 (delta_1 + delta_2) E` and
+    /// `[A2, A1] = (delta_1 - delta_2) [B, E]`, `[B, E] = [[b01, 0], [b11 - b00, -b01]]`.
+    fn advance_one_coordinate(
+        &self,
+        steps: usize,
+        h: f64,
+        active: &[bool],
+        (w1, w2): (&mut [StiffnessWave], &mut [StiffnessWave]),
+        phi: &mut [f64],
+    ) {
+        let b = &self.base;
+        let f = 3f64.sqrt() / 12.0 * h * h;
+        let commutator = [b[1], 0.0, b[3] - b[0], -b[1]];
+        let on: Vec<(usize, f64)> =
+            active.iter().enumerate().filter(|(_, &a)| a).map(|(e, _)| (e, self.mww[e][0])).collect();
+        let mut p = [phi[0], phi[1], phi[2], phi[3]];
+        for _ in 0..steps {
+            let (mut d1, mut d2) = (0.0, 0.0);
+            for &(e, m) in &on {
+                d1 -= w1[e].value() * m;
+                d2 -= w2[e].value() * m;
+            }
+            let s = f * (d1 - d2);
+            let om = [
+                h * b[0] + s * commutator[0],
+                h * b[1],
+                h * b[2] + 0.5 * h * (d1 + d2) + s * commutator[2],
+                h * b[3] + s * commutator[3],
+            ];
+            let e = expm2(&om);
+            p = [
+                e[0] * p[0] + e[1] * p[2],
+                e[0] * p[1] + e[1] * p[3],
+                e[2] * p[0] + e[3] * p[2],
+                e[2] * p[1] + e[3] * p[3],
+            ];
+            w1.iter_mut().chain(w2.iter_mut()).for_each(StiffnessWave::step);
+        }
+        phi.copy_from_slice(&p);
     }
 }
 

@@ -158,16 +158,8 @@ impl BranchMonitor for ModelMonitor {
             return;
         }
         let omega = if self.sys.parameter() == ModelParam::Omega { lambda } else { self.sys.omega };
+        let ex: Vec<(f64, f64)> = (0..self.sys.model().elements.len()).map(|e| self.extrema(e)).collect();
         let states = self.sys.element_states();
-        let ex: Vec<(f64, f64)> = states
-            .iter()
-            .map(|s| {
-                fourier::SeriesView::new(&s.deflection).map_or((f64::NAN, f64::NAN), |u| {
-                    let e = u.extrema();
-                    (e.max, e.min)
-                })
-            })
-            .collect();
         let ivs: Vec<&[backlash::ContactInterval]> = states.iter().map(|s| s.intervals.as_slice()).collect();
         // refined multipliers where asked and possible, else the series' (computed only then)
         let refined = self.refine.then(|| {
@@ -203,9 +195,38 @@ impl BranchMonitor for ModelMonitor {
             out[t + 2 * d + 2 * k + 1] = *mn;
         }
     }
+
+    /// The fold test is the tangent's last entry and a grazing test needs one
+    /// element's extrema: neither needs the monodromy.
+    fn test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> f64 {
+        if k == TEST_FOLD {
+            return tangent[tangent.len() - 1];
+        }
+        if k < 3 {
+            let mut out = vec![0.0; self.count() + self.payload()];
+            self.tests(a, lambda, tangent, &mut out);
+            return out[k];
+        }
+        if self.sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+            return f64::NAN;
+        }
+        let (g, side) = ((k - 3) / 4, (k - 3) % 4);
+        let e = self.gaps[g];
+        let b = self.sys.model().elements[e].gap;
+        let (mx, mn) = self.extrema(e);
+        [mn - b, mn + b, mx - b, mx + b][side]
+    }
 }
 
 impl ModelMonitor {
+    /// `(u_max, u_min)` of element `e` at the last evaluation.
+    fn extrema(&self, e: usize) -> (f64, f64) {
+        fourier::SeriesView::new(&self.sys.element_states()[e].deflection).map_or((f64::NAN, f64::NAN), |u| {
+            let x = u.extrema();
+            (x.max, x.min)
+        })
+    }
+
     fn curve_point(&self, bp: &BranchPoint) -> ModelCurvePoint {
         let t = self.tests_len();
         let d = 2 * self.sys.dof();

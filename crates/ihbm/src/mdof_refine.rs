@@ -40,6 +40,10 @@ use serde::{Deserialize, Serialize};
 /// Newton iterations before giving up.
 const MAX_ITERATIONS: usize = 12;
 
+/// A residual below this (relative to the state's scale) is at the rounding
+/// level: Newton steps that no longer contract there are rounding noise.
+const ROUNDING_RESIDUAL: f64 = 1e-12;
+
 /// Why an orbit's switching times could not be refined.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RefineError {
@@ -267,14 +271,15 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
 }
 
 /// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
-/// returns the iterations and the residual of the last pass (whose step was below tolerance).
+/// returns the iterations and the residual of the last pass (whose step was below
+/// tolerance, or rounding noise at a residual at rounding level).
 fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f64), RefineError> {
     let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));
     let (q_scale, v_scale) = (scale(x, 0, n), scale(x, n, d));
     let mut lu = DenseLu::new(dim);
     let (mut jac, mut r) = (vec![0.0; dim * dim], vec![0.0; dim]);
-    let mut residual = f64::INFINITY;
+    let (mut residual, mut last_step) = (f64::INFINITY, f64::INFINITY);
     for it in 1..=MAX_ITERATIONS {
         flow.pass(plan, x, &mut r, &mut jac)?;
         residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -284,9 +289,15 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
         x.iter_mut().zip(&step).for_each(|(x, dx)| *x += dx);
         let step_y = (0..d).map(|i| step[i].abs() / if i < n { q_scale } else { v_scale }).fold(0.0, f64::max);
         let step_s = step[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
-        if step_y < 1e-12 && step_s < 1e-13 {
+        // one measure for both tolerances: converged below 1e-12
+        let step_size = step_y.max(10.0 * step_s);
+        // at the rounding floor of an ill-conditioned orbit the steps stop
+        // contracting while the residual is at rounding level: accept there
+        let stagnant = step_size > 0.5 * last_step && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
+        if step_size < 1e-12 || stagnant {
             return Ok((it, residual));
         }
+        last_step = step_size;
     }
     Err(RefineError::NoConvergence { iterations: MAX_ITERATIONS, residual })
 }

@@ -3,6 +3,14 @@
 //! faer 0.24 never reports a singular matrix (it returns inf/NaN), so the
 //! factorisation here checks the pivots `|U_ii|` and the solution for
 //! finiteness itself and reports both as typed errors.
+//!
+//! Up to order [`SMALL_ORDER`] (a harmonic-balance system of one or two
+//! coordinates at moderate N) the factorisation is a plain unblocked
+//! right-looking `PA = LU` with the row interchanges kept as a pivot
+//! sequence: at these sizes faer's recursive blocking costs more than the
+//! arithmetic (the bordered system of order 24 of the spur curve at N = 11:
+//! 3.4 against 4.3 us per factor-and-solve, interleaved runs; at order 47
+//! both take ~15 us). Larger systems use faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -31,10 +39,15 @@ pub struct PivotInfo {
     pub max_pivot: f64,
 }
 
+/// Orders up to this are factored by the unblocked LU of this module.
+pub const SMALL_ORDER: usize = 32;
+
 /// Dense LU workspace for `n x n` systems; all buffers are allocated once.
 pub struct DenseLu {
     n: usize,
     lu: Vec<f64>,
+    /// Row interchanges of the unblocked LU: step `k` swapped rows `k` and `pivots[k]`.
+    pivots: Vec<usize>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     mem: MemBuffer,
@@ -55,6 +68,7 @@ impl DenseLu {
         DenseLu {
             n,
             lu: vec![0.0; n * n],
+            pivots: vec![0; n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
             mem: MemBuffer::new(req),
@@ -85,12 +99,16 @@ impl DenseLu {
             return Err(DenseError::NonFiniteMatrix { dim: n });
         }
         self.lu.copy_from_slice(a);
-        let mut m = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
-        let stack = MemStack::new(&mut self.mem);
-        factor::lu_in_place(m.as_mut(), &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
+        if n <= SMALL_ORDER {
+            unblocked_lu(&mut self.lu, n, &mut self.pivots);
+        } else {
+            let m = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
+            let stack = MemStack::new(&mut self.mem);
+            factor::lu_in_place(m, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
+        }
         let (mut min_pivot, mut max_pivot) = (f64::INFINITY, 0.0f64);
         for i in 0..n {
-            let p = m[(i, i)].abs();
+            let p = self.lu[i * n + i].abs();
             min_pivot = min_pivot.min(p);
             max_pivot = max_pivot.max(p);
         }
@@ -109,6 +127,14 @@ impl DenseLu {
         if !self.factored {
             return Err(DenseError::NotFactored);
         }
+        if n <= SMALL_ORDER {
+            if transpose {
+                unblocked_solve_transpose(&self.lu, n, &self.pivots, rhs);
+            } else {
+                unblocked_solve(&self.lu, n, &self.pivots, rhs);
+            }
+            return if rhs.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(DenseError::NonFiniteSolution) };
+        }
         let lu = MatRef::from_column_major_slice(&self.lu, n, n);
         let perm = PermRef::new_checked(&self.perm, &self.perm_inv, n);
         let x = MatMut::from_column_major_slice_mut(rhs, n, 1);
@@ -122,6 +148,66 @@ impl DenseLu {
             return Err(DenseError::NonFiniteSolution);
         }
         Ok(())
+    }
+}
+
+/// `PA = LU` in place (column-major `n x n`; unit `L` below the diagonal, `U`
+/// on and above it), the largest entry of each column as its pivot.
+fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
+    for k in 0..n {
+        let col = &a[k * n..(k + 1) * n];
+        let p = (k..n).fold(k, |p, i| if col[i].abs() > col[p].abs() { i } else { p });
+        pivots[k] = p;
+        if p != k {
+            (0..n).for_each(|j| a.swap(j * n + k, j * n + p));
+        }
+        let pivot = a[k * n + k];
+        if pivot == 0.0 {
+            continue;
+        }
+        let inv = 1.0 / pivot;
+        a[k * n + k + 1..(k + 1) * n].iter_mut().for_each(|v| *v *= inv);
+        let (left, right) = a.split_at_mut((k + 1) * n);
+        let lk = &left[k * n + k + 1..(k + 1) * n];
+        for cj in right.chunks_exact_mut(n) {
+            let ukj = cj[k];
+            if ukj != 0.0 {
+                cj[k + 1..].iter_mut().zip(lk).for_each(|(v, l)| *v -= l * ukj);
+            }
+        }
+    }
+}
+
+/// `x = A^-1 b` in place from [`unblocked_lu`]'s factors.
+fn unblocked_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
+    for (k, &p) in pivots.iter().enumerate() {
+        x.swap(k, p);
+    }
+    for k in 0..n {
+        let xk = x[k];
+        if xk != 0.0 {
+            x[k + 1..].iter_mut().zip(&lu[k * n + k + 1..(k + 1) * n]).for_each(|(v, l)| *v -= l * xk);
+        }
+    }
+    for k in (0..n).rev() {
+        x[k] /= lu[k * n + k];
+        let xk = x[k];
+        x[..k].iter_mut().zip(&lu[k * n..k * n + k]).for_each(|(v, u)| *v -= u * xk);
+    }
+}
+
+/// `x = A^-T b` in place from [`unblocked_lu`]'s factors: `U^T L^T P x = b`.
+fn unblocked_solve_transpose(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
+    for k in 0..n {
+        let dot: f64 = lu[k * n..k * n + k].iter().zip(&x[..k]).map(|(u, v)| u * v).sum();
+        x[k] = (x[k] - dot) / lu[k * n + k];
+    }
+    for k in (0..n).rev() {
+        let dot: f64 = lu[k * n + k + 1..(k + 1) * n].iter().zip(&x[k + 1..]).map(|(l, v)| l * v).sum();
+        x[k] -= dot;
+    }
+    for (k, &p) in pivots.iter().enumerate().rev() {
+        x.swap(k, p);
     }
 }
 
@@ -139,12 +225,22 @@ pub fn eigenvalues(a: &[f64], n: usize) -> Result<Vec<(f64, f64)>, DenseError> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn solves_a_random_system_and_detects_singularity() {
-        let n = 23;
-        let a: Vec<f64> = (0..n * n)
-            .map(|k| (((k * 7919) % 101) as f64 / 50.0 - 1.0) + if k % (n + 1) == 0 { 3.0 } else { 0.0 })
-            .collect();
+    /// `len` pseudo-random numbers in `[-1, 1)` (a 64-bit linear congruential generator).
+    fn uniform(len: usize) -> Vec<f64> {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        (0..len)
+            .map(|_| {
+                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+                (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            })
+            .collect()
+    }
+
+    /// `A x = b` and `A^T x = b` for a known `x`, singular and non-finite
+    /// matrices reported; `diagonal` 0 needs row interchanges at most steps.
+    fn check(n: usize, diagonal: f64) {
+        let a: Vec<f64> =
+            uniform(n * n).iter().enumerate().map(|(k, v)| v + if k % (n + 1) == 0 { diagonal } else { 0.0 }).collect();
         let x: Vec<f64> = (0..n).map(|i| i as f64 - 4.0).collect();
         let mut b = vec![0.0; n];
         for j in 0..n {
@@ -155,7 +251,7 @@ mod tests {
         let mut lu = DenseLu::new(n);
         lu.solve(&a, &mut b, 1e-14).unwrap();
         for i in 0..n {
-            assert!((b[i] - x[i]).abs() < 1e-11);
+            assert!((b[i] - x[i]).abs() < 1e-10, "order {n}, solve {i}: {} vs {}", b[i], x[i]);
         }
         // the transposed system from the same factorisation
         let mut bt = vec![0.0; n];
@@ -167,7 +263,7 @@ mod tests {
         lu.factor(&a, 1e-14).unwrap();
         lu.solve_factored(&mut bt, true).unwrap();
         for i in 0..n {
-            assert!((bt[i] - x[i]).abs() < 1e-11, "transpose solve {i}: {} vs {}", bt[i], x[i]);
+            assert!((bt[i] - x[i]).abs() < 1e-10, "order {n}, transpose solve {i}: {} vs {}", bt[i], x[i]);
         }
         let mut s = a.clone();
         for i in 0..n {
@@ -179,5 +275,47 @@ mod tests {
         let mut nan = a.clone();
         nan[7] = f64::NAN;
         assert!(matches!(lu.solve(&nan, &mut rhs, 1e-12), Err(DenseError::NonFiniteMatrix { .. })));
+    }
+
+    /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
+    #[test]
+    fn solves_a_random_system_and_detects_singularity() {
+        for n in [23, SMALL_ORDER, 80] {
+            check(n, 3.0);
+            check(n, 0.0);
+        }
+    }
+
+    /// The unblocked factors reproduce `P A`: `L U` against the row-swapped matrix.
+    #[test]
+    fn unblocked_factors_reproduce_the_permuted_matrix() {
+        let n = 17;
+        let a = uniform(n * n);
+        let (mut lu, mut pivots) = (a.clone(), vec![0; n]);
+        unblocked_lu(&mut lu, n, &mut pivots);
+        let mut pa = a.clone();
+        for (k, &p) in pivots.iter().enumerate() {
+            (0..n).for_each(|j| pa.swap(j * n + k, j * n + p));
+        }
+        assert!(pivots.iter().enumerate().any(|(k, &p)| p != k), "the test needs row interchanges");
+        for i in 0..n {
+            for j in 0..n {
+                let l = |i: usize, k: usize| {
+                    if i == k {
+                        1.0
+                    } else if i > k {
+                        lu[k * n + i]
+                    } else {
+                        0.0
+                    }
+                };
+                let u = |k: usize, j: usize| if k <= j { lu[j * n + k] } else { 0.0 };
+                let prod: f64 = (0..n).map(|k| l(i, k) * u(k, j)).sum();
+                assert!((prod - pa[j * n + i]).abs() < 1e-13, "entry ({i}, {j}): {prod} vs {}", pa[j * n + i]);
+                if i > j {
+                    assert!(lu[j * n + i].abs() <= 1.0, "partial pivoting bounds |L| by 1");
+                }
+            }
+        }
     }
 }

@@ -169,7 +169,7 @@ fn expm2(m: &[f64]) -> [f64; 4] {
 }
 
 /// Below this `|d|` (and `|t/2|`) [`expm2`] uses the Taylor polynomials:
-/// `x^8 / 16! < 2e-24`, `x^8 / 17! < 1e-25` and `x^10 / 10! < 3e-20` there.
+/// `x^8 / 16! < 2e-24`, `x^8 / 17! < 2e-25` and `x^10 / 10! < 3e-20` there.
 const SMALL_EXPONENT: f64 = 0.05;
 
 /// `cosh(sqrt x) = sum x^j / (2j)!`, `j <= 7`.
@@ -700,6 +700,25 @@ mod tests {
         }
         eprintln!("largest difference over 5000 steps: {worst:.1e}");
         assert!(worst < 1e-12, "{worst:e}");
+    }
+
+    /// The 2x2 exponential on both sides of the Taylor threshold (in `d` and
+    /// in `t/2`) against rotations and hyperbolic rotations with decay.
+    #[test]
+    fn expm2_matches_closed_forms_across_the_taylor_threshold() {
+        for alpha in [-0.06, -0.049, 0.0, 0.03, 0.051] {
+            for beta in [1e-5, 0.1, 0.2236, 0.2237, 0.5] {
+                let (g, (s, c)) = (f64::exp(alpha), f64::sin_cos(beta));
+                let rotation = super::expm2(&[alpha, beta, -beta, alpha]);
+                let want = [g * c, g * s, -g * s, g * c];
+                let hyperbolic = super::expm2(&[alpha, beta, beta, alpha]);
+                let want_h = [g * beta.cosh(), g * beta.sinh(), g * beta.sinh(), g * beta.cosh()];
+                for k in 0..4 {
+                    assert!((rotation[k] - want[k]).abs() < 4e-16, "rotation {alpha} {beta} [{k}]");
+                    assert!((hyperbolic[k] - want_h[k]).abs() < 4e-16, "hyperbolic {alpha} {beta} [{k}]");
+                }
+            }
+        }
     }
 
     /// A 6x6 block-diagonal matrix with known exponential: a rotation, a Jordan

@@ -202,7 +202,7 @@ impl BranchMonitor for ModelMonitor {
         if k == TEST_FOLD {
             return tangent[tangent.len() - 1];
         }
-        if k < 3 {
+        if k <= TEST_NS {
             let mut out = vec![0.0; self.count() + self.payload()];
             self.tests(a, lambda, tangent, &mut out);
             return out[k];

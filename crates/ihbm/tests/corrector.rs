@@ -1,0 +1,109 @@
+//! The continuation driver on a branch known in closed form: the corrector's
+//! estimated-step acceptance and the Hermite event trials (docs/theory.md
+//! 4.1.2, 4.1.4).
+//!
+//! `r(a, lambda) = (a^3 + a - lambda, a2 - a^2)` has the branch
+//! `lambda = a^3 + a`, `a2 = a^2`: curved in both unknowns, no fold.
+
+use ihbm::continuation::{BranchMonitor, Continuation};
+use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
+
+#[derive(Default)]
+struct Cubic {
+    jacobian_evaluations: usize,
+}
+
+impl HbSystem for Cubic {
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        r[0] = a[0].powi(3) + a[0] - lambda;
+        r[1] = a[1] - a[0] * a[0];
+        if let Some(j) = jac {
+            self.jacobian_evaluations += 1;
+            // column-major
+            j.copy_from_slice(&[3.0 * a[0] * a[0] + 1.0, -2.0 * a[0], 0.0, 1.0]);
+        }
+        if let Some(d) = dr_dl {
+            d.copy_from_slice(&[-1.0, 0.0]);
+        }
+        Ok(())
+    }
+}
+
+/// One test function, `a - 0.5`: zero at `lambda = 0.625`.
+struct Crossing;
+
+impl BranchMonitor for Crossing {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, a: &[f64], _lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        out[0] = a[0] - 0.5;
+    }
+}
+
+struct Silent;
+
+impl BranchMonitor for Silent {
+    fn count(&self) -> usize {
+        0
+    }
+
+    fn tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) {}
+}
+
+fn options() -> ContinuationOptions {
+    ContinuationOptions { lambda_min: 0.0, lambda_max: 3.0, ds_max: 0.05, ..Default::default() }
+}
+
+/// Every accepted point is on the branch to rounding (the estimated step is
+/// taken, so the point is a Newton step beyond the last evaluation), and the
+/// corrector evaluates the Jacobian once per reported iteration: no
+/// confirming evaluation after the converged step.
+#[test]
+fn accepted_points_are_exact_and_cost_one_evaluation_per_iteration() {
+    let mut sys = Cubic::default();
+    let mut cont = Continuation::new(2, options());
+    let branch = cont.run(&mut sys, &mut Silent, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+    assert_eq!(branch.stop, StopReason::RangeEnd);
+    let points = &branch.points;
+    assert!(points.len() > 30, "{} points", points.len());
+    for p in points {
+        let (a, l) = (p.a[0], p.lambda);
+        let (r0, r1) = (a.powi(3) + a - l, p.a[1] - a * a);
+        assert!(r0.abs().max(r1.abs()) < 1e-14 * (1.0 + l.abs()), "lambda {l}: residual {r0:e}, {r1:e}");
+        assert!(p.corrector_iterations <= 4, "lambda {l}: {} iterations", p.corrector_iterations);
+    }
+    // the stepped points (not the start, not the point moved onto the bound)
+    let stepped: usize = points[1..points.len() - 1].iter().map(|p| p.corrector_iterations).sum();
+    let extra = sys.jacobian_evaluations - stepped;
+    // the start's Newton solve and tangent, the trial beyond the range end,
+    // the solve at the bound and its tangent: a confirming evaluation per
+    // point would add one per point
+    assert!(extra <= 15, "{extra} Jacobian evaluations beyond one per iteration ({} points)", points.len());
+}
+
+/// The crossing `a = 0.5` is located at `lambda = 0.625` from Hermite trials,
+/// and the located point is on the branch.
+#[test]
+fn the_event_is_located_on_the_branch() {
+    let mut sys = Cubic::default();
+    let mut cont = Continuation::new(2, options());
+    let branch = cont.run(&mut sys, &mut Crossing, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+    assert_eq!(branch.events.len(), 1);
+    let ev = &branch.events[0].point;
+    assert!((ev.lambda - 0.625).abs() < 1e-12, "event at {}", ev.lambda);
+    assert!((ev.a[0] - 0.5).abs() < 1e-12 && (ev.a[1] - 0.25).abs() < 1e-12, "{:?}", ev.a);
+    assert!(ev.tests[0].abs() < 1e-12);
+}

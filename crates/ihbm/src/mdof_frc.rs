@@ -24,6 +24,8 @@ use crate::mdof_floquet::{determinant, floquet_multipliers};
 use crate::system::HbSystem;
 use gearmodel::{Model, ModelParam};
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Kind of a located event on a curve of the generic model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,10 +96,39 @@ const TEST_PD: usize = 1;
 const TEST_NS: usize = 2;
 const GRAZING: [&str; 4] = ["u_min = b", "u_min = -b", "u_max = b", "u_max = -b"];
 
+/// The continuation's handle on a system that its [`ModelMonitor`] evaluates
+/// too. The monitor's evaluation of an accepted point then tracks its roots
+/// from the certificates of the corrector's last iterates, within `step_tol`
+/// of the point, instead of from the previous point a whole step away (where
+/// they mostly fail and the certified finder runs).
+pub(crate) struct SharedModelHb(pub(crate) Rc<RefCell<ModelHb>>);
+
+impl HbSystem for SharedModelHb {
+    fn dim(&self) -> usize {
+        self.0.borrow().dim()
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), crate::SystemError> {
+        self.0.borrow_mut().evaluate(a, lambda, r, jac, dr_dl)
+    }
+
+    fn accept(&mut self, a: &[f64], lambda: f64) {
+        self.0.borrow_mut().accept(a, lambda)
+    }
+}
+
 /// Test functions of a branch of the generic model; the payload holds the
 /// multipliers and the element extrema so curve points need no recomputation.
 pub(crate) struct ModelMonitor {
-    sys: ModelHb,
+    /// The continuation's system ([`SharedModelHb`]).
+    sys: Rc<RefCell<ModelHb>>,
     gaps: Vec<usize>,
     mono: crate::MonodromyOptions,
     r: Vec<f64>,
@@ -106,11 +137,14 @@ pub(crate) struct ModelMonitor {
 }
 
 impl ModelMonitor {
-    /// The monitor of a branch of `sys` (a copy of it evaluates the test functions).
-    pub(crate) fn new(sys: &ModelHb, mono: crate::MonodromyOptions, refine: bool) -> Self {
-        let model = sys.model();
-        let gaps = (0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect();
-        ModelMonitor { sys: sys.clone(), gaps, mono, r: vec![0.0; sys.dim()], refine }
+    /// The monitor of a branch traced on `sys` (the same system evaluates the test functions).
+    pub(crate) fn new(sys: &Rc<RefCell<ModelHb>>, mono: crate::MonodromyOptions, refine: bool) -> Self {
+        let (gaps, dim) = {
+            let s = sys.borrow();
+            let model = s.model();
+            ((0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect(), s.dim())
+        };
+        ModelMonitor { sys: Rc::clone(sys), gaps, mono, r: vec![0.0; dim], refine }
     }
 
     fn tests_len(&self) -> usize {
@@ -119,10 +153,10 @@ impl ModelMonitor {
 
     /// The curve of a traced branch: points and classified events from the payloads.
     pub(crate) fn curve(&self, branch: &crate::continuation::Branch, parameter: String) -> ModelCurve {
-        let dim = self.sys.dim();
+        let dim = self.sys.borrow().dim();
         let points = branch.points.iter().map(|bp| self.curve_point(bp)).collect();
         let events = branch.events.iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim)).collect();
-        let (nu, harmonics) = (self.sys.nu(), self.sys.harmonics());
+        let (nu, harmonics) = (self.sys.borrow().nu(), self.sys.borrow().harmonics());
         ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop }
     }
 }
@@ -146,30 +180,31 @@ impl BranchMonitor for ModelMonitor {
     }
 
     fn payload(&self) -> usize {
-        let n = self.sys.dof();
-        4 * n + 2 * self.sys.model().elements.len()
+        let sys = self.sys.borrow();
+        4 * sys.dof() + 2 * sys.model().elements.len()
     }
 
     fn tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) {
         let t = self.tests_len();
         out.iter_mut().for_each(|v| *v = f64::NAN);
         out[TEST_FOLD] = tangent[tangent.len() - 1];
-        if self.sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+        let mut sys = self.sys.borrow_mut();
+        if sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
             return;
         }
-        let omega = if self.sys.parameter() == ModelParam::Omega { lambda } else { self.sys.omega };
-        let ex: Vec<(f64, f64)> = (0..self.sys.model().elements.len()).map(|e| self.extrema(e)).collect();
-        let states = self.sys.element_states();
+        let sys = &*sys;
+        let omega = if sys.parameter() == ModelParam::Omega { lambda } else { sys.omega };
+        let ex: Vec<(f64, f64)> = (0..sys.model().elements.len()).map(|e| element_extrema(sys, e)).collect();
+        let states = sys.element_states();
         let ivs: Vec<&[backlash::ContactInterval]> = states.iter().map(|s| s.intervals.as_slice()).collect();
         // refined multipliers where asked and possible, else the series' (computed only then)
         let refined = self.refine.then(|| {
-            let orbit =
-                crate::mdof_refine::Orbit { omega, nu: self.sys.nu(), harmonics: self.sys.harmonics(), coeffs: a };
-            crate::mdof_refine::refine_orbit(self.sys.model(), &orbit, &ivs, None, self.mono).ok()
+            let orbit = crate::mdof_refine::Orbit { omega, nu: sys.nu(), harmonics: sys.harmonics(), coeffs: a };
+            crate::mdof_refine::refine_orbit(sys.model(), &orbit, &ivs, None, self.mono).ok()
         });
         let fl = match refined.flatten() {
             Some(r) => r.floquet,
-            None => match floquet_multipliers(self.sys.model(), omega, self.sys.nu(), &ivs, self.mono) {
+            None => match floquet_multipliers(sys.model(), omega, sys.nu(), &ivs, self.mono) {
                 Ok(fl) => fl,
                 Err(_) => return,
             },
@@ -182,7 +217,7 @@ impl BranchMonitor for ModelMonitor {
         out[TEST_PD] = determinant(&plus, d);
         out[TEST_NS] = neimark_sacker_test(&fl.multipliers);
         for (g, &e) in self.gaps.iter().enumerate() {
-            let b = self.sys.model().elements[e].gap;
+            let b = sys.model().elements[e].gap;
             let (mx, mn) = ex[e];
             out[3 + 4 * g..3 + 4 * g + 4].copy_from_slice(&[mn - b, mn + b, mx - b, mx + b]);
         }
@@ -207,30 +242,32 @@ impl BranchMonitor for ModelMonitor {
             self.tests(a, lambda, tangent, &mut out);
             return out[k];
         }
-        if self.sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+        let mut sys = self.sys.borrow_mut();
+        if sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
             return f64::NAN;
         }
         let (g, side) = ((k - 3) / 4, (k - 3) % 4);
         let e = self.gaps[g];
-        let b = self.sys.model().elements[e].gap;
-        let (mx, mn) = self.extrema(e);
+        let b = sys.model().elements[e].gap;
+        let (mx, mn) = element_extrema(&sys, e);
         [mn - b, mn + b, mx - b, mx + b][side]
     }
 }
 
-impl ModelMonitor {
-    /// `(u_max, u_min)` of element `e` at the last evaluation.
-    fn extrema(&self, e: usize) -> (f64, f64) {
-        fourier::SeriesView::new(&self.sys.element_states()[e].deflection).map_or((f64::NAN, f64::NAN), |u| {
-            let x = u.extrema();
-            (x.max, x.min)
-        })
-    }
+/// `(u_max, u_min)` of element `e` at the last evaluation of `sys`.
+fn element_extrema(sys: &ModelHb, e: usize) -> (f64, f64) {
+    fourier::SeriesView::new(&sys.element_states()[e].deflection).map_or((f64::NAN, f64::NAN), |u| {
+        let x = u.extrema();
+        (x.max, x.min)
+    })
+}
 
+impl ModelMonitor {
     fn curve_point(&self, bp: &BranchPoint) -> ModelCurvePoint {
         let t = self.tests_len();
-        let d = 2 * self.sys.dof();
-        let model = self.sys.model();
+        let sys = self.sys.borrow();
+        let d = 2 * sys.dof();
+        let model = sys.model();
         let multipliers: Vec<(f64, f64)> = (0..d).map(|k| (bp.tests[t + 2 * k], bp.tests[t + 2 * k + 1])).collect();
         let elements = model
             .elements
@@ -247,7 +284,7 @@ impl ModelMonitor {
             })
             .collect();
         let rho = multipliers.first().map_or(f64::NAN, |m| m.0.hypot(m.1));
-        let omega = if self.sys.parameter() == ModelParam::Omega { bp.lambda } else { self.sys.omega };
+        let omega = if sys.parameter() == ModelParam::Omega { bp.lambda } else { sys.omega };
         ModelCurvePoint { lambda: bp.lambda, omega, stable: rho < 1.0, multipliers, elements, coeffs: bp.a.clone() }
     }
 }
@@ -312,7 +349,8 @@ pub fn trace_model_observed(
     co.lambda_max = from.max(to);
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
     let dim = sys.dim();
-    let mut mon = ModelMonitor::new(&sys, opts.monodromy, opts.refine_switching);
+    let mut sys = SharedModelHb(Rc::new(RefCell::new(sys)));
+    let mut mon = ModelMonitor::new(&sys.0, opts.monodromy, opts.refine_switching);
     let mut cont = Continuation::new(dim, co);
     let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;
     Ok(mon.curve(&branch, parameter.name(model)))
@@ -343,7 +381,7 @@ fn classify_event(
         k => {
             let g = (k - 3) / 4;
             let e = mon.gaps[g];
-            let name = mon.sys.model().elements[e].name.clone();
+            let name = mon.sys.borrow().model().elements[e].name.clone();
             (ModelEventKind::Grazing, Some(name), GRAZING[(k - 3) % 4].to_string())
         }
     };

@@ -44,13 +44,18 @@ pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
-/// to four coordinates with their sizes known at compile time.
+/// to four coordinates (`2n`) and of their augmented flows (`2n + 1`,
+/// `mdof_refine`) with their sizes known at compile time.
 pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     match n {
         2 => matmul_fixed::<2>(a, b, c),
+        3 => matmul_fixed::<3>(a, b, c),
         4 => matmul_fixed::<4>(a, b, c),
+        5 => matmul_fixed::<5>(a, b, c),
         6 => matmul_fixed::<6>(a, b, c),
+        7 => matmul_fixed::<7>(a, b, c),
         8 => matmul_fixed::<8>(a, b, c),
+        9 => matmul_fixed::<9>(a, b, c),
         _ => matmul_dyn(a, b, n, c),
     }
 }
@@ -673,8 +678,23 @@ pub fn sort_multipliers(m: &mut [(f64, f64)]) {
 
 #[cfg(test)]
 mod tests {
-    use super::{expm, StiffnessWave};
+    use super::{expm, matmul_dyn, matmul_into, StiffnessWave};
     use gearmodel::{Element, StiffnessHarmonic};
+
+    /// The fixed-size products equal the dynamic one (same summation order).
+    #[test]
+    fn fixed_size_products_equal_the_dynamic_product() {
+        for n in 1..=10 {
+            let a: Vec<f64> = (0..n * n).map(|k| ((k * 37 + 11) % 17) as f64 / 8.0 - 1.0).collect();
+            let b: Vec<f64> = (0..n * n).map(|k| ((k * 53 + 5) % 23) as f64 / 11.0 - 1.0).collect();
+            let (mut fixed, mut dynamic) = (vec![0.0; n * n], vec![0.0; n * n]);
+            matmul_into(&a, &b, n, &mut fixed);
+            matmul_dyn(&a, &b, n, &mut dynamic);
+            for (k, (x, y)) in fixed.iter().zip(&dynamic).enumerate() {
+                assert!((x - y).abs() < 1e-14, "order {n}, entry {k}: {x} vs {y}");
+            }
+        }
+    }
 
     /// The rotated phasors against `Element::stiffness_at` over 5000 steps.
     #[test]

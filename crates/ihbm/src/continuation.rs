@@ -16,8 +16,10 @@
 //!   step there, estimated with the LU factors of the previous iterate (one
 //!   triangular solve instead of a factorisation): `J_{k-1}^-1 r(y_k)` differs
 //!   from `J_k^-1 r(y_k)` by a relative `O(|y_k - y_{k-1}|)`. When the
-//!   estimate is below `step_tol` it is taken and the point accepted; the
-//!   Jacobian at `y_k` (within `step_tol` of the point) serves the tangent.
+//!   estimate is below `step_tol` (and the residual after it, predicted from
+//!   the contraction, below `residual_tol`) it is taken and the point
+//!   accepted; the Jacobian at `y_k` (within `step_tol` of the point) serves
+//!   the tangent.
 //!   This is the step the full test would have taken and then confirmed with
 //!   one more evaluation, so the iteration counts and with them the step
 //!   control are those of the full test.
@@ -260,7 +262,8 @@ impl Continuation {
     fn correct<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], t: &[f64]) -> Option<usize> {
         let n = self.n;
         let pred = y.to_vec();
-        let mut factored = false;
+        // the size of the last full Newton step (none taken yet: no factors to estimate with)
+        let mut last_step = None;
         for it in 0..self.opts.max_corrector_iter {
             if self.bordered(sys, y, t).is_err() {
                 return None;
@@ -271,18 +274,20 @@ impl Continuation {
             }
             self.rhs[..n].copy_from_slice(&self.r);
             self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
-            if factored && res < self.opts.residual_tol && self.estimated_step_converges() {
-                for (yi, d) in y.iter_mut().zip(&self.estimate) {
-                    *yi -= d;
+            if let Some(previous) = last_step {
+                if self.estimated_step_converges(res, previous) {
+                    for (yi, d) in y.iter_mut().zip(&self.estimate) {
+                        *yi -= d;
+                    }
+                    // the evaluation at the last iterate stands for the accepted point
+                    self.fresh_y.copy_from_slice(y);
+                    return Some(it + 1);
                 }
-                // the evaluation at the last iterate stands for the accepted point
-                self.fresh_y.copy_from_slice(y);
-                return Some(it + 1);
             }
             if self.lu.solve(&self.big, &mut self.rhs, 1e-15).is_err() {
                 return None;
             }
-            factored = true;
+            last_step = Some(max_abs(&self.rhs));
             for (yi, d) in y.iter_mut().zip(&self.rhs) {
                 *yi -= d;
             }
@@ -291,10 +296,17 @@ impl Continuation {
     }
 
     /// The Newton step for the right-hand side in `rhs` with the factors of
-    /// the previous iterate into `estimate`: is it below `step_tol`?
-    fn estimated_step_converges(&mut self) -> bool {
+    /// the previous iterate into `estimate`: is it below `step_tol`, and the
+    /// residual after it below `residual_tol`? That residual is predicted from
+    /// the contraction `|estimate| / previous` (the step before) times the
+    /// residual `res` now, as the full test measured it after the step.
+    fn estimated_step_converges(&mut self, res: f64, previous: f64) -> bool {
         self.estimate.copy_from_slice(&self.rhs);
-        self.lu.solve_factored(&mut self.estimate, false).is_ok() && max_abs(&self.estimate) < self.opts.step_tol
+        if self.lu.solve_factored(&mut self.estimate, false).is_err() {
+            return false;
+        }
+        let step = max_abs(&self.estimate);
+        step < self.opts.step_tol && res * (step / previous).min(1.0) < self.opts.residual_tol
     }
 
     fn make_point<M: BranchMonitor + ?Sized>(

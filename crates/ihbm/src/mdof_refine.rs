@@ -44,6 +44,10 @@ const MAX_ITERATIONS: usize = 12;
 /// level: Newton steps that no longer contract there are rounding noise.
 const ROUNDING_RESIDUAL: f64 = 1e-12;
 
+/// The largest such noise step accepted: an orbit so ill-conditioned that its
+/// rounding noise exceeds this keeps the series' multipliers instead.
+const ROUNDING_STEP: f64 = 1e-9;
+
 /// Why an orbit's switching times could not be refined.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RefineError {
@@ -293,7 +297,9 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
         let step_size = step_y.max(10.0 * step_s);
         // at the rounding floor of an ill-conditioned orbit the steps stop
         // contracting while the residual is at rounding level: accept there
-        let stagnant = step_size > 0.5 * last_step && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
+        let stagnant = step_size > 0.5 * last_step
+            && step_size < ROUNDING_STEP
+            && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
         if step_size < 1e-12 || stagnant {
             return Ok((it, residual));
         }

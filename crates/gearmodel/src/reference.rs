@@ -53,14 +53,21 @@ pub fn rotor_3dof() -> Model {
     }
 }
 
-/// The idler-type model with a supercritical Neimark-Sacker point (Omega
-/// 2.3865): modes 1 and sqrt 3, `c_e = 0.01`, the meshes' stiffness
-/// variations a quarter period apart, a transmission error `0.6 cos tau` on
-/// `mesh1` (which then loses contact once per period).
-pub fn torus_2dof() -> Model {
+/// [`idler_2dof`] lightly damped (`c_e = 0.01`), `mesh2`'s stiffness
+/// variation `phase` after `mesh1`'s (modes 1 and sqrt 3; a quarter period,
+/// `pi / 2`, gives the Neimark-Sacker points bounding a combination resonance).
+pub fn idler_2dof_light(phase: f64) -> Model {
     let mut m = idler_2dof();
     m.elements.iter_mut().for_each(|e| e.damping = 0.01);
-    m.elements[1].stiffness_harmonics[0].phase = std::f64::consts::FRAC_PI_2;
+    m.elements[1].stiffness_harmonics[0].phase = phase;
+    m
+}
+
+/// The idler-type model with a supercritical Neimark-Sacker point (Omega
+/// 2.3865): [`idler_2dof_light`] a quarter period apart with a transmission
+/// error `0.6 cos tau` on `mesh1` (which then loses contact once per period).
+pub fn torus_2dof() -> Model {
+    let mut m = idler_2dof_light(std::f64::consts::FRAC_PI_2);
     m.elements[0].ste = vec![crate::model::SteHarmonic { harmonic: 1, cos: 0.6, sin: 0.0 }];
     m
 }

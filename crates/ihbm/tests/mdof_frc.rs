@@ -2,7 +2,7 @@
 //! generic path equal the spur tracer's; a Neimark-Sacker point of a 2-DOF
 //! model is located where a complex pair of multipliers crosses the unit circle.
 
-use gearmodel::{Element, Model, StiffnessHarmonic};
+use gearmodel::reference::idler_2dof_light;
 use ihbm::frc::CurveOptions;
 use ihbm::mdof_frc::{neimark_sacker_test, trace_model, ModelEventKind};
 use ihbm::{trace, EventKind, GearParams, ModelParam, Parameter};
@@ -34,33 +34,9 @@ fn spur_pair_curve_through_the_generic_path_has_the_spur_tracers_events() {
     assert!(new.events.iter().all(|e| e.kind != ModelEventKind::NeimarkSacker), "one coordinate has no torus");
 }
 
-/// An idler-type 2-DOF model (modes 1 and sqrt 3) whose two mesh stiffness
-/// variations are a quarter period apart: the combination resonance
-/// `Omega ~ 1 + sqrt 3` destabilises the orbit through a complex pair.
-pub fn idler_like(eps: f64, phase: f64, damping: f64) -> Model {
-    let mesh = |name: &str, w: Vec<f64>, ph: f64| Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps, phase: ph }],
-        ste: vec![],
-    };
-    Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], phase)],
-        spur_mu: None,
-    }
-}
-
 #[test]
 fn neimark_sacker_points_bound_the_combination_resonance() {
-    let model = idler_like(0.1, std::f64::consts::FRAC_PI_2, 0.01);
+    let model = idler_2dof_light(std::f64::consts::FRAC_PI_2);
     let opts = CurveOptions { harmonics: 16, ..Default::default() };
     let c = trace_model(&model, ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
     let ns: Vec<_> = c.events.iter().filter(|e| e.kind == ModelEventKind::NeimarkSacker).collect();
@@ -85,6 +61,6 @@ fn neimark_sacker_points_bound_the_combination_resonance() {
         }
     }
     // in phase the parametric terms are proportional to the stiffness: modes decouple, no combination resonance
-    let c0 = trace_model(&idler_like(0.1, 0.0, 0.01), ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
+    let c0 = trace_model(&idler_2dof_light(0.0), ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
     assert!(c0.events.iter().all(|e| e.kind != ModelEventKind::NeimarkSacker), "{:?}", c0.events);
 }

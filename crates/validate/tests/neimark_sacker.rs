@@ -3,7 +3,7 @@
 //! beyond a subcritical one they jump away, beyond a supercritical one they
 //! settle on a small closed invariant curve (quasi-periodic motion).
 
-use gearmodel::{Element, Model, ModelParam, StiffnessHarmonic};
+use gearmodel::{Model, ModelParam};
 use gearsim::lyapunov::{lyapunov_model, BenettinOptions, LyapunovOptions};
 use gearsim::spectrum::poincare_section;
 use gearsim::{ModelOde, ModelSim, SimOptions};
@@ -11,28 +11,6 @@ use ihbm::frc::CurveOptions;
 use ihbm::mdof::ElementRegime;
 use ihbm::mdof_frc::{trace_model, ModelCurveEvent, ModelEventKind};
 use std::f64::consts::{PI, TAU};
-
-/// Modes 1 and sqrt 3, mesh stiffness variations a quarter period apart.
-fn idler_like() -> Model {
-    let mesh = |name: &str, w: Vec<f64>, ph: f64| Element {
-        name: name.into(),
-        direction: w,
-        stiffness: 1.0,
-        gap: 1.0,
-        damping: 0.01,
-        stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1, eps: 0.1, phase: ph }],
-        ste: vec![],
-    };
-    Model {
-        mass: vec![vec![2.0 / 3.0, 1.0 / 3.0], vec![1.0 / 3.0, 2.0 / 3.0]],
-        damping: vec![],
-        stiffness: vec![],
-        load: vec![0.6, 0.6],
-        forcing: vec![],
-        elements: vec![mesh("mesh1", vec![1.0, 0.0], 0.0), mesh("mesh2", vec![0.0, 1.0], std::f64::consts::FRAC_PI_2)],
-        spur_mu: None,
-    }
-}
 
 /// Stroboscopic samples `(q_0, q_0')` of periods `keep_from..periods` from a state next to the orbit.
 fn stroboscopic(model: &Model, omega: f64, periods: usize, keep_from: usize) -> Vec<(f64, f64)> {
@@ -61,7 +39,7 @@ fn spread(samples: &[(f64, f64)]) -> f64 {
 /// jumps to a large attractor with contact loss instead of a small torus.
 #[test]
 fn rk45_confirms_the_stability_change_at_the_neimark_sacker_point() {
-    let model = idler_like();
+    let model = gearmodel::reference::idler_2dof_light(std::f64::consts::FRAC_PI_2);
     let opts = CurveOptions { harmonics: 16, ..Default::default() };
     let c = trace_model(&model, ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
     let ns: Vec<f64> =

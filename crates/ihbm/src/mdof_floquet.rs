@@ -365,7 +365,7 @@ impl<'a> Tangent<'a> {
     }
 
     /// `A` for the contact set `active` with element `e`'s stiffness `g(e)`.
-    fn matrix_with(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64]) {
+    pub(crate) fn matrix_with(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64]) {
         let (n, d) = (self.n, 2 * self.n);
         a.copy_from_slice(&self.base);
         for (e, (mww, _)) in self.mww.iter().zip(active).enumerate().filter(|(_, (_, &on))| on) {

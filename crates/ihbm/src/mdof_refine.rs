@@ -322,6 +322,8 @@ struct AffineFlow<'a> {
     /// The Magnus scratch of order `2n + 1`: `a1`, `a2` hold the augmented matrices.
     w: FlowScratch,
     force: Vec<f64>,
+    /// Every element's stiffness `g_e(Omega t)` at the time of `augmented_into`.
+    stiffness: Vec<f64>,
     z: Vec<f64>,
 }
 
@@ -341,6 +343,7 @@ impl<'a> AffineFlow<'a> {
             a: z(d * d),
             w: FlowScratch::new(big),
             force: z(n),
+            stiffness: z(model.elements.len()),
             z: z(big),
         }
     }
@@ -348,10 +351,13 @@ impl<'a> AffineFlow<'a> {
     /// `[[A(t), (0; M^-1 r(t))], [0, 0]]` for the contact set of `piece` into `out`.
     fn augmented_into(&mut self, t: f64, piece: &Piece, out_second: bool) {
         let (n, d, big) = (self.n, 2 * self.n, 2 * self.n + 1);
-        self.tangent.matrix_into(t, &piece.active, &mut self.a);
         let tau = self.omega * t;
+        // each element's stiffness once: for A(t) and for its constant contact force
+        self.stiffness.iter_mut().zip(&self.model.elements).for_each(|(g, el)| *g = el.stiffness_at(tau));
+        let g = &self.stiffness;
+        self.tangent.matrix_with(&piece.active, |e| g[e], &mut self.a);
         self.model.forcing_at(self.omega, tau, &mut self.force);
-        for (el, s) in self.model.elements.iter().zip(&piece.states) {
+        for ((el, s), &g) in self.model.elements.iter().zip(&piece.states).zip(&self.stiffness) {
             let (ste, dste) = el.ste_at(tau);
             // the constant part a_e of the contact force g_e (u_e - ...) moved to the right-hand side
             let offset = match (el.has_gap(), s) {
@@ -360,7 +366,7 @@ impl<'a> AffineFlow<'a> {
                 (true, ContactState::Back) => Some(ste - el.gap),
                 (true, ContactState::Separated) => None,
             };
-            let stiff = offset.map_or(0.0, |a| el.stiffness_at(tau) * a);
+            let stiff = offset.map_or(0.0, |a| g * a);
             let load = stiff + el.damping * self.omega * dste;
             self.force.iter_mut().zip(&el.direction).for_each(|(f, w)| *f += w * load);
         }

@@ -29,7 +29,7 @@
 
 pub use fourier::roots;
 
-use fourier::roots::{Root, RootFinder, RootKind, RootOptions};
+use fourier::roots::{Root, RootKind, RootOptions, RootTracker, TrackingStats};
 use fourier::{SeriesView, TWO_PI};
 use thiserror::Error;
 
@@ -142,9 +142,17 @@ impl ContactInterval {
 }
 
 /// Reusable finder of contact intervals (owns the root-finder scratch).
+///
+/// The roots of each level `±b` are tracked from the certified subdivision of
+/// an earlier call ([`RootTracker`]: the certified finder's root set, found
+/// from the earlier roots when the change of the series is small enough to
+/// prove that no root appeared or vanished), so the consecutive series of a
+/// Newton solve or a continuation cost little. A level `c` with
+/// `|a0 - c| > sum_n r_n` (plus rounding slack) is skipped without a search:
+/// `|x - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root.
 #[derive(Debug, Default, Clone)]
 pub struct ContactFinder {
-    finder: RootFinder,
+    trackers: [RootTracker; 2],
     upper: Vec<Root>,
     lower: Vec<Root>,
     cuts: Vec<f64>,
@@ -152,7 +160,14 @@ pub struct ContactFinder {
 
 impl ContactFinder {
     pub fn new(opts: RootOptions) -> Self {
-        ContactFinder { finder: RootFinder::new(opts), ..Default::default() }
+        ContactFinder { trackers: [RootTracker::new(opts), RootTracker::new(opts)], ..Default::default() }
+    }
+
+    /// Calls of the two levels' root searches so far: answered by tracking,
+    /// or by the certified finder (skipped levels count in neither).
+    pub fn stats(&self) -> TrackingStats {
+        let [a, b] = self.trackers.each_ref().map(|t| t.stats);
+        TrackingStats { tracked: a.tracked + b.tracked, certified: a.certified + b.certified }
     }
 
     /// The partition of `[0, 2 pi)` into intervals of constant contact state, into
@@ -168,8 +183,7 @@ impl ContactFinder {
     ) -> Result<(), BacklashError> {
         let law = Backlash::new(b)?;
         out.clear();
-        self.finder.find_into(x, b, &mut self.upper);
-        self.finder.find_into(x, -b, &mut self.lower);
+        self.level_roots(x, b);
         self.cuts.clear();
         self.cuts.push(0.0);
         let crossing = |r: &&Root| r.kind != RootKind::Tangent;
@@ -190,6 +204,22 @@ impl ContactFinder {
             }
         }
         Ok(())
+    }
+
+    /// The roots of `x = b` and `x = -b` into `upper` and `lower`.
+    fn level_roots(&mut self, x: SeriesView<'_>, b: f64) {
+        let n = x.harmonics();
+        let amp: f64 = (1..=n).map(|k| x.cos_coeff(k).hypot(x.sin_coeff(k))).sum();
+        let slack = 8.0 * f64::EPSILON * (n as f64 + 2.0) * (x.a0().abs() + b + amp);
+        let clear = |c: f64| (x.a0() - c).abs() > amp + slack;
+        let levels = [(b, &mut self.upper), (-b, &mut self.lower)];
+        for ((level, out), tracker) in levels.into_iter().zip(&mut self.trackers) {
+            if clear(level) {
+                out.clear();
+            } else {
+                tracker.find_into(x, level, out);
+            }
+        }
     }
 }
 

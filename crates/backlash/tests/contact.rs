@@ -1,6 +1,6 @@
 //! Contact intervals against dense sampling.
 
-use backlash::{contact_intervals, Backlash, ContactState};
+use backlash::{contact_intervals, Backlash, ContactFinder, ContactState};
 use fourier::{FourierSeries, TWO_PI};
 use proptest::prelude::*;
 
@@ -107,4 +107,66 @@ fn wrap_across_two_pi() {
     let back: f64 = iv.iter().filter(|i| i.state == Back).map(|i| i.len()).sum();
     assert!((drive - 2.0 * 0.25f64.acos()).abs() < 1e-14);
     assert!((back - 2.0 * 0.75f64.acos()).abs() < 1e-14);
+}
+
+/// Intervals of a reused finder (tracking its roots from earlier calls,
+/// skipping levels the range clears) against a fresh finder at every call
+/// (the certified search): the same states, the cuts to root accuracy.
+fn assert_same_intervals(reused: &[backlash::ContactInterval], fresh: &[backlash::ContactInterval]) {
+    assert_eq!(reused.len(), fresh.len(), "reused {reused:?} fresh {fresh:?}");
+    for (r, f) in reused.iter().zip(fresh) {
+        assert_eq!(r.state, f.state, "reused {reused:?} fresh {fresh:?}");
+        assert!((r.start - f.start).abs() <= 1e-12 && (r.end - f.end).abs() <= 1e-12, "{r:?} vs {f:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// A sequence of series moving by steps from 1e-9 to 1e-2 of their size,
+    /// the mean then swept across both levels so that contacts open and close.
+    #[test]
+    fn reused_finder_equals_fresh_finders(
+        coeffs in prop::collection::vec(-1.0f64..1.0, 5..33),
+        dir in prop::collection::vec(-1.0f64..1.0, 33),
+        b in 0.1f64..1.0,
+    ) {
+        let mut base = coeffs;
+        if base.len() % 2 == 0 { base.pop(); }
+        let n = (base.len() - 1) / 2;
+        for k in 1..=n { let d = 1.0 / (k * k) as f64; base[k] *= d; base[n + k] *= d; }
+        base[1] = 0.5 + 0.5 * base[1].abs(); // a range wide enough to reach the levels
+        let mut finder = ContactFinder::default();
+        let (mut reused, mut fresh) = (Vec::new(), Vec::new());
+        for step in 0..60usize {
+            let eps = 10f64.powf(-9.0 + 7.0 * ((step * 7) % 60) as f64 / 60.0);
+            let mut c: Vec<f64> = base.iter().zip(&dir).map(|(v, d)| v + eps * d).collect();
+            // the mean rests for 20 steps, then sweeps from below -b to above +b
+            c[0] = -1.5 * b + 3.0 * b * step.saturating_sub(20) as f64 / 39.0;
+            let x = FourierSeries::from_coeffs(c).unwrap();
+            finder.find_into(x.view(), b, &mut reused).unwrap();
+            ContactFinder::default().find_into(x.view(), b, &mut fresh).unwrap();
+            check_partition(&reused);
+            assert_same_intervals(&reused, &fresh);
+        }
+        let stats = finder.stats();
+        prop_assert!(stats.tracked > 0 && stats.certified > 0, "both paths exercised: {:?}", stats);
+    }
+}
+
+/// A level the range clears by a hair is skipped; one it reaches by a hair is searched.
+#[test]
+fn level_skip_at_the_edge_of_the_range() {
+    // min x = a0 - 0.9 at tau = pi: the range bound sum r_n is attained
+    let amp = 0.9;
+    for (a0, touches) in [(1.0 + amp * (1.0 + 1e-12), false), (1.0 + amp * (1.0 - 1e-9), true)] {
+        let x = FourierSeries::from_parts(a0, &[0.6, 0.0, 0.3], &[0.0, 0.0, 0.0]).unwrap();
+        let mut finder = ContactFinder::default();
+        let mut iv = Vec::new();
+        finder.find_into(x.view(), 1.0, &mut iv).unwrap();
+        check_partition(&iv);
+        assert_eq!(iv.len() > 1, touches, "a0 = {a0}: {iv:?}");
+        let searched = finder.stats().certified;
+        assert_eq!(searched, u64::from(touches), "a0 = {a0}: the lower level is always skipped here");
+    }
 }

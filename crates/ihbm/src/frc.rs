@@ -170,15 +170,39 @@ impl BranchMonitor for GearMonitor {
         let m = f.monodromy;
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         out[TEST_FOLD] = tangent[tangent.len() - 1];
-        out[TEST_PD] = det + m[0][0] + m[1][1] + 1.0;
-        out[2] = e.min - p.backlash;
-        out[3] = e.min + p.backlash;
-        out[4] = e.max - p.backlash;
+        out[TEST_PD] = period_doubling_test(&m);
+        out[2..5].copy_from_slice(&grazing_tests(e, p.backlash));
         out[5] = e.max;
         out[6] = e.min;
         out[7] = m[0][0] + m[1][1];
         out[8] = det;
     }
+
+    /// One test alone, for the event trials: the fold test needs only the
+    /// tangent, the grazing tests only the extrema, the period-doubling test
+    /// only the monodromy.
+    fn test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> f64 {
+        if k == TEST_FOLD {
+            return tangent[tangent.len() - 1];
+        }
+        let (omega, p) = self.resolve(lambda);
+        let Ok(x) = SeriesView::new(a) else { return f64::NAN };
+        if k == TEST_PD {
+            let _ = self.finder.find_into(x, p.backlash, &mut self.intervals);
+            return period_doubling_test(&floquet_multipliers(&p, omega, self.nu, &self.intervals, self.mono).monodromy);
+        }
+        grazing_tests(x.extrema(), p.backlash)[k - 2]
+    }
+}
+
+/// `det M + tr M + 1 = (1 + mu_1)(1 + mu_2)`: zero where a multiplier passes -1.
+fn period_doubling_test(m: &[[f64; 2]; 2]) -> f64 {
+    m[0][0] * m[1][1] - m[0][1] * m[1][0] + m[0][0] + m[1][1] + 1.0
+}
+
+/// The grazing tests in the order of [`GRAZING`]: `x_min - b`, `x_min + b`, `x_max - b`.
+fn grazing_tests(e: fourier::Extrema, b: f64) -> [f64; 3] {
+    [e.min - b, e.min + b, e.max - b]
 }
 
 /// A curve point from a branch point and the monitor's payload (no recomputation).

@@ -28,82 +28,17 @@
 
 use crate::gear::Assembly;
 use crate::system::{HbSystem, SystemError};
-use backlash::roots::{Root, RootKind, RootTracker, TrackingStats};
-use backlash::{Backlash, ContactInterval, ContactState};
+use backlash::roots::TrackingStats;
+use backlash::{ContactFinder, ContactInterval, ContactState};
 use fourier::{add_gram_from_weighted, add_projection_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
 use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// The contact intervals of `u` against `±b`: [`backlash::ContactFinder`]
-/// with the same certified root sets, except that a level `c` with
-/// `|a0 - c| > sum_n r_n` (plus rounding slack) is skipped, since
-/// `|u - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root. The roots of
-/// each level are tracked from the last certified subdivision
-/// ([`RootTracker`], docs/theory.md 3.9.8).
-#[derive(Debug, Default, Clone)]
-struct ElementFinder {
-    trackers: [RootTracker; 2],
-    upper: Vec<Root>,
-    lower: Vec<Root>,
-    cuts: Vec<f64>,
-}
-
-impl ElementFinder {
-    fn roots(&mut self, u: SeriesView<'_>, b: f64) {
-        let n = u.harmonics();
-        let amp: f64 = (1..=n).map(|k| u.cos_coeff(k).hypot(u.sin_coeff(k))).sum();
-        let slack = 8.0 * f64::EPSILON * (n as f64 + 2.0) * (u.a0().abs() + b + amp);
-        let clear = |c: f64| (u.a0() - c).abs() > amp + slack;
-        for ((level, out), tracker) in [(b, &mut self.upper), (-b, &mut self.lower)].into_iter().zip(&mut self.trackers)
-        {
-            if clear(level) {
-                out.clear();
-            } else {
-                let before = tracker.stats;
-                tracker.find_into(u, level, out);
-                ROOTS_TRACKED.fetch_add(tracker.stats.tracked - before.tracked, Ordering::Relaxed);
-                ROOTS_CERTIFIED.fetch_add(tracker.stats.certified - before.certified, Ordering::Relaxed);
-            }
-        }
-    }
-
-    fn stats(&self) -> TrackingStats {
-        let [a, b] = self.trackers.each_ref().map(|t| t.stats);
-        TrackingStats { tracked: a.tracked + b.tracked, certified: a.certified + b.certified }
-    }
-
-    fn find_into(&mut self, u: SeriesView<'_>, b: f64, out: &mut Vec<ContactInterval>) -> Result<(), String> {
-        let law = Backlash::new(b).map_err(|e| e.to_string())?;
-        self.roots(u, b);
-        out.clear();
-        self.cuts.clear();
-        self.cuts.push(0.0);
-        let crossing = |r: &&Root| r.kind != RootKind::Tangent;
-        self.cuts.extend(self.upper.iter().filter(crossing).map(|r| r.tau));
-        self.cuts.extend(self.lower.iter().filter(crossing).map(|r| r.tau));
-        self.cuts.push(TWO_PI);
-        self.cuts.sort_by(f64::total_cmp);
-        self.cuts.dedup();
-        for w in self.cuts.windows(2) {
-            let (start, end) = (w[0], w[1]);
-            if end <= start {
-                continue;
-            }
-            let state = law.state(u.eval(0.5 * (start + end)));
-            match out.last_mut() {
-                Some(last) if last.state == state => last.end = end,
-                _ => out.push(ContactInterval { start, end, state }),
-            }
-        }
-        Ok(())
-    }
-}
-
 /// Scratch and results of one element.
 #[derive(Debug, Clone)]
 pub struct ElementState {
-    finder: ElementFinder,
+    finder: ContactFinder,
     /// Contact intervals of `u_e` at the last evaluation (one full-period
     /// interval for an element without a gap).
     pub intervals: Vec<ContactInterval>,
@@ -182,7 +117,7 @@ impl ModelHb {
             let terms = element_terms(e, nu);
             let mmax = terms.iter().map(|t| t.m).max().unwrap_or(0);
             elements.push(ElementState {
-                finder: ElementFinder::default(),
+                finder: ContactFinder::default(),
                 intervals: Vec::new(),
                 m_all: TrigMoments::new(2 * harmonics + mmax),
                 m_sign: TrigMoments::new(2 * harmonics + mmax),
@@ -576,9 +511,13 @@ fn closed_form(
     st.m_sign.clear();
     if e.has_gap() {
         let u = SeriesView::new(&st.deflection).map_err(|err| SystemError::NonFinite(err.to_string()))?;
+        let before = st.finder.stats();
         st.finder
             .find_into(u, e.gap, &mut st.intervals)
             .map_err(|err| SystemError::InvalidParameter(format!("element {}: {err}", e.name)))?;
+        let after = st.finder.stats();
+        ROOTS_TRACKED.fetch_add(after.tracked - before.tracked, Ordering::Relaxed);
+        ROOTS_CERTIFIED.fetch_add(after.certified - before.certified, Ordering::Relaxed);
         for iv in &st.intervals {
             let s = iv.state.sign();
             if s != 0.0 {
@@ -1110,46 +1049,5 @@ mod curve_regression {
         eprintln!("refined N = 11 vs 24: {refined:.2e}; series N = 11 vs refined N = 24: {unrefined:.2e}");
         assert!(refined < 1e-9, "refined events move by {refined:e} between N = 11 and 24");
         assert!(unrefined > 1e-4, "the series' events must be off: {unrefined:e}");
-    }
-}
-
-#[cfg(test)]
-mod finder_tests {
-    use super::ElementFinder;
-    use backlash::ContactFinder;
-    use fourier::SeriesView;
-
-    /// The level-skipping finder returns exactly the intervals of the backlash
-    /// crate's finder: series that clear one level, both, or cross both, and
-    /// series whose range ends just beyond a level.
-    #[test]
-    fn element_finder_equals_the_contact_finder() {
-        let mut seed = 12345u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let (mut ours, mut theirs) = (ElementFinder::default(), ContactFinder::default());
-        let (mut a, mut b) = (Vec::new(), Vec::new());
-        let mut skipped = 0;
-        for case in 0..400 {
-            let nh = 1 + case % 24;
-            let mut u: Vec<f64> = (0..2 * nh + 1).map(|k| next() / (1 + k % (nh + 1)) as f64).collect();
-            let amp: f64 = (1..=nh).map(|k| u[k].hypot(u[nh + k])).sum();
-            let gap = 0.05 + next().abs();
-            // mean placed so that the range just clears, touches or crosses a level
-            u[0] = match case % 4 {
-                0 => gap + amp * (1.0 + 1e-12),
-                1 => -gap - amp * (1.0 - 1e-9),
-                2 => next() * gap,
-                _ => 3.0 * next() * (gap + amp),
-            };
-            let v = SeriesView::new(&u).unwrap();
-            ours.find_into(v, gap, &mut a).unwrap();
-            theirs.find_into(v, gap, &mut b).unwrap();
-            assert_eq!(a, b, "case {case}: {u:?} gap {gap}");
-            skipped += usize::from(ours.upper.is_empty() && ours.lower.is_empty());
-        }
-        assert!(skipped > 50, "the level test skips levels: {skipped}");
     }
 }

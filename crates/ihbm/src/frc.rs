@@ -189,7 +189,9 @@ impl BranchMonitor for GearMonitor {
         let Ok(x) = SeriesView::new(a) else { return f64::NAN };
         if k == TEST_PD {
             let _ = self.finder.find_into(x, p.backlash, &mut self.intervals);
-            return period_doubling_test(&floquet_multipliers(&p, omega, self.nu, &self.intervals, self.mono).monodromy);
+            return period_doubling_test(
+                &floquet_multipliers(&p, omega, self.nu, &self.intervals, self.mono).monodromy,
+            );
         }
         grazing_tests(x.extrema(), p.backlash)[k - 2]
     }

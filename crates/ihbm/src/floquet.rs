@@ -28,14 +28,17 @@ fn mul(a: &M2, b: &M2) -> M2 {
     ]
 }
 
-/// `exp(M)` of a real 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`.
-fn expm2(m: &M2) -> M2 {
-    let half = 0.5 * (m[0][0] + m[1][1]);
-    let n = [[m[0][0] - half, m[0][1]], [m[1][0], m[1][1] - half]];
-    let d = n[0][0] * n[0][0] + n[0][1] * n[1][0];
+/// `exp(M)` of a real row-major 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`,
+/// `exp(M) = exp(t/2) (cosh(sqrt d) I + sinh(sqrt d)/sqrt d N)`. A Magnus step has `|d|` and `|t/2|`
+/// small; there both factors are their Taylor polynomials (remainders below
+/// `1e-19` relative), which spares the transcendental calls.
+pub(crate) fn expm2(m: &[f64]) -> [f64; 4] {
+    let half = 0.5 * (m[0] + m[3]);
+    let nm = [m[0] - half, m[1], m[2], m[3] - half];
+    let d = nm[0] * nm[0] + nm[1] * nm[2];
     // cosh(sqrt d) and sinh(sqrt d)/sqrt d, continued to d < 0 and d ~ 0
-    let (ch, sh) = if d.abs() < 1e-6 {
-        (1.0 + d / 2.0 + d * d / 24.0 + d * d * d / 720.0, 1.0 + d / 6.0 + d * d / 120.0 + d * d * d / 5040.0)
+    let (ch, sh) = if d.abs() < SMALL_EXPONENT {
+        (horner(&COSH_SQRT, d), horner(&SINH_SQRT, d))
     } else if d > 0.0 {
         let s = d.sqrt();
         (s.cosh(), s.sinh() / s)
@@ -43,8 +46,49 @@ fn expm2(m: &M2) -> M2 {
         let s = (-d).sqrt();
         (s.cos(), s.sin() / s)
     };
-    let e = half.exp();
-    [[e * (ch + sh * n[0][0]), e * sh * n[0][1]], [e * sh * n[1][0], e * (ch + sh * n[1][1])]]
+    let e = if half.abs() < SMALL_EXPONENT { horner(&EXP, half) } else { half.exp() };
+    [e * (ch + sh * nm[0]), e * sh * nm[1], e * sh * nm[2], e * (ch + sh * nm[3])]
+}
+
+/// Below this `|d|` (and `|t/2|`) [`expm2`] uses the Taylor polynomials:
+/// `x^8 / 16! < 2e-24`, `x^8 / 17! < 2e-25` and `x^10 / 10! < 3e-20` there.
+const SMALL_EXPONENT: f64 = 0.05;
+
+/// `cosh(sqrt x) = sum x^j / (2j)!`, `j <= 7`.
+const COSH_SQRT: [f64; 8] = taylor_coefficients(0);
+/// `sinh(sqrt x) / sqrt x = sum x^j / (2j + 1)!`, `j <= 7`.
+const SINH_SQRT: [f64; 8] = taylor_coefficients(1);
+/// `exp(x) = sum x^j / j!`, `j <= 9`.
+const EXP: [f64; 10] = {
+    let mut c = [1.0; 10];
+    let mut j = 1;
+    while j < 10 {
+        c[j] = c[j - 1] / j as f64;
+        j += 1;
+    }
+    c
+};
+
+/// `1 / (2j + offset)!` for `j = 0 .. 7`.
+const fn taylor_coefficients(offset: usize) -> [f64; 8] {
+    let mut c = [0.0; 8];
+    let mut j = 0;
+    while j < 8 {
+        let mut f = 1.0;
+        let mut k = 2;
+        while k <= 2 * j + offset {
+            f *= k as f64;
+            k += 1;
+        }
+        c[j] = 1.0 / f;
+        j += 1;
+    }
+    c
+}
+
+/// `sum c_j x^j` by Horner's rule.
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &cj| acc * x + cj)
 }
 
 /// Options of the monodromy integration.
@@ -111,26 +155,32 @@ pub fn segment_flow(params: &GearParams, omega: f64, t0: f64, t1: f64, in_contac
     let g = 3f64.sqrt() / 6.0;
     let steps = (len / opts.max_step).ceil().max(1.0) as usize;
     let h = len / steps as f64;
-    let k = |t: f64| 1.0 + 2.0 * eps * (omega * t).cos();
+    // cos(Omega t) at the two Gauss points of successive steps: phasors
+    // rotated by Omega h per step instead of evaluating cos
+    let (sr, cr) = (omega * h).sin_cos();
+    let phasor = |t: f64| {
+        let (s, c) = (omega * t).sin_cos();
+        (c, s)
+    };
+    let (mut p1, mut p2) = (phasor(t0 + (0.5 - g) * h), phasor(t0 + (0.5 + g) * h));
+    let rotate = |(c, s): (f64, f64)| (c * cr - s * sr, s * cr + c * sr);
     let f = 3f64.sqrt() / 12.0 * h * h;
-    let mut phi: M2 = [[1.0, 0.0], [0.0, 1.0]];
-    for s in 0..steps {
-        let ts = t0 + h * s as f64;
-        let (k1, k2) = (k(ts + (0.5 - g) * h), k(ts + (0.5 + g) * h));
-        // Magnus: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1], A_i = [[0, 1], [-k_i, -c]]
-        let a1: M2 = [[0.0, 1.0], [-k1, -c]];
-        let a2: M2 = [[0.0, 1.0], [-k2, -c]];
-        let p = mul(&a2, &a1);
-        let q = mul(&a1, &a2);
-        let mut om: M2 = [[0.0; 2]; 2];
-        for r in 0..2 {
-            for col in 0..2 {
-                om[r][col] = 0.5 * h * (a1[r][col] + a2[r][col]) + f * (p[r][col] - q[r][col]);
-            }
-        }
-        phi = mul(&expm2(&om), &phi);
+    let mut phi = [1.0, 0.0, 0.0, 1.0];
+    for _ in 0..steps {
+        let (k1, k2) = (1.0 + 2.0 * eps * p1.0, 1.0 + 2.0 * eps * p2.0);
+        // Magnus: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1] with
+        // A_i = [[0, 1], [-k_i, -c]]: [A2, A1] = (k2 - k1) [[1, 0], [-c, -1]]
+        let s = f * (k2 - k1);
+        let e = expm2(&[s, h, -0.5 * h * (k1 + k2) - c * s, -c * h - s]);
+        phi = [
+            e[0] * phi[0] + e[1] * phi[2],
+            e[0] * phi[1] + e[1] * phi[3],
+            e[2] * phi[0] + e[3] * phi[2],
+            e[2] * phi[1] + e[3] * phi[3],
+        ];
+        (p1, p2) = (rotate(p1), rotate(p2));
     }
-    phi
+    [[phi[0], phi[1]], [phi[2], phi[3]]]
 }
 
 /// The monodromy matrix over one period given the contact intervals in slow
@@ -239,7 +289,7 @@ mod tests {
             [[0.5, 2.0], [1.0, -0.5]],
             [[1e-5, 0.0], [0.0, 1e-5]],
         ] {
-            let e = expm2(&m);
+            let e = expm2(&[m[0][0], m[0][1], m[1][0], m[1][1]]);
             // Taylor series to 30 terms
             let mut term: M2 = [[1.0, 0.0], [0.0, 1.0]];
             let mut sum = term;
@@ -258,7 +308,7 @@ mod tests {
             }
             for r in 0..2 {
                 for c in 0..2 {
-                    assert!((e[r][c] - sum[r][c]).abs() < 1e-14, "{m:?}");
+                    assert!((e[2 * r + c] - sum[r][c]).abs() < 1e-14, "{m:?}");
                 }
             }
         }
@@ -276,5 +326,44 @@ mod tests {
         assert!((r.multipliers[0].0 - re).abs() < 1e-12);
         assert!((r.multipliers[0].1.abs() - im).abs() < 1e-12);
         assert!(r.liouville_error < 1e-13);
+    }
+
+    /// The transition matrix of `y' = [[0, 1], [-(1 + 2 eps cos(Omega t)), -c]] y`
+    /// by classical RK4 with `steps` steps.
+    fn rk4_flow(p: &GearParams, omega: f64, t0: f64, t1: f64, steps: usize) -> M2 {
+        let c = p.damping();
+        let rhs = |t: f64, y: [f64; 2]| [y[1], -(1.0 + 2.0 * p.eps * (omega * t).cos()) * y[0] - c * y[1]];
+        let h = (t1 - t0) / steps as f64;
+        let mut cols = [[1.0, 0.0], [0.0, 1.0]];
+        for y in &mut cols {
+            for s in 0..steps {
+                let t = t0 + h * s as f64;
+                let add = |y: [f64; 2], k: [f64; 2], f: f64| [y[0] + f * k[0], y[1] + f * k[1]];
+                let k1 = rhs(t, *y);
+                let k2 = rhs(t + 0.5 * h, add(*y, k1, 0.5 * h));
+                let k3 = rhs(t + 0.5 * h, add(*y, k2, 0.5 * h));
+                let k4 = rhs(t + h, add(*y, k3, h));
+                *y = [0, 1].map(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+            }
+        }
+        [[cols[0][0], cols[1][0]], [cols[0][1], cols[1][1]]]
+    }
+
+    /// A contact interval with a strongly varying stiffness: the Magnus steps
+    /// (closed-form exponent, rotated phasors) converge to the RK4 flow at
+    /// fourth order.
+    #[test]
+    fn contact_flow_converges_to_rk4_at_fourth_order() {
+        let p = GearParams { eps: 0.3, mu: 0.2, f0: 0.1, ste: vec![], backlash: 1.0 };
+        let (omega, t0, t1) = (1.7, 0.4, 5.3);
+        let truth = rk4_flow(&p, omega, t0, t1, 40_000);
+        let err = |max_step: f64| {
+            let m = segment_flow(&p, omega, t0, t1, true, MonodromyOptions { max_step });
+            (0..4).map(|i| (m[i / 2][i % 2] - truth[i / 2][i % 2]).abs()).fold(0.0, f64::max)
+        };
+        let (coarse, fine) = (err(0.2), err(0.1));
+        let order = (coarse / fine).log2();
+        assert!((3.7..4.3).contains(&order), "order {order}: errors {coarse:e}, {fine:e}");
+        assert!(err(0.01) < 1e-9, "{:e}", err(0.01));
     }
 }

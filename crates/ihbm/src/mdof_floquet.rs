@@ -18,7 +18,7 @@
 //! `det Phi(T) = exp(-trace(M^-1 C_total) T)` checks the bookkeeping.
 
 use crate::dense::{eigenvalues, DenseError};
-use crate::floquet::MonodromyOptions;
+use crate::floquet::{expm2, MonodromyOptions};
 use backlash::ContactInterval;
 use gearmodel::Model;
 use serde::{Deserialize, Serialize};
@@ -148,70 +148,6 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
         matmul_into(out, out, n, t);
         out.copy_from_slice(t);
     }
-}
-
-/// `exp(M)` of a real row-major 2x2 matrix: `M = (t/2) I + N` with `N^2 = d I`,
-/// `exp(M) = exp(t/2) (cosh(sqrt d) I + sinh(sqrt d)/sqrt d N)` (the closed
-/// form of the spur path, `floquet.rs`). A Magnus step has `|d|` and `|t/2|`
-/// small; there both factors are their Taylor polynomials (remainders below
-/// `1e-19` relative), which spares the transcendental calls.
-fn expm2(m: &[f64]) -> [f64; 4] {
-    let half = 0.5 * (m[0] + m[3]);
-    let nm = [m[0] - half, m[1], m[2], m[3] - half];
-    let d = nm[0] * nm[0] + nm[1] * nm[2];
-    // cosh(sqrt d) and sinh(sqrt d)/sqrt d, continued to d < 0 and d ~ 0
-    let (ch, sh) = if d.abs() < SMALL_EXPONENT {
-        (horner(&COSH_SQRT, d), horner(&SINH_SQRT, d))
-    } else if d > 0.0 {
-        let s = d.sqrt();
-        (s.cosh(), s.sinh() / s)
-    } else {
-        let s = (-d).sqrt();
-        (s.cos(), s.sin() / s)
-    };
-    let e = if half.abs() < SMALL_EXPONENT { horner(&EXP, half) } else { half.exp() };
-    [e * (ch + sh * nm[0]), e * sh * nm[1], e * sh * nm[2], e * (ch + sh * nm[3])]
-}
-
-/// Below this `|d|` (and `|t/2|`) [`expm2`] uses the Taylor polynomials:
-/// `x^8 / 16! < 2e-24`, `x^8 / 17! < 2e-25` and `x^10 / 10! < 3e-20` there.
-const SMALL_EXPONENT: f64 = 0.05;
-
-/// `cosh(sqrt x) = sum x^j / (2j)!`, `j <= 7`.
-const COSH_SQRT: [f64; 8] = taylor_coefficients(0);
-/// `sinh(sqrt x) / sqrt x = sum x^j / (2j + 1)!`, `j <= 7`.
-const SINH_SQRT: [f64; 8] = taylor_coefficients(1);
-/// `exp(x) = sum x^j / j!`, `j <= 9`.
-const EXP: [f64; 10] = {
-    let mut c = [1.0; 10];
-    let mut j = 1;
-    while j < 10 {
-        c[j] = c[j - 1] / j as f64;
-        j += 1;
-    }
-    c
-};
-
-/// `1 / (2j + offset)!` for `j = 0 .. 7`.
-const fn taylor_coefficients(offset: usize) -> [f64; 8] {
-    let mut c = [0.0; 8];
-    let mut j = 0;
-    while j < 8 {
-        let mut f = 1.0;
-        let mut k = 2;
-        while k <= 2 * j + offset {
-            f *= k as f64;
-            k += 1;
-        }
-        c[j] = 1.0 / f;
-        j += 1;
-    }
-    c
-}
-
-/// `sum c_j x^j` by Horner's rule.
-fn horner(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &cj| acc * x + cj)
 }
 
 /// Determinant of a row-major matrix by Gaussian elimination with partial pivoting.

@@ -18,9 +18,12 @@ use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
 use crate::solution::Regime;
 use crate::system::HbSystem;
-use backlash::{ContactFinder, ContactInterval};
+use crate::system::SharedSystem;
+use backlash::ContactInterval;
 use fourier::SeriesView;
 use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Kind of a located event.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -137,7 +140,9 @@ struct GearMonitor {
     omega: f64,
     nu: usize,
     mono: MonodromyOptions,
-    finder: ContactFinder,
+    /// The continuation's system ([`SharedSystem`]): its contact finder
+    /// tracks the accepted point's roots from the corrector's last iterate.
+    sys: Rc<RefCell<GearHb>>,
     intervals: Vec<ContactInterval>,
 }
 
@@ -165,7 +170,7 @@ impl BranchMonitor for GearMonitor {
         let (omega, p) = self.resolve(lambda);
         let x = SeriesView::new(a).expect("layout");
         let e = x.extrema();
-        let _ = self.finder.find_into(x, p.backlash, &mut self.intervals);
+        let _ = self.sys.borrow_mut().contact_intervals_into(x, p.backlash, &mut self.intervals);
         let f = floquet_multipliers(&p, omega, self.nu, &self.intervals, self.mono);
         let m = f.monodromy;
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
@@ -188,7 +193,7 @@ impl BranchMonitor for GearMonitor {
         let (omega, p) = self.resolve(lambda);
         let Ok(x) = SeriesView::new(a) else { return f64::NAN };
         if k == TEST_PD {
-            let _ = self.finder.find_into(x, p.backlash, &mut self.intervals);
+            let _ = self.sys.borrow_mut().contact_intervals_into(x, p.backlash, &mut self.intervals);
             return period_doubling_test(
                 &floquet_multipliers(&p, omega, self.nu, &self.intervals, self.mono).monodromy,
             );
@@ -279,16 +284,17 @@ pub fn trace_resumable(
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
     co.max_norm = norm_limit(params, parameter, from, to, opts);
+    let dim = sys.dim();
+    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = GearMonitor {
         params: params.clone(),
         parameter,
         omega,
         nu: opts.nu,
         mono: opts.monodromy,
-        finder: ContactFinder::default(),
+        sys: Rc::clone(&sys.0),
         intervals: Vec::new(),
     };
-    let dim = sys.dim();
     let mut cont = Continuation::new(dim, co);
     let branch: Branch = match progress {
         Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
@@ -409,13 +415,14 @@ pub fn switch_at_period_doubling(
             2 * nu
         )));
     }
+    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = GearMonitor {
         params: params.clone(),
         parameter: Parameter::Omega,
         omega: f64::NAN,
         nu: 2 * nu,
         mono: opts.monodromy,
-        finder: ContactFinder::default(),
+        sys: Rc::clone(&sys.0),
         intervals: Vec::new(),
     };
     // leave away from the old branch

@@ -136,6 +136,17 @@ impl GearHb {
         &self.intervals
     }
 
+    /// The contact intervals of `x` against `±b` into `out`, by this system's
+    /// finder: its roots are tracked from those of the last evaluation.
+    pub(crate) fn contact_intervals_into(
+        &mut self,
+        x: SeriesView<'_>,
+        b: f64,
+        out: &mut Vec<ContactInterval>,
+    ) -> Result<(), backlash::BacklashError> {
+        self.finder.find_into(x, b, out)
+    }
+
     /// Fills `self.gram` (G, without the linear part) and `self.proj` (p) for `a`.
     fn nonlinear_closed_form(&mut self, a: &[f64], eps: f64, b: f64) -> Result<(), SystemError> {
         let n = self.harmonics;

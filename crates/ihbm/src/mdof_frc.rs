@@ -21,7 +21,7 @@ use crate::continuation::{BranchMonitor, BranchPoint, Continuation, Continuation
 use crate::frc::CurveOptions;
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, floquet_multipliers};
-use crate::system::HbSystem;
+use crate::system::{HbSystem, SharedSystem};
 use gearmodel::{Model, ModelParam};
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
@@ -96,38 +96,10 @@ const TEST_PD: usize = 1;
 const TEST_NS: usize = 2;
 const GRAZING: [&str; 4] = ["u_min = b", "u_min = -b", "u_max = b", "u_max = -b"];
 
-/// The continuation's handle on a system that its [`ModelMonitor`] evaluates
-/// too. The monitor's evaluation of an accepted point then tracks its roots
-/// from the certificates of the corrector's last iterates, within `step_tol`
-/// of the point, instead of from the previous point a whole step away (where
-/// they mostly fail and the certified finder runs).
-pub(crate) struct SharedModelHb(pub(crate) Rc<RefCell<ModelHb>>);
-
-impl HbSystem for SharedModelHb {
-    fn dim(&self) -> usize {
-        self.0.borrow().dim()
-    }
-
-    fn evaluate(
-        &mut self,
-        a: &[f64],
-        lambda: f64,
-        r: &mut [f64],
-        jac: Option<&mut [f64]>,
-        dr_dl: Option<&mut [f64]>,
-    ) -> Result<(), crate::SystemError> {
-        self.0.borrow_mut().evaluate(a, lambda, r, jac, dr_dl)
-    }
-
-    fn accept(&mut self, a: &[f64], lambda: f64) {
-        self.0.borrow_mut().accept(a, lambda)
-    }
-}
-
 /// Test functions of a branch of the generic model; the payload holds the
 /// multipliers and the element extrema so curve points need no recomputation.
 pub(crate) struct ModelMonitor {
-    /// The continuation's system ([`SharedModelHb`]).
+    /// The continuation's system ([`SharedSystem`]).
     sys: Rc<RefCell<ModelHb>>,
     gaps: Vec<usize>,
     mono: crate::MonodromyOptions,
@@ -349,7 +321,7 @@ pub fn trace_model_observed(
     co.lambda_max = from.max(to);
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
     let dim = sys.dim();
-    let mut sys = SharedModelHb(Rc::new(RefCell::new(sys)));
+    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = ModelMonitor::new(&sys.0, opts.monodromy, opts.refine_switching);
     let mut cont = Continuation::new(dim, co);
     let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;

@@ -19,8 +19,8 @@ use crate::continuation::{BranchMonitor, BranchPoint, Continuation, Continuation
 use crate::frc::CurveOptions;
 use crate::mdof::ModelHb;
 use crate::mdof_floquet::{eigenvalue_nearest, floquet_multipliers, real_eigenvector, variational_samples};
-use crate::mdof_frc::{amplitude_limit, ModelCurve, ModelCurveEvent, ModelEventKind, ModelMonitor, SharedModelHb};
-use crate::system::HbSystem;
+use crate::mdof_frc::{amplitude_limit, ModelCurve, ModelCurveEvent, ModelEventKind, ModelMonitor};
+use crate::system::{HbSystem, SharedSystem};
 use gearmodel::{Model, ModelParam};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -158,7 +158,7 @@ pub fn switch_model_at_period_doubling(
             event.point.lambda
         )));
     }
-    let mut sys = SharedModelHb(Rc::new(RefCell::new(sys)));
+    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = ModelMonitor::new(&sys.0, opts.monodromy, opts.refine_switching);
     let away: Vec<f64> = first.iter().zip(y).map(|(a, b)| a - b).collect();
     let mut watch = RejoinWatch { inner: &mut mon, dof: n, odd: vec![0.0; n * (2 * n1 + 1)] };

@@ -1,5 +1,7 @@
 //! The harmonic-balance problem a solver works on.
 
+use std::cell::RefCell;
+use std::rc::Rc;
 use thiserror::Error;
 
 /// Failure to evaluate a system (bad state, not bad numerics of the solver).
@@ -48,4 +50,32 @@ pub trait HbSystem {
     /// should follow the branch (the borders of a fold system) update it here;
     /// the default does nothing.
     fn accept(&mut self, _a: &[f64], _lambda: f64) {}
+}
+
+/// The continuation's handle on a system that its branch monitor evaluates
+/// too. The monitor's evaluation of an accepted point then tracks its roots
+/// from the certificates of the corrector's last iterates, within `step_tol`
+/// of the point, instead of from the previous point a whole step away (where
+/// tracking mostly fails and the certified finder runs).
+pub(crate) struct SharedSystem<S>(pub(crate) Rc<RefCell<S>>);
+
+impl<S: HbSystem> HbSystem for SharedSystem<S> {
+    fn dim(&self) -> usize {
+        self.0.borrow().dim()
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        self.0.borrow_mut().evaluate(a, lambda, r, jac, dr_dl)
+    }
+
+    fn accept(&mut self, a: &[f64], lambda: f64) {
+        self.0.borrow_mut().accept(a, lambda)
+    }
 }

@@ -245,31 +245,33 @@ pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f
     let n = harmonics;
     let dim = 2 * n + 1;
     let h = 0.5 * scale;
-    let cwz = |k: i64| cw[k.unsigned_abs() as usize];
-    let swz = |k: i64| if k < 0 { -sw[(-k) as usize] } else { sw[k as usize] };
+    // the moments continued to negative orders, C_{-k} = C_k and S_{-k} = -S_k,
+    // at offset 2N: each column below is then a sum of two contiguous runs
+    let off = 2 * n;
+    let mut c = vec![0.0; 2 * off + 1];
+    let mut s = vec![0.0; 2 * off + 1];
+    for k in 0..=off {
+        (c[off + k], c[off - k]) = (cw[k], cw[k]);
+        (s[off + k], s[off - k]) = (sw[k], -sw[k]);
+    }
+    // where the run of C_{i + shift} (or S) for i = i0, i0 + 1, .. starts
+    let run = |i0: usize, shift: isize| (off + i0).wrapping_add_signed(shift);
+    let add = |col: &mut [f64], a: &[f64], b: &[f64], sign: f64| {
+        col.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o += h * (x + sign * y));
+    };
     for j in 0..=n {
-        let col_c = &mut out[j * ld..j * ld + dim];
-        let ji = j as i64;
-        for i in 0..=n {
-            let ii = i as i64;
-            col_c[i] += h * (cwz(ii - ji) + cwz(ii + ji));
-        }
-        for i in 1..=n {
-            let ii = i as i64;
-            col_c[n + i] += h * (swz(ii + ji) + swz(ii - ji));
-        }
+        let ji = j as isize;
+        let (cos_rows, sin_rows) = out[j * ld..j * ld + dim].split_at_mut(n + 1);
+        // cos column: C_{i-j} + C_{i+j}, then S_{i+j} + S_{i-j}
+        add(cos_rows, &c[run(0, -ji)..], &c[run(0, ji)..], 1.0);
+        add(sin_rows, &s[run(1, ji)..], &s[run(1, -ji)..], 1.0);
     }
     for j in 1..=n {
-        let col = &mut out[(n + j) * ld..(n + j) * ld + dim];
-        let ji = j as i64;
-        for i in 0..=n {
-            let ii = i as i64;
-            col[i] += h * (swz(ji + ii) + swz(ji - ii));
-        }
-        for i in 1..=n {
-            let ii = i as i64;
-            col[n + i] += h * (cwz(ii - ji) - cwz(ii + ji));
-        }
+        let ji = j as isize;
+        let (cos_rows, sin_rows) = out[(n + j) * ld..(n + j) * ld + dim].split_at_mut(n + 1);
+        // sin column: S_{j+i} + S_{j-i} = S_{i+j} - S_{i-j}, then C_{i-j} - C_{i+j}
+        add(cos_rows, &s[run(0, ji)..], &s[run(0, -ji)..], -1.0);
+        add(sin_rows, &c[run(1, -ji)..], &c[run(1, ji)..], -1.0);
     }
 }
 

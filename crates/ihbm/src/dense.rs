@@ -155,24 +155,31 @@ impl DenseLu {
 /// on and above it), the largest entry of each column as its pivot.
 fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
     for k in 0..n {
-        let col = &a[k * n..(k + 1) * n];
-        let p = (k..n).fold(k, |p, i| if col[i].abs() > col[p].abs() { i } else { p });
+        let col = &a[k * n + k..(k + 1) * n];
+        let (mut p, mut best) = (0, col[0].abs());
+        for (i, v) in col.iter().enumerate().skip(1) {
+            if v.abs() > best {
+                (p, best) = (i, v.abs());
+            }
+        }
+        let p = k + p;
         pivots[k] = p;
         if p != k {
-            (0..n).for_each(|j| a.swap(j * n + k, j * n + p));
+            a.chunks_exact_mut(n).for_each(|c| c.swap(k, p));
         }
         let pivot = a[k * n + k];
         if pivot == 0.0 {
             continue;
         }
         let inv = 1.0 / pivot;
-        a[k * n + k + 1..(k + 1) * n].iter_mut().for_each(|v| *v *= inv);
         let (left, right) = a.split_at_mut((k + 1) * n);
-        let lk = &left[k * n + k + 1..(k + 1) * n];
+        let lk = &mut left[k * n + k + 1..];
+        lk.iter_mut().for_each(|v| *v *= inv);
         for cj in right.chunks_exact_mut(n) {
-            let ukj = cj[k];
+            let (head, tail) = cj.split_at_mut(k + 1);
+            let ukj = head[k];
             if ukj != 0.0 {
-                cj[k + 1..].iter_mut().zip(lk).for_each(|(v, l)| *v -= l * ukj);
+                tail.iter_mut().zip(&*lk).for_each(|(v, l)| *v -= l * ukj);
             }
         }
     }

@@ -95,7 +95,7 @@ impl DenseLu {
         let n = self.n;
         assert_eq!(a.len(), n * n);
         self.factored = false;
-        if a.iter().any(|v| !v.is_finite()) {
+        if !all_finite(a) {
             return Err(DenseError::NonFiniteMatrix { dim: n });
         }
         self.lu.copy_from_slice(a);
@@ -149,6 +149,18 @@ impl DenseLu {
         }
         Ok(())
     }
+}
+
+/// Whether every entry is finite: `v - v` is `0` for a finite `v` and NaN
+/// otherwise, summed in four lanes without a branch per entry.
+fn all_finite(a: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = a.chunks_exact(4);
+    for c in &mut chunks {
+        lanes.iter_mut().zip(c).for_each(|(s, v)| *s += v - v);
+    }
+    chunks.remainder().iter().for_each(|v| lanes[0] += v - v);
+    lanes.iter().sum::<f64>() == 0.0
 }
 
 /// `PA = LU` in place (column-major `n x n`; unit `L` below the diagonal, `U`
@@ -279,9 +291,12 @@ mod tests {
         let mut rhs = vec![1.0; n];
         assert!(matches!(lu.solve(&s, &mut rhs, 1e-12), Err(DenseError::Singular { .. })));
         assert!(matches!(lu.solve_factored(&mut rhs, false), Err(DenseError::NotFactored)));
-        let mut nan = a.clone();
-        nan[7] = f64::NAN;
-        assert!(matches!(lu.solve(&nan, &mut rhs, 1e-12), Err(DenseError::NonFiniteMatrix { .. })));
+        // every position, the last ones of a partial lane group included
+        for (at, bad) in [(7, f64::NAN), (n * n - 1, f64::INFINITY), (n * n - 2, f64::NEG_INFINITY)] {
+            let mut m = a.clone();
+            m[at] = bad;
+            assert!(matches!(lu.solve(&m, &mut rhs, 1e-12), Err(DenseError::NonFiniteMatrix { .. })), "{bad} at {at}");
+        }
     }
 
     /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).

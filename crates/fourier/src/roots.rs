@@ -31,6 +31,7 @@
 use crate::series::SeriesView;
 use crate::TWO_PI;
 
+pub mod extrema;
 pub mod tracking;
 
 pub use tracking::{RootTracker, TrackingStats};
@@ -426,9 +427,11 @@ fn polish_from(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl:
         }
         let newton = t - v / d;
         let inside = d != 0.0 && newton > l && newton < r;
-        if inside && v.abs() <= vtol {
-            // one more Newton step from a rounding-level residual is the best available
-            return newton;
+        if v.abs() <= vtol {
+            // one more Newton step from a rounding-level residual is the best
+            // available; a step that rounds onto (or past) the end of the
+            // bracket, which is `t` itself or one ulp from it, leaves `t`
+            return if inside { newton } else { t };
         }
         let next = if inside { newton } else { 0.5 * (l + r) };
         if (next - t).abs() <= 2.0 * f64::EPSILON * t.abs().max(1.0) || r - l <= 4.0 * f64::EPSILON * r.abs().max(1.0) {
@@ -513,6 +516,22 @@ mod tests {
         assert_eq!(r.len(), 1, "{r:?}");
         assert_eq!(r[0].kind, RootKind::Tangent);
         assert!(r[0].tau < 1e-6 || r[0].tau > TWO_PI - 1e-6);
+    }
+
+    /// A root within rounding of the bracket's end: the Newton step rounds
+    /// onto the end, which must end the polish (it used to bisect the whole
+    /// bracket down to a few ulps, ~50 evaluations).
+    #[test]
+    fn polish_stops_when_newton_rounds_onto_the_bracket_end() {
+        let (l, r) = (0.5, 5.3);
+        let mut evals = 0;
+        let g = |t: f64| {
+            evals += 1;
+            (-(t - r) - 1e-17, -1.0)
+        };
+        let t = polish(g, l, r, r - l, -1e-17, 1e-15);
+        assert!((t - r).abs() <= f64::EPSILON * r, "{t}");
+        assert!(evals <= 3, "{evals} evaluations");
     }
 
     #[test]

@@ -195,26 +195,11 @@ impl<'a> SeriesView<'a> {
         (1..=self.harmonics).map(|k| (k as f64).powi(p) * self.amplitude(k)).sum()
     }
 
-    /// The global maximum and minimum over one period, located to rounding: the
-    /// candidates are all roots of `x'(tau)` from [`roots::find_roots`].
+    /// The global maximum and minimum over one period, located to rounding
+    /// ([`roots::extrema`]: certified by derivative bounds, only the two
+    /// extremal critical points polished).
     pub fn extrema(&self) -> Extrema {
-        let mut best = Extrema { max: self.eval(0.0), tau_max: 0.0, min: self.eval(0.0), tau_min: 0.0 };
-        if self.harmonics == 0 {
-            return best;
-        }
-        let d = self.derivative();
-        for r in roots::find_roots(d.view(), 0.0) {
-            let v = self.eval(r.tau);
-            if v > best.max {
-                best.max = v;
-                best.tau_max = r.tau;
-            }
-            if v < best.min {
-                best.min = v;
-                best.tau_min = r.tau;
-            }
-        }
-        best
+        roots::extrema::extrema(*self)
     }
 }
 

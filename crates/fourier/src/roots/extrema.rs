@@ -1,0 +1,163 @@
+//! The global maximum and minimum of a trigonometric polynomial, certified
+//! by bounds instead of by all its critical points.
+//!
+//! With `L_k = sum_n n^k r_n >= max |x^(k)|` (docs/theory.md 3.9.9), a cell
+//! `[l, r]` of width `h` with end values `x_l, x_r` and slopes `d_l, d_r`
+//! satisfies, for `s = t - l in [0, h]`,
+//!
+//! ```text
+//! x(t) <= A(s) = x_l + d_l s + L_2 s^2 / 2,     x(t) <= B(s) = x_r - d_r (h - s) + L_2 (h - s)^2 / 2.
+//! ```
+//!
+//! `A - B` is linear in `s` (the squares cancel), so `min(A, B)` is largest at
+//! an end of the cell or where the two parabolas cross: that is the cell's
+//! upper bound. For the maximum, cells are processed highest bound first:
+//!
+//! 1. a cell whose bound is below the best value found so far is discarded;
+//! 2. a cell where `x'` keeps a certified sign (`|d_l| + |d_r| > L_2 h`, one
+//!    sign) has its maximum at an end, already a candidate;
+//! 3. a cell where `x''` keeps a certified sign (`L_3`) holds at most one
+//!    critical point; if `x'` falls through zero it is a maximum, polished by
+//!    Newton on `x'` and evaluated;
+//! 4. any other cell is bisected, its midpoint a new candidate.
+//!
+//! The minimum is the maximum of `-x`. The result is the largest value of `x`
+//! at a critical point, as the search over all critical points would find it,
+//! at a fraction of the cost: only the cells near the two extrema are refined,
+//! and only their two critical points polished.
+
+use super::{derivative_bounds, polish};
+use crate::series::{Extrema, SeriesView};
+use crate::TWO_PI;
+
+/// Cells narrower than this are not bisected further (a safety net; the
+/// certified tests decide long before).
+const MIN_WIDTH: f64 = 1e-13;
+
+/// One cell with `sign * (x, x', x'')` at its ends.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    l: f64,
+    r: f64,
+    pl: [f64; 3],
+    pr: [f64; 3],
+    bound: f64,
+}
+
+/// The bounds and rounding slack of one series.
+struct Bounds {
+    l2: f64,
+    l3: f64,
+    slack: [f64; 3],
+}
+
+impl Bounds {
+    /// Upper bound of `v` on `[l, l + h]` from the end values and slopes.
+    fn cell(&self, h: f64, pl: [f64; 3], pr: [f64; 3]) -> f64 {
+        let ends = pl[0].max(pr[0]);
+        // A(s) - B(s) = c0 + c1 s
+        let c1 = pl[1] - pr[1] + self.l2 * h;
+        let c0 = pl[0] - pr[0] + pr[1] * h - 0.5 * self.l2 * h * h;
+        let at_crossing = if c1 > 0.0 {
+            let s = -c0 / c1;
+            (s > 0.0 && s < h).then(|| pl[0] + pl[1] * s + 0.5 * self.l2 * s * s)
+        } else {
+            None
+        };
+        at_crossing.map_or(ends, |v| v.max(ends)) + self.slack[0]
+    }
+
+    fn keeps_sign(&self, k: usize, a: f64, b: f64, h: f64, lipschitz: f64) -> bool {
+        a * b > 0.0 && a.abs() + b.abs() > lipschitz * h + 2.0 * self.slack[k]
+    }
+}
+
+/// The global maximum and minimum of `x` over one period.
+pub fn extrema(x: SeriesView<'_>) -> Extrema {
+    let x0 = x.eval(0.0);
+    let bound = derivative_bounds(x);
+    let n = x.harmonics();
+    if n == 0 || bound[0] == 0.0 || !bound.iter().all(|b| b.is_finite()) {
+        // a constant, or a series no bound can certify: the value at 0 stands for all
+        return Extrema { max: x0, tau_max: 0.0, min: x0, tau_min: 0.0 };
+    }
+    let ulp = f64::EPSILON * (n as f64 + 2.0) * 4.0;
+    let scale = x.a0().abs() + bound[0];
+    let b = Bounds { l2: bound[2], l3: bound[3], slack: [ulp * scale, ulp * bound[1], ulp * bound[2]] };
+    let cells = 2 * n + 2;
+    let grid: Vec<(f64, [f64; 3])> = (0..=cells)
+        .map(|k| {
+            let t = if k == cells { TWO_PI } else { TWO_PI * k as f64 / cells as f64 };
+            (t, x.eval_derivs(t))
+        })
+        .collect();
+    let (max, tau_max) = largest(x, &b, &grid, 1.0);
+    let (min, tau_min) = largest(x, &b, &grid, -1.0);
+    Extrema { max, tau_max, min: -min, tau_min }
+}
+
+/// `max sign * x` and where, from the grid of `(t, [x, x', x''])`.
+fn largest(x: SeriesView<'_>, b: &Bounds, grid: &[(f64, [f64; 3])], sign: f64) -> (f64, f64) {
+    let signed = |v: [f64; 3]| v.map(|c| sign * c);
+    let eval = |t: f64| signed(x.eval_derivs(t));
+    // the grid's last point is tau = 2 pi, the first again: not a candidate of its own
+    let (mut best, mut at) = (sign * grid[0].1[0], grid[0].0);
+    for &(t, v) in &grid[..grid.len() - 1] {
+        if sign * v[0] > best {
+            (best, at) = (sign * v[0], t);
+        }
+    }
+    let mut stack: Vec<Cell> = grid
+        .windows(2)
+        .map(|w| {
+            let (pl, pr) = (signed(w[0].1), signed(w[1].1));
+            Cell { l: w[0].0, r: w[1].0, pl, pr, bound: b.cell(w[1].0 - w[0].0, pl, pr) }
+        })
+        .collect();
+    // highest bound last: popped first
+    stack.sort_by(|p, q| p.bound.total_cmp(&q.bound));
+    while let Some(c) = stack.pop() {
+        if c.bound < best {
+            continue;
+        }
+        let h = c.r - c.l;
+        if b.keeps_sign(1, c.pl[1], c.pr[1], h, b.l2) {
+            continue;
+        }
+        if b.keeps_sign(2, c.pl[2], c.pr[2], h, b.l3) {
+            if c.pl[1] > 0.0 && c.pr[1] < 0.0 {
+                let ts = polish(
+                    |t| {
+                        let v = eval(t);
+                        (v[1], v[2])
+                    },
+                    c.l,
+                    c.r,
+                    c.pl[1],
+                    c.pr[1],
+                    b.slack[1],
+                );
+                let v = sign * x.eval(ts);
+                if v > best {
+                    (best, at) = (v, ts);
+                }
+            }
+            continue;
+        }
+        let m = 0.5 * (c.l + c.r);
+        let pm = eval(m);
+        if pm[0] > best {
+            (best, at) = (pm[0], m);
+        }
+        if h <= MIN_WIDTH {
+            continue;
+        }
+        for (l, r, pl, pr) in [(c.l, m, c.pl, pm), (m, c.r, pm, c.pr)] {
+            let bound = b.cell(r - l, pl, pr);
+            if bound >= best {
+                stack.push(Cell { l, r, pl, pr, bound });
+            }
+        }
+    }
+    (best, if at >= TWO_PI { at - TWO_PI } else { at })
+}

@@ -14,7 +14,7 @@ fn over_critical_points(x: SeriesView<'_>) -> (f64, f64) {
 }
 
 fn series(mut coeffs: Vec<f64>, decay: f64) -> FourierSeries {
-    if coeffs.len() % 2 == 0 {
+    if coeffs.len().is_multiple_of(2) {
         coeffs.pop();
     }
     let n = (coeffs.len() - 1) / 2;

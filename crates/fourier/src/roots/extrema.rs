@@ -1,9 +1,9 @@
 //! The global maximum and minimum of a trigonometric polynomial, certified
-//! by bounds instead of by all its critical points.
+//! by bounds instead of by all its critical points (docs/theory.md 3.9.6).
 //!
-//! With `L_k = sum_n n^k r_n >= max |x^(k)|` (docs/theory.md 3.9.9), a cell
-//! `[l, r]` of width `h` with end values `x_l, x_r` and slopes `d_l, d_r`
-//! satisfies, for `s = t - l in [0, h]`,
+//! With `L_k = sum_n n^k r_n >= max |x^(k)|`, a cell `[l, r]` of width `h`
+//! with end values `x_l, x_r` and slopes `d_l, d_r` satisfies, for
+//! `s = t - l in [0, h]`,
 //!
 //! ```text
 //! x(t) <= A(s) = x_l + d_l s + L_2 s^2 / 2,     x(t) <= B(s) = x_r - d_r (h - s) + L_2 (h - s)^2 / 2.

@@ -245,34 +245,37 @@ pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f
     let n = harmonics;
     let dim = 2 * n + 1;
     let h = 0.5 * scale;
-    // the moments continued to negative orders, C_{-k} = C_k and S_{-k} = -S_k,
-    // at offset 2N: each column below is then a sum of two contiguous runs
-    let off = 2 * n;
-    let mut c = vec![0.0; 2 * off + 1];
-    let mut s = vec![0.0; 2 * off + 1];
-    for k in 0..=off {
-        (c[off + k], c[off - k]) = (cw[k], cw[k]);
-        (s[off + k], s[off - k]) = (sw[k], -sw[k]);
-    }
-    // where the run of C_{i + shift} (or S) for i = i0, i0 + 1, .. starts
-    let run = |i0: usize, shift: isize| (off + i0).wrapping_add_signed(shift);
-    let add = |col: &mut [f64], a: &[f64], b: &[f64], sign: f64| {
-        col.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o += h * (x + sign * y));
-    };
+    // C_{-k} = C_k and S_{-k} = -S_k: each entry is a sum of two moments; the
+    // rows are split at the column index j so that |i - j| and the sign of
+    // S_{i-j} are fixed within each piece, whose moments are then contiguous
+    // runs (descending below j)
     for j in 0..=n {
-        let ji = j as isize;
         let (cos_rows, sin_rows) = out[j * ld..j * ld + dim].split_at_mut(n + 1);
-        // cos column: C_{i-j} + C_{i+j}, then S_{i+j} + S_{i-j}
-        add(cos_rows, &c[run(0, -ji)..], &c[run(0, ji)..], 1.0);
-        add(sin_rows, &s[run(1, ji)..], &s[run(1, -ji)..], 1.0);
+        let (below, rest) = cos_rows.split_at_mut(j);
+        // cos column: C_{i-j} + C_{i+j} (rows 0..=n), S_{i+j} + S_{i-j} (rows 1..=n)
+        add_runs(below, cw[1..=j].iter().rev(), &cw[j..], h, 1.0);
+        add_runs(rest, cw.iter(), &cw[2 * j..], h, 1.0);
+        let first = j.max(1);
+        let (below, rest) = sin_rows.split_at_mut(first - 1);
+        // S_{i+j} - S_{j-i} = -(S_{j-i} - S_{i+j}), exactly
+        add_runs(below, sw[1..first].iter().rev(), &sw[j + 1..], -h, -1.0);
+        add_runs(rest, sw[first + j..].iter(), &sw[first - j..], h, 1.0);
     }
     for j in 1..=n {
-        let ji = j as isize;
         let (cos_rows, sin_rows) = out[(n + j) * ld..(n + j) * ld + dim].split_at_mut(n + 1);
-        // sin column: S_{j+i} + S_{j-i} = S_{i+j} - S_{i-j}, then C_{i-j} - C_{i+j}
-        add(cos_rows, &s[run(0, ji)..], &s[run(0, -ji)..], -1.0);
-        add(sin_rows, &c[run(1, -ji)..], &c[run(1, ji)..], -1.0);
+        let (below, rest) = cos_rows.split_at_mut(j);
+        // sin column: S_{j+i} + S_{j-i} (rows 0..=n), C_{i-j} - C_{i+j} (rows 1..=n)
+        add_runs(below, sw[1..=j].iter().rev(), &sw[j..], h, 1.0);
+        add_runs(rest, sw[2 * j..].iter(), sw, h, -1.0);
+        let (below, rest) = sin_rows.split_at_mut(j - 1);
+        add_runs(below, cw[1..j].iter().rev(), &cw[j + 1..], h, -1.0);
+        add_runs(rest, cw.iter(), &cw[2 * j..], h, -1.0);
     }
+}
+
+/// `out[k] += h (a_k + sign b_k)` over `out`'s length.
+fn add_runs<'a>(out: &mut [f64], a: impl Iterator<Item = &'a f64>, b: &[f64], h: f64, sign: f64) {
+    out.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o += h * (x + sign * y));
 }
 
 /// `out[p] += scale * int w phi_p` from weighted moments (`cw`, `sw` of length `>= N + 1`).

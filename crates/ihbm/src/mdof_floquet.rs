@@ -362,15 +362,10 @@ impl<'a> Tangent<'a> {
         let b = &self.base;
         let f = 3f64.sqrt() / 12.0 * h * h;
         let commutator = [b[1], 0.0, b[3] - b[0], -b[1]];
-        let on: Vec<(usize, f64)> =
-            active.iter().enumerate().filter(|(_, &a)| a).map(|(e, _)| (e, self.mww[e][0])).collect();
+        let (mut delta1, mut delta2) = (DeltaWave::new(self, active, w1), DeltaWave::new(self, active, w2));
         let mut p = [phi[0], phi[1], phi[2], phi[3]];
         for _ in 0..steps {
-            let (mut d1, mut d2) = (0.0, 0.0);
-            for &(e, m) in &on {
-                d1 -= w1[e].value() * m;
-                d2 -= w2[e].value() * m;
-            }
+            let (d1, d2) = (delta1.value(), delta2.value());
             let s = f * (d1 - d2);
             let om = [
                 h * b[0] + s * commutator[0],
@@ -385,9 +380,41 @@ impl<'a> Tangent<'a> {
                 e[2] * p[0] + e[3] * p[2],
                 e[2] * p[1] + e[3] * p[3],
             ];
-            w1.iter_mut().chain(w2.iter_mut()).for_each(StiffnessWave::step);
+            delta1.step();
+            delta2.step();
         }
         phi.copy_from_slice(&p);
+    }
+}
+
+/// `delta(t) = -sum_e m_e g_e(t)` over the active elements of one coordinate
+/// (`m_e = (M^-1 w_e) w_e`) at one Gauss point of successive steps: the
+/// constant part and every stiffness harmonic's phasor in one flat list, so a
+/// step costs one pass over the harmonics.
+struct DeltaWave {
+    constant: f64,
+    /// `-m_e k_e 2 eps_h`, the phasor `(cos, sin)`, its rotation per step.
+    terms: Vec<WaveTerm>,
+}
+
+impl DeltaWave {
+    fn new(tangent: &Tangent<'_>, active: &[bool], waves: &[StiffnessWave]) -> Self {
+        let mut constant = 0.0;
+        let mut terms = Vec::new();
+        for (e, wave) in waves.iter().enumerate().filter(|&(e, _)| active[e]) {
+            let m = tangent.mww[e][0] * wave.mean;
+            constant -= m;
+            terms.extend(wave.terms.iter().map(|&(a, phasor, rotation)| (-m * a, phasor, rotation)));
+        }
+        DeltaWave { constant, terms }
+    }
+
+    fn value(&self) -> f64 {
+        self.constant + self.terms.iter().map(|(a, (c, _), _)| a * c).sum::<f64>()
+    }
+
+    fn step(&mut self) {
+        rotate(&mut self.terms);
     }
 }
 
@@ -422,9 +449,14 @@ impl StiffnessWave {
     }
 
     fn step(&mut self) {
-        for (_, (c, s), (cr, sr)) in &mut self.terms {
-            (*c, *s) = (*c * *cr - *s * *sr, *s * *cr + *c * *sr);
-        }
+        rotate(&mut self.terms);
+    }
+}
+
+/// Every phasor of `terms` rotated by one step.
+fn rotate(terms: &mut [WaveTerm]) {
+    for (_, (c, s), (cr, sr)) in terms {
+        (*c, *s) = (*c * *cr - *s * *sr, *s * *cr + *c * *sr);
     }
 }
 

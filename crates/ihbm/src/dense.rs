@@ -151,15 +151,15 @@ impl DenseLu {
     }
 }
 
-/// Whether every entry is finite: `v - v` is `0` for a finite `v` and NaN
+/// Whether every entry is finite: `0 v` is `0` for a finite `v` and NaN
 /// otherwise, summed in four lanes without a branch per entry.
 fn all_finite(a: &[f64]) -> bool {
     let mut lanes = [0.0f64; 4];
     let mut chunks = a.chunks_exact(4);
     for c in &mut chunks {
-        lanes.iter_mut().zip(c).for_each(|(s, v)| *s += v - v);
+        lanes.iter_mut().zip(c).for_each(|(s, v)| *s += v * 0.0);
     }
-    chunks.remainder().iter().for_each(|v| lanes[0] += v - v);
+    chunks.remainder().iter().for_each(|v| lanes[0] += v * 0.0);
     lanes.iter().sum::<f64>() == 0.0
 }
 

@@ -188,6 +188,8 @@ proptest! {
                 let bj = BasisFunction::at(j, n);
                 let want = quad(|t| w(t) * bi.eval(t) * bj.eval(t), t1, t2);
                 prop_assert!((gram[j * dim + i] - want).abs() < TOL, "gram {},{}: {} vs {}", i, j, gram[j * dim + i], want);
+                // exactly symmetric: the systems read column i as row i
+                prop_assert_eq!(gram[j * dim + i].to_bits(), gram[i * dim + j].to_bits(), "gram {},{} not symmetric", i, j);
             }
         }
     }

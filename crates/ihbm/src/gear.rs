@@ -254,9 +254,10 @@ impl HbSystem for GearHb {
             Assembly::Aft { samples } => self.nonlinear_aft(a, eps, b, samples.max(2 * dim)),
         }
         // r = G a - b p + linear + forcing
+        // G is symmetric: its column i is read as the contiguous row i
         for (i, ri) in r.iter_mut().enumerate() {
-            let col_dot: f64 = (0..dim).map(|j| self.gram[j * dim + i] * a[j]).sum();
-            *ri = col_dot - b * self.proj[i];
+            let dot: f64 = self.gram[i * dim..(i + 1) * dim].iter().zip(a).map(|(g, x)| g * x).sum();
+            *ri = dot - b * self.proj[i];
         }
         r[0] -= TWO_PI * f0;
         for k in 1..=n {
@@ -334,7 +335,7 @@ impl HbSystem for GearHb {
                     }
                     for (i, di) in d.iter_mut().enumerate() {
                         let dot: f64 =
-                            (0..dim).map(|j| (self.gram[j * dim + i] - self.gram_save[j * dim + i]) * a[j]).sum();
+                            (0..dim).map(|j| (self.gram[i * dim + j] - self.gram_save[i * dim + j]) * a[j]).sum();
                         *di = dot - b * (self.proj[i] - self.proj_save[i]);
                     }
                     let dc = 2.0 * mu;

@@ -275,7 +275,9 @@ impl ModelHb {
                 Assembly::Aft { samples } => aft(st, e, nh, self.nu, samples.max(2 * d1)),
             }
             for p in 0..d1 {
-                let dot: f64 = (0..d1).map(|q| st.gram[q * d1 + p] * st.deflection[q]).sum();
+                // G_e is symmetric: its column p is read as the contiguous row p
+                let row = &st.gram[p * d1..(p + 1) * d1];
+                let dot: f64 = row.iter().zip(&st.deflection).map(|(g, u)| g * u).sum();
                 st.y[p] = dot - e.gap * st.proj[p];
             }
         }
@@ -639,7 +641,8 @@ impl ModelHb {
             add_gram_from_weighted(&self.cw, &self.sw, self.harmonics, 1.0, &mut st.gram, d1);
             add_projection_from_weighted(&self.cw, &self.sw, self.harmonics, sides[k], &mut st.proj);
             for p in 0..d1 {
-                let dot: f64 = (0..d1).map(|q| st.gram[q * d1 + p] * -st.ste[q]).sum();
+                let row = &st.gram[p * d1..(p + 1) * d1];
+                let dot: f64 = row.iter().zip(&st.ste).map(|(g, s)| g * -s).sum();
                 st.y[p] = dot - e.gap * st.proj[p];
             }
         }

@@ -22,7 +22,10 @@
 //!   the tangent.
 //!   This is the step the full test would have taken and then confirmed with
 //!   one more evaluation, so the iteration counts and with them the step
-//!   control are those of the full test.
+//!   control are those of the full test. The tangent there is refined on the
+//!   factors of the last full step (`x += B_{k-1}^-1 (e_n - B_k x)`) instead
+//!   of factoring `B_k`, falling back to the factorisation when the sweeps do
+//!   not contract.
 //! * An event's trial points start from the cubic Hermite interpolant of the
 //!   two bracketing points and their tangents (error `O(h^4)` instead of the
 //!   tangent predictor's `O(h^2)`), and only the bracketed test function is
@@ -157,6 +160,13 @@ pub trait BranchMonitor {
     }
 }
 
+/// Refinement sweeps the tangent may take on the last factors before it is
+/// factored afresh ([`Continuation::tangent_by_refinement`]).
+const REFINEMENT_SWEEPS: usize = 4;
+/// A refined tangent whose predicted error is below this fraction of it is
+/// final (below the rounding of a factorised solve).
+const REFINED: f64 = 1e-15;
+
 /// A continuation run: the driver owning the bordered-system workspace.
 pub struct Continuation {
     pub opts: ContinuationOptions,
@@ -250,11 +260,54 @@ impl Continuation {
     ) -> Result<Vec<f64>, ContinuationError> {
         let n = self.n;
         self.bordered(sys, y, reference)?;
-        self.rhs.iter_mut().for_each(|v| *v = 0.0);
-        self.rhs[n] = 1.0;
-        self.lu.solve(&self.big, &mut self.rhs, 1e-15).map_err(ContinuationError::Tangent)?;
+        if !self.tangent_by_refinement() {
+            self.rhs.iter_mut().for_each(|v| *v = 0.0);
+            self.rhs[n] = 1.0;
+            self.lu.solve(&self.big, &mut self.rhs, 1e-15).map_err(ContinuationError::Tangent)?;
+        }
         let norm = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
         Ok(self.rhs.iter().map(|v| v / norm).collect())
+    }
+
+    /// `big x = e_n` into `rhs` by iterative refinement on the factors in `lu`
+    /// (those of the corrector's last full Newton step, a bordered matrix one
+    /// small step away): `x += LU^-1 (e_n - big x)` contracts the error by
+    /// `rho = |LU^-1 (big - LU)| = O(|y_k - y_{k-1}|)` per sweep, measured as
+    /// the ratio of successive corrections. `false` (and a factorisation
+    /// follows) when there are no factors, when a correction does not halve
+    /// the one before, or after [`REFINEMENT_SWEEPS`]; `true` once the error
+    /// left, the last correction times `rho`, is below [`REFINED`] of `x`.
+    fn tangent_by_refinement(&mut self) -> bool {
+        let (n, m) = (self.n, self.n + 1);
+        let x = &mut self.rhs;
+        x.iter_mut().for_each(|v| *v = 0.0);
+        x[n] = 1.0;
+        if self.lu.solve_factored(x, false).is_err() {
+            return false;
+        }
+        let mut last = max_abs(x);
+        for _ in 0..REFINEMENT_SWEEPS {
+            let d = &mut self.estimate;
+            d.iter_mut().for_each(|v| *v = 0.0);
+            d[n] = 1.0;
+            for (xj, col) in x.iter().zip(self.big.chunks_exact(m)) {
+                d.iter_mut().zip(col).for_each(|(di, bij)| *di -= bij * xj);
+            }
+            if self.lu.solve_factored(d, false).is_err() {
+                return false;
+            }
+            x.iter_mut().zip(d.iter()).for_each(|(xi, di)| *xi += di);
+            let step = max_abs(d);
+            if !(step < 0.5 * last) {
+                return false;
+            }
+            // the error left is the next correction, ~ step * rho with rho ~ step / last
+            if step * (step / last) <= REFINED * max_abs(x) {
+                return true;
+            }
+            last = step;
+        }
+        false
     }
 
     /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`. Returns the
@@ -585,5 +638,37 @@ impl Continuation {
             tol,
         )?;
         Some(self.make_point(mon, &y, t, from.s + sigma, iters))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `big x = e_n` refined on the factors of a nearby bordered matrix equals
+    /// the factorised solve to rounding; factors far from `big` are refused.
+    #[test]
+    fn tangent_refinement_equals_the_factorised_solve() {
+        let (n, m) = (23, 24);
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let base: Vec<f64> = (0..m * m).map(|k| next() + if k % (m + 1) == 0 { 4.0 } else { 0.0 }).collect();
+        let shift: Vec<f64> = (0..m * m).map(|_| next()).collect();
+        for (size, refined) in [(1e-7, true), (1e-4, true), (0.5, false)] {
+            let mut c = Continuation::new(n, ContinuationOptions::default());
+            c.big = base.iter().zip(&shift).map(|(b, s)| b + size * s).collect();
+            c.lu.factor(&base, 1e-15).unwrap();
+            assert_eq!(c.tangent_by_refinement(), refined, "perturbation {size}");
+            if refined {
+                let mut want = vec![0.0; m];
+                want[n] = 1.0;
+                DenseLu::new(m).solve(&c.big, &mut want, 1e-15).unwrap();
+                let err = c.rhs.iter().zip(&want).map(|(x, w)| (x - w).abs()).fold(0.0, f64::max);
+                assert!(err < 1e-15 * max_abs(&want) * 10.0, "perturbation {size}: off by {err:e}");
+            }
+        }
     }
 }

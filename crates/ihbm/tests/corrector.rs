@@ -107,3 +107,22 @@ fn the_event_is_located_on_the_branch() {
     assert!((ev.a[0] - 0.5).abs() < 1e-12 && (ev.a[1] - 0.25).abs() < 1e-12, "{:?}", ev.a);
     assert!(ev.tests[0].abs() < 1e-12);
 }
+
+/// Every point's tangent (refined on the corrector's last factors, or
+/// factored afresh where refinement does not contract) is the branch's unit
+/// tangent `(1, 2a, 3a^2 + 1) / |.|`, to the corrector's tolerance: it is
+/// taken at the last iterate, within `step_tol` of the point (the initial
+/// solve on the last factors alone is off by ~1e-6).
+#[test]
+fn tangents_are_the_branch_tangents() {
+    let mut sys = Cubic::default();
+    let mut cont = Continuation::new(2, options());
+    let branch = cont.run(&mut sys, &mut Silent, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+    for p in &branch.points {
+        let a = p.a[0];
+        let d = [1.0, 2.0 * a, 3.0 * a * a + 1.0];
+        let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let err = (0..3).map(|i| (p.tangent[i] - d[i] / norm).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-10, "lambda {}: tangent {:?} off by {err:e}", p.lambda, p.tangent);
+    }
+}

@@ -74,6 +74,47 @@ fn matmul_fixed<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
     }
 }
 
+/// Is the last row of the row-major `a` of order `n` `(0, .., 0, c)`? (An
+/// augmented affine flow `[[A, g], [0, 0]]` of `mdof_refine`, its powers and
+/// transition matrices.)
+fn affine_shape(a: &[f64], n: usize) -> bool {
+    a[(n - 1) * n..n * n - 1].iter().all(|&v| v == 0.0)
+}
+
+/// [`matmul_into`] for two matrices of [`affine_shape`]: the product keeps
+/// that shape, so its last row is `(0, .., 0, c_a c_b)` and the other rows
+/// skip the last row of `b` but its corner. The same sums in the same order
+/// as the full product, without the terms that are exact zeros.
+fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    match n {
+        3 => matmul_affine::<3>(a, b, c),
+        4 => matmul_affine::<4>(a, b, c),
+        5 => matmul_affine::<5>(a, b, c),
+        6 => matmul_affine::<6>(a, b, c),
+        7 => matmul_affine::<7>(a, b, c),
+        8 => matmul_affine::<8>(a, b, c),
+        _ => matmul_affine::<9>(a, b, c),
+    }
+}
+
+fn matmul_affine<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
+    let (a, b, c) = (&a[..N * N], &b[..N * N], &mut c[..N * N]);
+    let last = N - 1;
+    for i in 0..last {
+        let mut row = [0.0; N];
+        for k in 0..last {
+            let aik = a[i * N + k];
+            for j in 0..N {
+                row[j] += aik * b[k * N + j];
+            }
+        }
+        row[last] += a[i * N + last] * b[last * N + last];
+        c[i * N..(i + 1) * N].copy_from_slice(&row);
+    }
+    c[last * N..].iter_mut().for_each(|v| *v = 0.0);
+    c[last * N + last] = a[last * N + last] * b[last * N + last];
+}
+
 fn matmul_dyn(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     c.iter_mut().for_each(|v| *v = 0.0);
     for (ci, ai) in c.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
@@ -124,6 +165,8 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
     (1..=k).for_each(|j| c[j] = c[j - 1] / j as f64);
     let [x, x2, x3, t] = scratch;
     x.iter_mut().zip(a).for_each(|(x, a)| *x = a * scale);
+    // an augmented affine flow [[A, g], [0, 0]]: every product below keeps its shape
+    let matmul_into = if (3..=9).contains(&n) && affine_shape(a, n) { matmul_affine_into } else { matmul_into };
     matmul_into(x, x, n, x2);
     matmul_into(x2, x, n, x3);
     let block = |i: usize, m: &mut [f64]| {
@@ -646,7 +689,7 @@ pub fn sort_multipliers(m: &mut [(f64, f64)]) {
 
 #[cfg(test)]
 mod tests {
-    use super::{expm, matmul_dyn, matmul_into, StiffnessWave};
+    use super::{expm, matmul_affine_into, matmul_dyn, matmul_into, StiffnessWave};
     use gearmodel::{Element, StiffnessHarmonic};
 
     /// The fixed-size products equal the dynamic one (same summation order).
@@ -655,11 +698,29 @@ mod tests {
         for n in 1..=10 {
             let a: Vec<f64> = (0..n * n).map(|k| ((k * 37 + 11) % 17) as f64 / 8.0 - 1.0).collect();
             let b: Vec<f64> = (0..n * n).map(|k| ((k * 53 + 5) % 23) as f64 / 11.0 - 1.0).collect();
-            let (mut fixed, mut dynamic) = (vec![0.0; n * n], vec![0.0; n * n]);
-            matmul_into(&a, &b, n, &mut fixed);
-            matmul_dyn(&a, &b, n, &mut dynamic);
-            for (k, (x, y)) in fixed.iter().zip(&dynamic).enumerate() {
-                assert!((x - y).abs() < 1e-14, "order {n}, entry {k}: {x} vs {y}");
+            // and the augmented-flow shape: last rows (0, .., 0, c)
+            let affine = |m: &[f64], c: f64| {
+                let mut m = m.to_vec();
+                m[(n - 1) * n..].iter_mut().for_each(|v| *v = 0.0);
+                m[n * n - 1] = c;
+                m
+            };
+            let pairs = [
+                (a.clone(), b.clone(), false),
+                (affine(&a, 0.0), affine(&b, 0.7), true),
+                (affine(&a, 1.0), affine(&b, 0.0), true),
+            ];
+            for (a, b, shaped) in pairs {
+                let (mut fixed, mut dynamic) = (vec![0.0; n * n], vec![0.0; n * n]);
+                if shaped && (3..=9).contains(&n) {
+                    matmul_affine_into(&a, &b, n, &mut fixed);
+                } else {
+                    matmul_into(&a, &b, n, &mut fixed);
+                }
+                matmul_dyn(&a, &b, n, &mut dynamic);
+                for (k, (x, y)) in fixed.iter().zip(&dynamic).enumerate() {
+                    assert!((x - y).abs() < 1e-14, "order {n}, entry {k}: {x} vs {y}");
+                }
             }
         }
     }

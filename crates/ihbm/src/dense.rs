@@ -16,6 +16,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::perm::PermRef;
 use faer::{MatMut, MatRef, Par};
+use std::sync::atomic::{AtomicU64, Ordering};
 use thiserror::Error;
 
 /// Failure of a dense solve.
@@ -99,6 +100,7 @@ impl DenseLu {
             return Err(DenseError::NonFiniteMatrix { dim: n });
         }
         self.lu.copy_from_slice(a);
+        FACTORIZATIONS.fetch_add(1, Ordering::Relaxed);
         if n <= SMALL_ORDER {
             unblocked_lu(&mut self.lu, n, &mut self.pivots);
         } else {
@@ -150,6 +152,10 @@ impl DenseLu {
         Ok(())
     }
 }
+
+/// LU factorisations by any [`DenseLu`] in this process: a diagnostic for
+/// benchmarks that state the linear-algebra cost per continuation point.
+pub static FACTORIZATIONS: AtomicU64 = AtomicU64::new(0);
 
 /// Whether every entry is finite: `0 v` is `0` for a finite `v` and NaN
 /// otherwise, summed in four lanes without a branch per entry.

@@ -5,6 +5,7 @@
 use gearmodel::Model;
 use gearsim::sweep::sweep;
 use gearsim::SteadyOptions;
+use ihbm::dense::FACTORIZATIONS;
 use ihbm::mdof::{JACOBIAN_EVALUATIONS, ROOTS_CERTIFIED, ROOTS_TRACKED};
 use ihbm::mdof_frc::{trace_model, ModelCurve};
 use ihbm::{Assembly, CurveOptions, GearHb, GearParams, HbSystem, ModelHb, ModelParam, SolveOptions};
@@ -71,14 +72,21 @@ pub struct GenericReport {
     pub generic_frc_events: usize,
     /// `frc_s / frc_points` in microseconds.
     pub per_point_us: f64,
-    /// LU solves (Jacobian evaluations) per point, event location included.
+    /// Jacobian evaluations per point, event location included (each was
+    /// followed by one LU factorisation and solve until the tangent came to be
+    /// refined on the corrector's last factors; see `lu_factorizations_per_point`).
     pub lu_solves_per_point: f64,
+    /// LU factorisations per point (counted), event location included.
+    pub lu_factorizations_per_point: f64,
     /// One bare LU solve of the bordered system (order 24), microseconds.
     pub lu_solve_us: f64,
     /// `lu_solves_per_point * lu_solve_us`.
     pub lu_per_point_us: f64,
     /// `per_point_us / lu_per_point_us`.
     pub per_point_over_lu: f64,
+    /// `per_point_us / (lu_factorizations_per_point * lu_solve_us)`: the cost
+    /// per point against the factorisations it actually takes.
+    pub per_point_over_factorizations: f64,
     /// Share of the root-finder calls of the baseline curve answered by
     /// tracking (the rest ran the certified finder).
     pub roots_tracked_share: f64,
@@ -156,9 +164,10 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let reps = if quick { 1 } else { 3 };
     let spur = GearParams::baseline().to_model();
     let load = |c: &std::sync::atomic::AtomicU64| c.load(std::sync::atomic::Ordering::Relaxed);
-    let before = [load(&JACOBIAN_EVALUATIONS), load(&ROOTS_TRACKED), load(&ROOTS_CERTIFIED)];
+    let before = [load(&JACOBIAN_EVALUATIONS), load(&ROOTS_TRACKED), load(&ROOTS_CERTIFIED), load(&FACTORIZATIONS)];
     let c = curve(&spur, 0.2, 2.0, 11);
     let solves = load(&JACOBIAN_EVALUATIONS) - before[0];
+    let factorizations = (load(&FACTORIZATIONS) - before[3]) as f64;
     let tracked = (load(&ROOTS_TRACKED) - before[1]) as f64;
     let certified = (load(&ROOTS_CERTIFIED) - before[2]) as f64;
     let frc_s = time(
@@ -185,6 +194,8 @@ pub fn run_generic(quick: bool) -> GenericReport {
         lu_solve_us: lu_solve_s * 1e6,
         lu_per_point_us,
         per_point_over_lu: per_point_us / lu_per_point_us,
+        lu_factorizations_per_point: factorizations / points as f64,
+        per_point_over_factorizations: per_point_us / (factorizations / points as f64 * lu_solve_s * 1e6),
         roots_tracked_share: tracked / (tracked + certified),
         mdof3_n32_curve_s: mdof3_s,
         mdof3_n32_points: c3.points.len(),
@@ -350,8 +361,12 @@ pub fn table(r: &BenchReport) -> String {
         g.generic_frc_s, g.generic_frc_points, g.generic_frc_events
     ));
     s.push_str(&format!(
-        "   per point {:.1} us; {:.2} LU solves per point x {:.2} us bare LU (order 24) = {:.1} us: ratio {:.2}\n",
+        "   per point {:.1} us; {:.2} Jacobian evaluations per point x {:.2} us bare LU (order 24) = {:.1} us: ratio {:.2}\n",
         g.per_point_us, g.lu_solves_per_point, g.lu_solve_us, g.lu_per_point_us, g.per_point_over_lu
+    ));
+    s.push_str(&format!(
+        "   {:.2} LU factorisations per point (the tangent refined on the corrector's factors): ratio {:.2}\n",
+        g.lu_factorizations_per_point, g.per_point_over_factorizations
     ));
     s.push_str(&format!(
         "   root-finder calls answered by tracking: {:.1} % (the rest by the certified finder)\n",

@@ -22,7 +22,8 @@
 //! depth grows only logarithmically. The initial grid has `2N + 2` cells, which
 //! is also the maximal number of roots, so well-separated problems need almost no
 //! bisection. Bracketed roots are polished by Newton's method safeguarded by
-//! bisection to a bracket of a few ulps, i.e. ~1e-15 for simple roots.
+//! bisection, to the rounding level of `p` (or a bracket of a few ulps), i.e.
+//! ~1e-15 for simple roots.
 //!
 //! Roots whose pair of crossings encloses a region where `|p| <= tangent_tol`
 //! everywhere are merged into one [`RootKind::Tangent`] root: rounding cannot
@@ -429,8 +430,9 @@ fn polish_from(mut g: impl FnMut(f64) -> (f64, f64), mut l: f64, mut r: f64, gl:
         let inside = d != 0.0 && newton > l && newton < r;
         if v.abs() <= vtol {
             // one more Newton step from a rounding-level residual is the best
-            // available; a step that rounds onto (or past) the end of the
-            // bracket, which is `t` itself or one ulp from it, leaves `t`
+            // available; a step that leaves the bracket (it rounds onto an end,
+            // or `p'` is ~0 or points the wrong way at this residual) leaves
+            // `t`, a root to the rounding level already
             return if inside { newton } else { t };
         }
         let next = if inside { newton } else { 0.5 * (l + r) };

@@ -11,9 +11,12 @@
 //!
 //! `A - B` is linear in `s` (the squares cancel), so `min(A, B)` is largest at
 //! an end of the cell or where the two parabolas cross: that is the cell's
-//! upper bound. For the maximum, cells are processed highest bound first:
+//! upper bound. For the maximum, the grid's cells are taken highest bound
+//! first, the halves of a bisected cell next (depth first):
 //!
-//! 1. a cell whose bound is below the best value found so far is discarded;
+//! 1. a cell whose bound exceeds the best value found so far by no more than
+//!    the rounding slack of `x` is settled (the result is the maximum to
+//!    rounding; this also ends the refinement at a degenerate extremum);
 //! 2. a cell where `x'` keeps a certified sign (`|d_l| + |d_r| > L_2 h`, one
 //!    sign) has its maximum at an end, already a candidate;
 //! 3. a cell where `x''` keeps a certified sign (`L_3`) holds at most one
@@ -91,15 +94,47 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
             (t, x.eval_derivs(t))
         })
         .collect();
-    let (max, tau_max) = largest(x, &b, &grid, 1.0);
-    let (min, tau_min) = largest(x, &b, &grid, -1.0);
-    Extrema { max, tau_max, min: -min, tau_min }
+    let budget = 4 * cells + 64;
+    match (largest(x, &b, &grid, 1.0, budget), largest(x, &b, &grid, -1.0, budget)) {
+        (Some((max, tau_max, _)), Some((min, tau_min, _))) => Extrema { max, tau_max, min: -min, tau_min },
+        _ => over_critical_points(x, x0),
+    }
 }
 
-/// `max sign * x` and where, from the grid of `(t, [x, x', x''])`.
-fn largest(x: SeriesView<'_>, b: &Bounds, grid: &[(f64, [f64; 3])], sign: f64) -> (f64, f64) {
+/// The extrema as the largest and smallest values at all roots of `x'`
+/// (certified finder on the derivative series): the search of a degenerate
+/// extremum (`x'' = 0` there), where the bounds of [`largest`] stay loose and
+/// its bisection would go on long.
+fn over_critical_points(x: SeriesView<'_>, x0: f64) -> Extrema {
+    let mut best = Extrema { max: x0, tau_max: 0.0, min: x0, tau_min: 0.0 };
+    let d = x.derivative();
+    for r in super::find_roots(d.view(), 0.0) {
+        let v = x.eval(r.tau);
+        if v > best.max {
+            (best.max, best.tau_max) = (v, r.tau);
+        }
+        if v < best.min {
+            (best.min, best.tau_min) = (v, r.tau);
+        }
+    }
+    best
+}
+
+/// `max sign * x`, where, and the evaluations it took beyond the grid of
+/// `(t, [x, x', x''])`; `None` once they exceed `budget`.
+fn largest(
+    x: SeriesView<'_>,
+    b: &Bounds,
+    grid: &[(f64, [f64; 3])],
+    sign: f64,
+    budget: usize,
+) -> Option<(f64, f64, usize)> {
     let signed = |v: [f64; 3]| v.map(|c| sign * c);
-    let eval = |t: f64| signed(x.eval_derivs(t));
+    let evaluations = std::cell::Cell::new(0);
+    let eval = |t: f64| {
+        evaluations.set(evaluations.get() + 1);
+        signed(x.eval_derivs(t))
+    };
     // the grid's last point is tau = 2 pi, the first again: not a candidate of its own
     let (mut best, mut at) = (sign * grid[0].1[0], grid[0].0);
     for &(t, v) in &grid[..grid.len() - 1] {
@@ -117,7 +152,14 @@ fn largest(x: SeriesView<'_>, b: &Bounds, grid: &[(f64, [f64; 3])], sign: f64) -
     // highest bound last: popped first
     stack.sort_by(|p, q| p.bound.total_cmp(&q.bound));
     while let Some(c) = stack.pop() {
-        if c.bound < best {
+        if evaluations.get() > budget {
+            return None;
+        }
+        // a cell that cannot exceed the best value by more than rounding is
+        // settled (its bound carries one slack already): without this, cells
+        // at a degenerate extremum (x'' = 0 there) would be bisected down to
+        // MIN_WIDTH
+        if c.bound <= best + 2.0 * b.slack[0] {
             continue;
         }
         let h = c.r - c.l;
@@ -138,6 +180,7 @@ fn largest(x: SeriesView<'_>, b: &Bounds, grid: &[(f64, [f64; 3])], sign: f64) -
                     b.slack[1],
                 );
                 let v = sign * x.eval(ts);
+                evaluations.set(evaluations.get() + 1);
                 if v > best {
                     (best, at) = (v, ts);
                 }
@@ -154,10 +197,39 @@ fn largest(x: SeriesView<'_>, b: &Bounds, grid: &[(f64, [f64; 3])], sign: f64) -
         }
         for (l, r, pl, pr) in [(c.l, m, c.pl, pm), (m, c.r, pm, c.pr)] {
             let bound = b.cell(r - l, pl, pr);
-            if bound >= best {
+            if bound > best + 2.0 * b.slack[0] {
                 stack.push(Cell { l, r, pl, pr, bound });
             }
         }
     }
-    (best, if at >= TWO_PI { at - TWO_PI } else { at })
+    Some((best, if at >= TWO_PI { at - TWO_PI } else { at }, evaluations.get()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `x = cos t + 0.25 cos 2t` has `x'' = 0` at its minimum `t = pi` (a
+    /// quartic minimum, value -0.75); `cos t - k cos 2t / 4` nearly so. The
+    /// bounds stay loose there, so the search gives up at its budget (it
+    /// would bisect thousands of cells) and the critical points decide; a
+    /// regular extremum settles well within the budget.
+    #[test]
+    fn degenerate_extrema_fall_back_to_the_critical_points() {
+        for (k, regular) in [(-1.0, false), (-(1.0 - 1e-8), false), (-0.5, true)] {
+            let c = [0.0, 1.0, -0.25 * k, 0.0, 0.0];
+            let x = SeriesView::new(&c).unwrap();
+            let bound = derivative_bounds(x);
+            let ulp = f64::EPSILON * 4.0 * 4.0;
+            let b = Bounds { l2: bound[2], l3: bound[3], slack: [ulp * bound[0], ulp * bound[1], ulp * bound[2]] };
+            let grid: Vec<(f64, [f64; 3])> =
+                (0..=6).map(|j| TWO_PI * j as f64 / 6.0).map(|t| (t, x.eval_derivs(t))).collect();
+            let searched = largest(x, &b, &grid, -1.0, 4 * 6 + 64);
+            assert_eq!(searched.is_some(), regular, "k = {k}: {searched:?}");
+            let want = -1.0 - 0.25 * k;
+            let e = extrema(x);
+            assert!((e.min - want).abs() < 1e-14, "k = {k}: min {} vs {want}", e.min);
+            assert!((e.tau_min - std::f64::consts::PI).abs() < 1e-3, "k = {k}: at {}", e.tau_min);
+        }
+    }
 }

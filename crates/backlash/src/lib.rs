@@ -163,6 +163,11 @@ impl ContactFinder {
         ContactFinder { trackers: [RootTracker::new(opts), RootTracker::new(opts)], ..Default::default() }
     }
 
+    /// Drop both levels' certificates: the next call runs the certified finder.
+    pub fn forget(&mut self) {
+        self.trackers.iter_mut().for_each(RootTracker::forget);
+    }
+
     /// Calls of the two levels' root searches so far: answered by tracking,
     /// or by the certified finder (skipped levels count in neither).
     pub fn stats(&self) -> TrackingStats {

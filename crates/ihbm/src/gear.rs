@@ -217,6 +217,14 @@ impl HbSystem for GearHb {
         2 * self.harmonics + 1
     }
 
+    /// The contact finder's certificates are dropped at every accepted point:
+    /// the next step starts from the certified finder, as a run resumed from
+    /// that point does, so resumed and uninterrupted curves agree bit for bit
+    /// (a tracked root and a certified one may differ in the last ulp).
+    fn accept(&mut self, _a: &[f64], _lambda: f64) {
+        self.finder.forget();
+    }
+
     fn evaluate(
         &mut self,
         a: &[f64],

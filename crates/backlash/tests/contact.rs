@@ -109,9 +109,32 @@ fn wrap_across_two_pi() {
     assert!((back - 2.0 * 0.75f64.acos()).abs() < 1e-14);
 }
 
+/// The partition from the certified root finder run on both levels, no
+/// level skipped and nothing tracked: cuts at the crossings, each piece the
+/// state at its midpoint, equal neighbours joined.
+fn reference_intervals(x: fourier::SeriesView<'_>, b: f64) -> Vec<backlash::ContactInterval> {
+    use backlash::roots::{find_roots, RootKind};
+    let law = Backlash::new(b).unwrap();
+    let mut cuts = vec![0.0, TWO_PI];
+    for level in [b, -b] {
+        cuts.extend(find_roots(x, level).iter().filter(|r| r.kind != RootKind::Tangent).map(|r| r.tau));
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let mut out: Vec<backlash::ContactInterval> = Vec::new();
+    for w in cuts.windows(2).filter(|w| w[1] > w[0]) {
+        let state = law.state(x.eval(0.5 * (w[0] + w[1])));
+        match out.last_mut() {
+            Some(last) if last.state == state => last.end = w[1],
+            _ => out.push(backlash::ContactInterval { start: w[0], end: w[1], state }),
+        }
+    }
+    out
+}
+
 /// Intervals of a reused finder (tracking its roots from earlier calls,
-/// skipping levels the range clears) against a fresh finder at every call
-/// (the certified search): the same states, the cuts to root accuracy.
+/// skipping levels the range clears) against [`reference_intervals`]: the
+/// same states, the cuts to root accuracy.
 fn assert_same_intervals(reused: &[backlash::ContactInterval], fresh: &[backlash::ContactInterval]) {
     assert_eq!(reused.len(), fresh.len(), "reused {reused:?} fresh {fresh:?}");
     for (r, f) in reused.iter().zip(fresh) {
@@ -126,7 +149,7 @@ proptest! {
     /// A sequence of series moving by steps from 1e-9 to 1e-2 of their size,
     /// the mean then swept across both levels so that contacts open and close.
     #[test]
-    fn reused_finder_equals_fresh_finders(
+    fn reused_finder_equals_the_unskipped_search(
         coeffs in prop::collection::vec(-1.0f64..1.0, 5..33),
         dir in prop::collection::vec(-1.0f64..1.0, 33),
         b in 0.1f64..1.0,
@@ -137,7 +160,7 @@ proptest! {
         for k in 1..=n { let d = 1.0 / (k * k) as f64; base[k] *= d; base[n + k] *= d; }
         base[1] = 0.5 + 0.5 * base[1].abs(); // a range wide enough to reach the levels
         let mut finder = ContactFinder::default();
-        let (mut reused, mut fresh) = (Vec::new(), Vec::new());
+        let mut reused = Vec::new();
         for step in 0..60usize {
             let eps = 10f64.powf(-9.0 + 7.0 * ((step * 7) % 60) as f64 / 60.0);
             let mut c: Vec<f64> = base.iter().zip(&dir).map(|(v, d)| v + eps * d).collect();
@@ -145,13 +168,47 @@ proptest! {
             c[0] = -1.5 * b + 3.0 * b * step.saturating_sub(20) as f64 / 39.0;
             let x = FourierSeries::from_coeffs(c).unwrap();
             finder.find_into(x.view(), b, &mut reused).unwrap();
-            ContactFinder::default().find_into(x.view(), b, &mut fresh).unwrap();
             check_partition(&reused);
-            assert_same_intervals(&reused, &fresh);
+            assert_same_intervals(&reused, &reference_intervals(x.view(), b));
         }
         let stats = finder.stats();
         prop_assert!(stats.tracked > 0 && stats.certified > 0, "both paths exercised: {:?}", stats);
     }
+}
+
+/// Series whose range just clears, just reaches or crosses a level: the
+/// finder (which skips cleared levels) against [`reference_intervals`].
+#[test]
+fn level_skip_equals_the_unskipped_search() {
+    let mut seed = 12345u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut skipped = 0;
+    for case in 0..400 {
+        let nh = 1 + case % 24;
+        let mut u: Vec<f64> = (0..2 * nh + 1).map(|k| next() / (1 + k % (nh + 1)) as f64).collect();
+        if case % 8 < 2 {
+            // harmonics in phase at tau = 0: the range bound sum r_n is attained there
+            (1..=nh).for_each(|k| (u[k], u[nh + k]) = (u[k].abs(), 0.0));
+        }
+        let amp: f64 = (1..=nh).map(|k| u[k].hypot(u[nh + k])).sum();
+        let gap = 0.05 + next().abs();
+        u[0] = match case % 4 {
+            0 => gap + amp * (1.0 + 1e-12),
+            1 => -gap - amp * (1.0 - 1e-9),
+            2 => next() * gap,
+            _ => 3.0 * next() * (gap + amp),
+        };
+        let x = FourierSeries::from_coeffs(u).unwrap();
+        let mut finder = ContactFinder::default();
+        let mut iv = Vec::new();
+        finder.find_into(x.view(), gap, &mut iv).unwrap();
+        assert_same_intervals(&iv, &reference_intervals(x.view(), gap));
+        skipped += usize::from(finder.stats().certified < 2);
+    }
+    assert!(skipped > 50, "the level test skips levels: {skipped}");
 }
 
 /// A level the range clears by a hair is skipped; one it reaches by a hair is searched.

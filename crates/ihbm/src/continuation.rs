@@ -185,6 +185,10 @@ pub struct Continuation {
     fresh: bool,
     fresh_y: Vec<f64>,
     fresh_border: Vec<f64>,
+    /// `lu` holds the factors of a bordered matrix of this run's current
+    /// step (normally the corrector's last full Newton step), on which the
+    /// tangent may be refined.
+    factors_current: bool,
 }
 
 /// Where a continuation run stands: everything its next step depends on, so a
@@ -222,6 +226,7 @@ impl Continuation {
             fresh: false,
             fresh_y: vec![0.0; m],
             fresh_border: vec![0.0; m],
+            factors_current: false,
         }
     }
 
@@ -249,6 +254,7 @@ impl Continuation {
     /// Forget the reusable evaluation (the system may change between public calls).
     fn stale(&mut self) {
         self.fresh = false;
+        self.factors_current = false;
     }
 
     /// Unit tangent at `y`, oriented so that `t . reference > 0`.
@@ -264,20 +270,26 @@ impl Continuation {
             self.rhs.iter_mut().for_each(|v| *v = 0.0);
             self.rhs[n] = 1.0;
             self.lu.solve(&self.big, &mut self.rhs, 1e-15).map_err(ContinuationError::Tangent)?;
+            self.factors_current = true;
         }
         let norm = self.rhs.iter().map(|v| v * v).sum::<f64>().sqrt();
         Ok(self.rhs.iter().map(|v| v / norm).collect())
     }
 
     /// `big x = e_n` into `rhs` by iterative refinement on the factors in `lu`
-    /// (those of the corrector's last full Newton step, a bordered matrix one
-    /// small step away): `x += LU^-1 (e_n - big x)` contracts the error by
+    /// (normally those of the corrector's last full Newton step, a bordered
+    /// matrix one small step away; after a range-end solve those of the last
+    /// trial; none after [`Continuation::stale`]): `x += LU^-1 (e_n - big x)`
+    /// contracts the error by
     /// `rho = |LU^-1 (big - LU)| = O(|y_k - y_{k-1}|)` per sweep, measured as
     /// the ratio of successive corrections. `false` (and a factorisation
     /// follows) when there are no factors, when a correction does not halve
     /// the one before, or after [`REFINEMENT_SWEEPS`]; `true` once the error
     /// left, the last correction times `rho`, is below [`REFINED`] of `x`.
     fn tangent_by_refinement(&mut self) -> bool {
+        if !self.factors_current {
+            return false;
+        }
         let (n, m) = (self.n, self.n + 1);
         let x = &mut self.rhs;
         x.iter_mut().for_each(|v| *v = 0.0);
@@ -338,8 +350,10 @@ impl Continuation {
                 }
             }
             if self.lu.solve(&self.big, &mut self.rhs, 1e-15).is_err() {
+                self.factors_current = false;
                 return None;
             }
+            self.factors_current = true;
             last_step = Some(max_abs(&self.rhs));
             for (yi, d) in y.iter_mut().zip(&self.rhs) {
                 *yi -= d;
@@ -661,6 +675,7 @@ mod tests {
             let mut c = Continuation::new(n, ContinuationOptions::default());
             c.big = base.iter().zip(&shift).map(|(b, s)| b + size * s).collect();
             c.lu.factor(&base, 1e-15).unwrap();
+            c.factors_current = true;
             assert_eq!(c.tangent_by_refinement(), refined, "perturbation {size}");
             if refined {
                 let mut want = vec![0.0; m];

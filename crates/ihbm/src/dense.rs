@@ -297,7 +297,7 @@ mod tests {
         let mut rhs = vec![1.0; n];
         assert!(matches!(lu.solve(&s, &mut rhs, 1e-12), Err(DenseError::Singular { .. })));
         assert!(matches!(lu.solve_factored(&mut rhs, false), Err(DenseError::NotFactored)));
-        // every position, the last ones of a partial lane group included
+        // in the first lane group, a full lane group and (order 23) the remainder
         for (at, bad) in [(7, f64::NAN), (n * n - 1, f64::INFINITY), (n * n - 2, f64::NEG_INFINITY)] {
             let mut m = a.clone();
             m[at] = bad;

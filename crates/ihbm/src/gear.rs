@@ -262,7 +262,8 @@ impl HbSystem for GearHb {
             Assembly::Aft { samples } => self.nonlinear_aft(a, eps, b, samples.max(2 * dim)),
         }
         // r = G a - b p + linear + forcing
-        // G is symmetric: its column i is read as the contiguous row i
+        // G is symmetric (exactly in closed form, to rounding by AFT): its
+        // column i is read as the contiguous row i
         for (i, ri) in r.iter_mut().enumerate() {
             let dot: f64 = self.gram[i * dim..(i + 1) * dim].iter().zip(a).map(|(g, x)| g * x).sum();
             *ri = dot - b * self.proj[i];

@@ -93,7 +93,8 @@ fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
         6 => matmul_affine::<6>(a, b, c),
         7 => matmul_affine::<7>(a, b, c),
         8 => matmul_affine::<8>(a, b, c),
-        _ => matmul_affine::<9>(a, b, c),
+        9 => matmul_affine::<9>(a, b, c),
+        _ => matmul_into(a, b, n, c),
     }
 }
 
@@ -377,7 +378,7 @@ impl<'a> Tangent<'a> {
         };
         let (mut w1, mut w2) = (wave(g1), wave(g2));
         if d == 2 {
-            self.advance_one_coordinate(steps, h, active, (&mut w1, &mut w2), phi);
+            self.advance_one_coordinate(steps, h, active, (&w1, &w2), phi);
             return;
         }
         for _ in 0..steps {
@@ -399,7 +400,7 @@ impl<'a> Tangent<'a> {
         steps: usize,
         h: f64,
         active: &[bool],
-        (w1, w2): (&mut [StiffnessWave], &mut [StiffnessWave]),
+        (w1, w2): (&[StiffnessWave], &[StiffnessWave]),
         phi: &mut [f64],
     ) {
         let b = &self.base;
@@ -707,7 +708,7 @@ mod tests {
             };
             let pairs = [
                 (a.clone(), b.clone(), false),
-                (affine(&a, 0.0), affine(&b, 0.7), true),
+                (affine(&a, 0.5), affine(&b, 0.7), true),
                 (affine(&a, 1.0), affine(&b, 0.0), true),
             ];
             for (a, b, shaped) in pairs {

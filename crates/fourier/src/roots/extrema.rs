@@ -156,9 +156,9 @@ fn largest(
             return None;
         }
         // a cell that cannot exceed the best value by more than rounding is
-        // settled (its bound carries one slack already): without this, cells
-        // at a degenerate extremum (x'' = 0 there) would be bisected down to
-        // MIN_WIDTH
+        // settled (its bound carries one slack already); near a degenerate
+        // extremum (x'' = 0 there) many cells stay open all the same, and the
+        // budget ends the search
         if c.bound <= best + 2.0 * b.slack[0] {
             continue;
         }

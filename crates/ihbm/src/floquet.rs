@@ -164,23 +164,48 @@ pub fn segment_flow(params: &GearParams, omega: f64, t0: f64, t1: f64, in_contac
     };
     let (mut p1, mut p2) = (phasor(t0 + (0.5 - g) * h), phasor(t0 + (0.5 + g) * h));
     let rotate = |(c, s): (f64, f64)| (c * cr - s * sr, s * cr + c * sr);
-    let f = 3f64.sqrt() / 12.0 * h * h;
+    // A_i = [[0, 1], [-k_i, -c]] = B + delta_i E with B = [[0, 1], [0, -c]], delta_i = -k_i
+    let step = Magnus2::new([0.0, 1.0, 0.0, -c], h);
     let mut phi = [1.0, 0.0, 0.0, 1.0];
     for _ in 0..steps {
         let (k1, k2) = (1.0 + 2.0 * eps * p1.0, 1.0 + 2.0 * eps * p2.0);
-        // Magnus: Omega = h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1] with
-        // A_i = [[0, 1], [-k_i, -c]]: [A2, A1] = (k2 - k1) [[1, 0], [-c, -1]]
-        let s = f * (k2 - k1);
-        let e = expm2(&[s, h, -0.5 * h * (k1 + k2) - c * s, -c * h - s]);
-        phi = [
+        step.advance(-k1, -k2, &mut phi);
+        (p1, p2) = (rotate(p1), rotate(p2));
+    }
+    [[phi[0], phi[1]], [phi[2], phi[3]]]
+}
+
+/// Magnus-4 steps of one coordinate, `A_i = B + delta_i E` at the two Gauss
+/// points (`E` the unit matrix at row 1, column 0), the step exponent in
+/// closed form: `h/2 (A1 + A2) = h B + h/2 (delta_1 + delta_2) E` and
+/// `[A2, A1] = (delta_1 - delta_2) [B, E]`, `[B, E] = [[b01, 0], [b11 - b00, -b01]]`
+/// (row-major `2 x 2` throughout).
+pub(crate) struct Magnus2 {
+    b: [f64; 4],
+    commutator: [f64; 4],
+    h: f64,
+    /// `sqrt(3)/12 h^2`.
+    f: f64,
+}
+
+impl Magnus2 {
+    pub(crate) fn new(b: [f64; 4], h: f64) -> Self {
+        Magnus2 { b, commutator: [b[1], 0.0, b[3] - b[0], -b[1]], h, f: 3f64.sqrt() / 12.0 * h * h }
+    }
+
+    /// `phi = exp(Omega) phi` for the step with `delta_1`, `delta_2`.
+    pub(crate) fn advance(&self, d1: f64, d2: f64, phi: &mut [f64; 4]) {
+        let (b, c, h) = (&self.b, &self.commutator, self.h);
+        let s = self.f * (d1 - d2);
+        let om = [h * b[0] + s * c[0], h * b[1], h * b[2] + 0.5 * h * (d1 + d2) + s * c[2], h * b[3] + s * c[3]];
+        let e = expm2(&om);
+        *phi = [
             e[0] * phi[0] + e[1] * phi[2],
             e[0] * phi[1] + e[1] * phi[3],
             e[2] * phi[0] + e[3] * phi[2],
             e[2] * phi[1] + e[3] * phi[3],
         ];
-        (p1, p2) = (rotate(p1), rotate(p2));
     }
-    [[phi[0], phi[1]], [phi[2], phi[3]]]
 }
 
 /// The monodromy matrix over one period given the contact intervals in slow

@@ -18,7 +18,7 @@
 //! `det Phi(T) = exp(-trace(M^-1 C_total) T)` checks the bookkeeping.
 
 use crate::dense::{eigenvalues, DenseError};
-use crate::floquet::{expm2, MonodromyOptions};
+use crate::floquet::{expm2, Magnus2, MonodromyOptions};
 use backlash::ContactInterval;
 use gearmodel::Model;
 use serde::{Deserialize, Serialize};
@@ -390,11 +390,9 @@ impl<'a> Tangent<'a> {
         }
     }
 
-    /// [`Tangent::advance`]'s Magnus steps for one coordinate (`2 x 2`), the
-    /// step exponent in closed form: with `A_i = B + delta_i E` (`E` the unit
-    /// matrix at row 1, column 0, `delta_i = -sum_e g_e(t_i) (M^-1 w_e) w_e`),
-    /// `h/2 (A1 + A2) = h B + h/2 (delta_1 + delta_2) E` and
-    /// `[A2, A1] = (delta_1 - delta_2) [B, E]`, `[B, E] = [[b01, 0], [b11 - b00, -b01]]`.
+    /// [`Tangent::advance`]'s Magnus steps for one coordinate (`2 x 2`) in
+    /// closed form ([`Magnus2`]): `A_i = B + delta_i E` with
+    /// `delta_i = -sum_e g_e(t_i) (M^-1 w_e) w_e` over the active elements.
     fn advance_one_coordinate(
         &self,
         steps: usize,
@@ -404,26 +402,11 @@ impl<'a> Tangent<'a> {
         phi: &mut [f64],
     ) {
         let b = &self.base;
-        let f = 3f64.sqrt() / 12.0 * h * h;
-        let commutator = [b[1], 0.0, b[3] - b[0], -b[1]];
+        let step = Magnus2::new([b[0], b[1], b[2], b[3]], h);
         let (mut delta1, mut delta2) = (DeltaWave::new(self, active, w1), DeltaWave::new(self, active, w2));
         let mut p = [phi[0], phi[1], phi[2], phi[3]];
         for _ in 0..steps {
-            let (d1, d2) = (delta1.value(), delta2.value());
-            let s = f * (d1 - d2);
-            let om = [
-                h * b[0] + s * commutator[0],
-                h * b[1],
-                h * b[2] + 0.5 * h * (d1 + d2) + s * commutator[2],
-                h * b[3] + s * commutator[3],
-            ];
-            let e = expm2(&om);
-            p = [
-                e[0] * p[0] + e[1] * p[2],
-                e[0] * p[1] + e[1] * p[3],
-                e[2] * p[0] + e[3] * p[2],
-                e[2] * p[1] + e[3] * p[3],
-            ];
+            step.advance(delta1.value(), delta2.value(), &mut p);
             delta1.step();
             delta2.step();
         }

@@ -29,7 +29,7 @@
 //! at a fraction of the cost: only the cells near the two extrema are refined,
 //! and only their two critical points polished.
 
-use super::{derivative_bounds, polish};
+use super::{derivative_bounds, polish, Problem};
 use crate::series::{Extrema, SeriesView};
 use crate::TWO_PI;
 
@@ -47,32 +47,21 @@ struct Cell {
     bound: f64,
 }
 
-/// The bounds and rounding slack of one series.
-struct Bounds {
-    l2: f64,
-    l3: f64,
-    slack: [f64; 3],
-}
-
-impl Bounds {
-    /// Upper bound of `v` on `[l, l + h]` from the end values and slopes.
-    fn cell(&self, h: f64, pl: [f64; 3], pr: [f64; 3]) -> f64 {
-        let ends = pl[0].max(pr[0]);
-        // A(s) - B(s) = c0 + c1 s
-        let c1 = pl[1] - pr[1] + self.l2 * h;
-        let c0 = pl[0] - pr[0] + pr[1] * h - 0.5 * self.l2 * h * h;
-        let at_crossing = if c1 > 0.0 {
-            let s = -c0 / c1;
-            (s > 0.0 && s < h).then(|| pl[0] + pl[1] * s + 0.5 * self.l2 * s * s)
-        } else {
-            None
-        };
-        at_crossing.map_or(ends, |v| v.max(ends)) + self.slack[0]
-    }
-
-    fn keeps_sign(&self, k: usize, a: f64, b: f64, h: f64, lipschitz: f64) -> bool {
-        a * b > 0.0 && a.abs() + b.abs() > lipschitz * h + 2.0 * self.slack[k]
-    }
+/// Upper bound of `v` on `[l, l + h]` from the end values and slopes, with
+/// `L_2 = prob.bound[2]` and the rounding slack of `x`.
+fn cell_bound(prob: &Problem<'_>, h: f64, pl: [f64; 3], pr: [f64; 3]) -> f64 {
+    let l2 = prob.bound[2];
+    let ends = pl[0].max(pr[0]);
+    // A(s) - B(s) = c0 + c1 s
+    let c1 = pl[1] - pr[1] + l2 * h;
+    let c0 = pl[0] - pr[0] + pr[1] * h - 0.5 * l2 * h * h;
+    let at_crossing = if c1 > 0.0 {
+        let s = -c0 / c1;
+        (s > 0.0 && s < h).then(|| pl[0] + pl[1] * s + 0.5 * l2 * s * s)
+    } else {
+        None
+    };
+    at_crossing.map_or(ends, |v| v.max(ends)) + prob.slack[0]
 }
 
 /// The global maximum and minimum of `x` over one period.
@@ -84,9 +73,8 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
         // a constant, or a series no bound can certify: the value at 0 stands for all
         return Extrema { max: x0, tau_max: 0.0, min: x0, tau_min: 0.0 };
     }
-    let ulp = f64::EPSILON * (n as f64 + 2.0) * 4.0;
-    let scale = x.a0().abs() + bound[0];
-    let b = Bounds { l2: bound[2], l3: bound[3], slack: [ulp * scale, ulp * bound[1], ulp * bound[2]] };
+    // the root finder's problem for the level 0: its bounds, rounding slack and sign tests
+    let b = Problem::new(x, 0.0, bound, 0.0);
     let cells = 2 * n + 2;
     let grid: Vec<(f64, [f64; 3])> = (0..=cells)
         .map(|k| {
@@ -124,7 +112,7 @@ fn over_critical_points(x: SeriesView<'_>, x0: f64) -> Extrema {
 /// `(t, [x, x', x''])`; `None` once they exceed `budget`.
 fn largest(
     x: SeriesView<'_>,
-    b: &Bounds,
+    b: &Problem<'_>,
     grid: &[(f64, [f64; 3])],
     sign: f64,
     budget: usize,
@@ -146,7 +134,7 @@ fn largest(
         .windows(2)
         .map(|w| {
             let (pl, pr) = (signed(w[0].1), signed(w[1].1));
-            Cell { l: w[0].0, r: w[1].0, pl, pr, bound: b.cell(w[1].0 - w[0].0, pl, pr) }
+            Cell { l: w[0].0, r: w[1].0, pl, pr, bound: cell_bound(b, w[1].0 - w[0].0, pl, pr) }
         })
         .collect();
     // highest bound last: popped first
@@ -163,10 +151,10 @@ fn largest(
             continue;
         }
         let h = c.r - c.l;
-        if b.keeps_sign(1, c.pl[1], c.pr[1], h, b.l2) {
+        if b.keeps_sign(1, c.pl[1], c.pr[1], h) {
             continue;
         }
-        if b.keeps_sign(2, c.pl[2], c.pr[2], h, b.l3) {
+        if b.keeps_sign(2, c.pl[2], c.pr[2], h) {
             if c.pl[1] > 0.0 && c.pr[1] < 0.0 {
                 let ts = polish(
                     |t| {
@@ -196,7 +184,7 @@ fn largest(
             continue;
         }
         for (l, r, pl, pr) in [(c.l, m, c.pl, pm), (m, c.r, pm, c.pr)] {
-            let bound = b.cell(r - l, pl, pr);
+            let bound = cell_bound(b, r - l, pl, pr);
             if bound > best + 2.0 * b.slack[0] {
                 stack.push(Cell { l, r, pl, pr, bound });
             }
@@ -219,9 +207,7 @@ mod tests {
         for (k, regular) in [(-1.0, false), (-(1.0 - 1e-8), false), (-0.5, true)] {
             let c = [0.0, 1.0, -0.25 * k, 0.0, 0.0];
             let x = SeriesView::new(&c).unwrap();
-            let bound = derivative_bounds(x);
-            let ulp = f64::EPSILON * 4.0 * 4.0;
-            let b = Bounds { l2: bound[2], l3: bound[3], slack: [ulp * bound[0], ulp * bound[1], ulp * bound[2]] };
+            let b = Problem::new(x, 0.0, derivative_bounds(x), 0.0);
             let grid: Vec<(f64, [f64; 3])> =
                 (0..=6).map(|j| TWO_PI * j as f64 / 6.0).map(|t| (t, x.eval_derivs(t))).collect();
             let searched = largest(x, &b, &grid, -1.0, 4 * 6 + 64);

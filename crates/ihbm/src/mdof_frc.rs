@@ -106,6 +106,8 @@ pub(crate) struct ModelMonitor {
     r: Vec<f64>,
     /// Multipliers on refined switching times (`mdof_refine`) where the refinement succeeds.
     refine: bool,
+    /// The last successful refinement's correction: the next one starts from it.
+    warm: Option<crate::mdof_refine::Correction>,
 }
 
 impl ModelMonitor {
@@ -116,7 +118,7 @@ impl ModelMonitor {
             let model = s.model();
             ((0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect(), s.dim())
         };
-        ModelMonitor { sys: Rc::clone(sys), gaps, mono, r: vec![0.0; dim], refine }
+        ModelMonitor { sys: Rc::clone(sys), gaps, mono, r: vec![0.0; dim], refine, warm: None }
     }
 
     fn tests_len(&self) -> usize {
@@ -172,10 +174,13 @@ impl BranchMonitor for ModelMonitor {
         // refined multipliers where asked and possible, else the series' (computed only then)
         let refined = self.refine.then(|| {
             let orbit = crate::mdof_refine::Orbit { omega, nu: sys.nu(), harmonics: sys.harmonics(), coeffs: a };
-            crate::mdof_refine::refine_orbit(sys.model(), &orbit, &ivs, None, self.mono).ok()
+            crate::mdof_refine::refine_orbit_from(sys.model(), &orbit, &ivs, self.mono, self.warm.as_ref()).ok()
         });
         let fl = match refined.flatten() {
-            Some(r) => r.floquet,
+            Some((r, correction)) => {
+                self.warm = Some(correction);
+                r.floquet
+            }
             None => match floquet_multipliers(sys.model(), omega, sys.nu(), &ivs, self.mono) {
                 Ok(fl) => fl,
                 Err(_) => return,

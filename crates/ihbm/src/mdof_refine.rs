@@ -27,7 +27,10 @@
 //! are those of the piecewise-linear orbit to the accuracy of those steps, and
 //! the monodromy on them gives its multipliers. The orbit's mode sequence is
 //! kept: where the refined times would reorder (a contact interval vanishing
-//! at grazing) the refinement reports it instead of guessing.
+//! at grazing) the refinement reports it instead of guessing. Along a curve,
+//! Newton starts from the series' start moved by the last refinement's
+//! [`Correction`] where the switches are the same (the series' error is smooth
+//! along the branch), and from the series' start otherwise.
 
 use crate::dense::{DenseError, DenseLu};
 use crate::floquet::MonodromyOptions;
@@ -39,6 +42,11 @@ use serde::{Deserialize, Serialize};
 
 /// Newton iterations before giving up.
 const MAX_ITERATIONS: usize = 12;
+
+/// Converged when the Newton step, or the error predicted to be left after
+/// it, is below this (relative to the state's scale; 1e-13 of the period in
+/// the switching times).
+const STEP_TOL: f64 = 1e-12;
 
 /// A residual below this (relative to the state's scale) is at the rounding
 /// level: Newton steps that no longer contract there are rounding noise.
@@ -129,7 +137,7 @@ pub fn refine_switching_times(
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
     let orbit = Orbit { omega: point.omega, nu: point.nu, harmonics: point.harmonics, coeffs: &point.coeffs };
-    refine(model, &orbit, &ivs, Some(&point.floquet.multipliers), opts, true)
+    refine(model, &orbit, &ivs, Some(&point.floquet.multipliers), opts, true, None).map(|(r, _)| r)
 }
 
 /// Refine the switching times of `orbit`, whose elements have the contact
@@ -142,7 +150,58 @@ pub fn refine_orbit(
     series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
 ) -> Result<SwitchingRefinement, RefineError> {
-    refine(model, orbit, ivs, series, opts, false)
+    refine(model, orbit, ivs, series, opts, false, None).map(|(r, _)| r)
+}
+
+/// What a refinement moved, from the series' start to the refined orbit: a
+/// start for the refinement of a nearby orbit on the same branch, whose
+/// series is off in nearly the same way (module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Correction {
+    /// `(element, surface)` of each switch in time order after `t0`.
+    switches: Vec<(usize, f64)>,
+    /// `t0` in slow time.
+    tau0: f64,
+    /// Refined minus series state `y(t0)`.
+    state: Vec<f64>,
+    /// Refined minus series switching times, slow time.
+    times: Vec<f64>,
+}
+
+/// A correction carries over to an orbit whose start time `t0` lies within
+/// this much slow time of its own (and with the same switches).
+const CARRY_TAU0: f64 = 0.05;
+
+impl Correction {
+    /// The start `(y(t0), s_1 .. s_m)` for `plan` from the series' start
+    /// `cold`, or `None` if this correction belongs to another sequence of switches.
+    fn start(&self, plan: &Plan, w: f64, cold: &[f64]) -> Option<Vec<f64>> {
+        let same = self.switches.len() == plan.switches.len()
+            && self.switches.iter().zip(&plan.switches).all(|(a, b)| a.0 == b.element && a.1 == b.surface);
+        let dt = (w * plan.t0 - self.tau0).rem_euclid(fourier::TWO_PI);
+        let near = dt.min(fourier::TWO_PI - dt) <= CARRY_TAU0;
+        let d = self.state.len();
+        if !same || !near || cold.len() != d + self.times.len() {
+            return None;
+        }
+        let mut x = cold.to_vec();
+        x[..d].iter_mut().zip(&self.state).for_each(|(x, s)| *x += s);
+        x[d..].iter_mut().zip(&self.times).for_each(|(x, t)| *x += t / w);
+        Some(x)
+    }
+}
+
+/// [`refine_orbit`] started from `warm`, the correction of a nearby orbit
+/// (the series' start when it does not fit, or when Newton fails from it);
+/// returns this orbit's correction as well.
+pub fn refine_orbit_from(
+    model: &Model,
+    orbit: &Orbit,
+    ivs: &[&[ContactInterval]],
+    opts: MonodromyOptions,
+    warm: Option<&Correction>,
+) -> Result<(SwitchingRefinement, Correction), RefineError> {
+    refine(model, orbit, ivs, None, opts, false, warm)
 }
 
 fn refine(
@@ -152,18 +211,28 @@ fn refine(
     series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
     with_extrema: bool,
-) -> Result<SwitchingRefinement, RefineError> {
+    warm: Option<&Correction>,
+) -> Result<(SwitchingRefinement, Correction), RefineError> {
     let w = orbit.omega / orbit.nu as f64;
     let plan = plan(model, w, ivs, opts.max_step)?;
     let n = model.dof();
+    let d = 2 * n;
     let y0 = series_state(orbit.coeffs, n, orbit.harmonics, w, plan.t0);
     let mut flow = AffineFlow::new(model, orbit.omega, opts);
-    let mut x: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
-    let (iterations, residual) = newton(&mut flow, &plan, &mut x)?;
+    let cold: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
+    let warm_start = warm.and_then(|c| c.start(&plan, w, &cold));
+    let mut x = warm_start.clone().unwrap_or_else(|| cold.clone());
+    let solved = match newton(&mut flow, &plan, &mut x) {
+        Err(_) if warm_start.is_some() => {
+            x.copy_from_slice(&cold);
+            newton(&mut flow, &plan, &mut x)
+        }
+        other => other,
+    };
+    let (iterations, residual) = solved?;
     let phi = flow.monodromy(&plan, &x)?;
     let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
     let extrema = if with_extrema { flow.extrema(&plan, &x) } else { Vec::new() };
-    let d = 2 * n;
     let mut switching_times = vec![Vec::new(); ivs.len()];
     for (s, t) in plan.switches.iter().zip(&x[d..]) {
         switching_times[s.element].push((w * t).rem_euclid(fourier::TWO_PI));
@@ -175,7 +244,13 @@ fn refine(
     let multiplier_change = series.map_or(f64::NAN, |series| {
         max_abs(&mut series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)))
     });
-    Ok(SwitchingRefinement {
+    let correction = Correction {
+        switches: plan.switches.iter().map(|s| (s.element, s.surface)).collect(),
+        tau0: w * plan.t0,
+        state: x[..d].iter().zip(&y0).map(|(a, b)| a - b).collect(),
+        times: x[d..].iter().zip(&plan.switches).map(|(t, s)| w * (t - s.time)).collect(),
+    };
+    let refinement = SwitchingRefinement {
         floquet,
         switching_times,
         max_shift,
@@ -184,7 +259,8 @@ fn refine(
         iterations,
         residual,
         extrema,
-    })
+    };
+    Ok((refinement, correction))
 }
 
 /// `(q, q')` at time `t` of the stacked series `coeffs` (`[a_0, a_1..a_N, b_1..b_N]`
@@ -293,14 +369,17 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
         x.iter_mut().zip(&step).for_each(|(x, dx)| *x += dx);
         let step_y = (0..d).map(|i| step[i].abs() / if i < n { q_scale } else { v_scale }).fold(0.0, f64::max);
         let step_s = step[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
-        // one measure for both tolerances: converged below 1e-12
+        // one measure for both tolerances
         let step_size = step_y.max(10.0 * step_s);
+        // the error left after this step, from the contraction of the last two
+        // (none before the second step)
+        let left = if last_step.is_finite() { step_size * (step_size / last_step).min(1.0) } else { f64::INFINITY };
         // at the rounding floor of an ill-conditioned orbit the steps stop
         // contracting while the residual is at rounding level: accept there
         let stagnant = step_size > 0.5 * last_step
             && step_size < ROUNDING_STEP
             && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
-        if step_size < 1e-12 || stagnant {
+        if step_size < STEP_TOL || left < STEP_TOL || stagnant {
             return Ok((it, residual));
         }
         last_step = step_size;
@@ -694,5 +773,39 @@ mod tests {
         // the jumps are really exercised: a switching-time column has entries off its diagonal
         assert!((0..dim).any(|i| i != 4 && jac[4 * dim + i].abs() > 1e-3));
         assert!(worst < 1e-7);
+    }
+
+    /// A correction moves the series' start of a plan with the same switches
+    /// and nearly the same `t0` by its shifts (switching times given in slow
+    /// time, applied in time); other switches or a distant `t0` leave it alone.
+    #[test]
+    fn a_correction_applies_to_the_same_switches_only() {
+        use ContactState::{Drive, Separated};
+        let model = model();
+        let two_pi = fourier::TWO_PI;
+        let mesh = [iv(0.0, 1.0, Drive), iv(1.0, 2.2, Separated), iv(2.2, two_pi, Drive)];
+        let bearing = [iv(0.0, 0.7, Separated), iv(0.7, 3.1, Drive), iv(3.1, two_pi, Separated)];
+        let ivs: Vec<&[ContactInterval]> = vec![&mesh, &bearing];
+        let w = 0.9;
+        let plan = plan(&model, w, &ivs, 0.02).unwrap();
+        let cold: Vec<f64> = (0..4).map(|k| k as f64).chain(plan.switches.iter().map(|s| s.time)).collect();
+        let correction = Correction {
+            switches: plan.switches.iter().map(|s| (s.element, s.surface)).collect(),
+            tau0: w * plan.t0 + 0.01,
+            state: vec![1e-3, -2e-3, 3e-3, -4e-3],
+            times: vec![0.009, -0.018, 0.027, -0.036],
+        };
+        let x = correction.start(&plan, w, &cold).expect("same switches");
+        for k in 0..4 {
+            assert_eq!(x[k], cold[k] + correction.state[k]);
+            assert!((x[4 + k] - (cold[4 + k] + correction.times[k] / w)).abs() < 1e-15);
+        }
+        let far = Correction { tau0: w * plan.t0 + 0.2, ..correction.clone() };
+        assert!(far.start(&plan, w, &cold).is_none());
+        let mut other = correction.clone();
+        other.switches[1].1 = -other.switches[1].1;
+        assert!(other.start(&plan, w, &cold).is_none());
+        let fewer = Correction { switches: correction.switches[..3].to_vec(), ..correction };
+        assert!(fewer.start(&plan, w, &cold).is_none());
     }
 }

@@ -409,6 +409,37 @@ fn refined_multipliers_do_not_depend_on_the_number_of_harmonics() {
     }
 }
 
+/// A refinement started from a nearby orbit's correction (`refine_orbit_from`)
+/// finds the orbit the series' start finds, to Newton's tolerance, in fewer
+/// iterations; a correction of another sequence of switches is not used.
+#[test]
+fn refinement_from_a_neighbour_finds_the_same_orbit_sooner() {
+    use ihbm::mdof_refine::{refine_orbit_from, Orbit};
+    let model = three_dof_gaps();
+    let mono = ihbm::MonodromyOptions::default();
+    let refine = |p: &ihbm::mdof::ModelPoint, warm| {
+        let ivs: Vec<&[backlash::ContactInterval]> = p.elements.iter().map(|e| e.intervals.as_slice()).collect();
+        let orbit = Orbit { omega: p.omega, nu: p.nu, harmonics: p.harmonics, coeffs: &p.coeffs };
+        refine_orbit_from(&model, &orbit, &ivs, mono, warm).expect("refined")
+    };
+    let (near, here) = (solve_model(&model, 0.3, None, &mopts(11)).unwrap(), 0.30001);
+    let point = solve_model(&model, here, Some(&near.coeffs), &mopts(11)).unwrap();
+    let (_, correction) = refine(&near, None);
+    let ((cold, _), (warm, _)) = (refine(&point, None), refine(&point, Some(&correction)));
+    eprintln!("iterations: cold {}, warm {}", cold.iterations, warm.iterations);
+    assert!(warm.iterations < cold.iterations, "cold {} vs warm {}", cold.iterations, warm.iterations);
+    assert!(multiplier_gap(&cold.floquet.multipliers, &warm.floquet.multipliers) < 1e-11);
+    for (a, b) in cold.switching_times.iter().flatten().zip(warm.switching_times.iter().flatten()) {
+        assert!((a - b).abs() < 1e-12, "switching time {a} vs {b}");
+    }
+    // an orbit with other switches starts from its series
+    let other = solve_model(&model, 1.2, None, &mopts(11)).unwrap();
+    let (_, foreign) = refine(&other, None);
+    let (unused, _) = refine(&point, Some(&foreign));
+    assert_eq!(unused.iterations, cold.iterations);
+    assert_eq!(unused.switching_times, cold.switching_times);
+}
+
 /// Largest distance of the series' switching times (ends of the contact
 /// intervals where the state changes) from the refined ones.
 fn series_switching_error(p: &ihbm::mdof::ModelPoint, r: &ihbm::mdof_refine::SwitchingRefinement) -> f64 {

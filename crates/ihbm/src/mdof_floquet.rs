@@ -264,13 +264,12 @@ pub(crate) struct Tangent<'a> {
     varying: Vec<bool>,
 }
 
-/// Scratch of the flow, all row-major `2n x 2n`: the two Gauss-point
-/// matrices, their products, the Magnus exponent, its exponential.
+/// Scratch of the flow, all row-major `2n x 2n` (`2n + 1` for the augmented
+/// flow of `mdof_refine`): the two Gauss-point matrices, the Magnus exponent,
+/// its exponential.
 pub(crate) struct FlowScratch {
     pub(crate) a1: Vec<f64>,
     pub(crate) a2: Vec<f64>,
-    p: Vec<f64>,
-    q: Vec<f64>,
     om: Vec<f64>,
     pub(crate) e: Vec<f64>,
     tmp: Vec<f64>,
@@ -280,20 +279,46 @@ pub(crate) struct FlowScratch {
 impl FlowScratch {
     pub(crate) fn new(d: usize) -> Self {
         let z = || vec![0.0; d * d];
-        FlowScratch { a1: z(), a2: z(), p: z(), q: z(), om: z(), e: z(), tmp: z(), exp: [z(), z(), z(), z()] }
+        FlowScratch { a1: z(), a2: z(), om: z(), e: z(), tmp: z(), exp: [z(), z(), z(), z()] }
     }
 
     /// The step flow of Magnus-4 over a step `h` into `e`, from the matrices
     /// at the two Gauss points in `a1`, `a2`:
     /// `exp(h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1])`.
+    ///
+    /// The matrices are those of the variational equation,
+    /// `A_i = [[0, I], [-K_i, -C]]` (order `d = 2n`), or of the augmented flow,
+    /// `[[A_i, (0; f_i)], [0, 0]]` (order `2n + 1`), with the same `C`; then the
+    /// commutator is `[[-D, 0, df], [C D, D, -C df], [0, 0, 0]]` with
+    /// `D = K1 - K2` and `df = f1 - f2`: one `n x n` product instead of two
+    /// of order `d`.
     pub(crate) fn magnus_step(&mut self, h: f64, d: usize) {
-        matmul_into(&self.a2, &self.a1, d, &mut self.p);
-        matmul_into(&self.a1, &self.a2, d, &mut self.q);
+        let (n, augmented) = (d / 2, d % 2 == 1);
+        let (a1, a2, om) = (&self.a1, &self.a2, &mut self.om);
+        debug_assert!(variational_shape(a1, a2, n, augmented), "magnus_step needs [[0, I], [-K, -C]] matrices");
         let f = 3f64.sqrt() / 12.0 * h * h;
-        for k in 0..d * d {
-            self.om[k] = 0.5 * h * (self.a1[k] + self.a2[k]) + f * (self.p[k] - self.q[k]);
+        om.iter_mut().zip(a1.iter().zip(a2)).for_each(|(o, (x, y))| *o = 0.5 * h * (x + y));
+        let lower = |a: &[f64], i: usize, j: usize| a[(n + i) * d + j];
+        for i in 0..n {
+            for j in 0..n {
+                // D_ij = K1_ij - K2_ij, with -K_i the lower-left block of A_i
+                let dij = lower(a2, i, j) - lower(a1, i, j);
+                om[i * d + j] -= f * dij;
+                om[(n + i) * d + n + j] += f * dij;
+                // (C D)_ij, with -C the lower-right block
+                let cd: f64 = (0..n).map(|k| -lower(a1, i, n + k) * (lower(a2, k, j) - lower(a1, k, j))).sum();
+                om[(n + i) * d + j] += f * cd;
+            }
         }
-        expm_into(&self.om, d, &mut self.e, &mut self.exp);
+        if augmented {
+            let last = 2 * n;
+            for i in 0..n {
+                om[i * d + last] += f * (lower(a1, i, last) - lower(a2, i, last));
+                let cdf: f64 = (0..n).map(|k| lower(a1, i, n + k) * (lower(a1, k, last) - lower(a2, k, last))).sum();
+                om[(n + i) * d + last] += f * cdf;
+            }
+        }
+        expm_into(om, d, &mut self.e, &mut self.exp);
     }
 
     /// The Gauss points `(1/2 -+ sqrt(3)/6) h` of a step.
@@ -487,6 +512,24 @@ fn rotate(terms: &mut [WaveTerm]) {
     }
 }
 
+/// Do `a1`, `a2` have the block shape [`FlowScratch::magnus_step`] relies on?
+fn variational_shape(a1: &[f64], a2: &[f64], n: usize, augmented: bool) -> bool {
+    let d = 2 * n + usize::from(augmented);
+    let at = |a: &[f64], i: usize, j: usize| a[i * d + j];
+    (0..d).all(|i| {
+        (0..d).all(|j| {
+            let (x, y) = (at(a1, i, j), at(a2, i, j));
+            match (i < n, j < n, i == 2 * n || (i < n && j == 2 * n)) {
+                (_, _, true) => x == 0.0 && y == 0.0,
+                (true, true, _) => x == 0.0 && y == 0.0,
+                (true, false, _) => x == y && x == f64::from(u8::from(j == n + i)),
+                (false, false, _) if j < 2 * n => x == y,
+                _ => true,
+            }
+        })
+    })
+}
+
 /// Is slow time `tau` inside a contact interval of this element?
 fn in_contact(intervals: &[ContactInterval], tau: f64) -> bool {
     intervals.iter().find(|iv| iv.start <= tau && tau < iv.end).is_some_and(|iv| iv.state.in_contact())
@@ -673,10 +716,50 @@ pub fn sort_multipliers(m: &mut [(f64, f64)]) {
 
 #[cfg(test)]
 mod tests {
-    use super::{expm, matmul_affine_into, matmul_dyn, matmul_into, StiffnessWave};
+    use super::{expm, matmul, matmul_affine_into, matmul_dyn, matmul_into, FlowScratch, StiffnessWave};
     use gearmodel::{Element, StiffnessHarmonic};
 
     /// The fixed-size products equal the dynamic one (same summation order).
+    /// The Magnus step's block commutator against the full one, `A2 A1 - A1 A2`
+    /// by products, for the variational (order 4, 6) and augmented (5, 7)
+    /// shapes with random blocks; fails with a block of it dropped.
+    #[test]
+    fn magnus_step_commutator_equals_the_full_commutator() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (n, augmented) in [(2, false), (2, true), (3, false), (3, true)] {
+            let d = 2 * n + usize::from(augmented);
+            let c: Vec<f64> = (0..n * n).map(|_| next()).collect();
+            let mut mats = [vec![0.0; d * d], vec![0.0; d * d]];
+            for a in &mut mats {
+                for i in 0..n {
+                    a[i * d + n + i] = 1.0;
+                    for j in 0..n {
+                        a[(n + i) * d + j] = -1.0 - next();
+                        a[(n + i) * d + n + j] = -c[i * n + j];
+                    }
+                    if augmented {
+                        a[(n + i) * d + 2 * n] = next();
+                    }
+                }
+            }
+            let h = 0.3;
+            let mut w = FlowScratch::new(d);
+            w.a1.copy_from_slice(&mats[0]);
+            w.a2.copy_from_slice(&mats[1]);
+            w.magnus_step(h, d);
+            let (p, q) = (matmul(&mats[1], &mats[0], d), matmul(&mats[0], &mats[1], d));
+            let f = 3f64.sqrt() / 12.0 * h * h;
+            let om: Vec<f64> = (0..d * d).map(|k| 0.5 * h * (mats[0][k] + mats[1][k]) + f * (p[k] - q[k])).collect();
+            let want = expm(&om, d);
+            let err = want.iter().zip(&w.e).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-14, "n {n}, augmented {augmented}: {err:e}");
+        }
+    }
+
     #[test]
     fn fixed_size_products_equal_the_dynamic_product() {
         for n in 1..=10 {

@@ -170,26 +170,46 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
     let matmul_into = if (3..=9).contains(&n) && affine_shape(a, n) { matmul_affine_into } else { matmul_into };
     matmul_into(x, x, n, x2);
     matmul_into(x2, x, n, x3);
+    // m += c_3i I + c_3i+1 X + c_3i+2 X^2 (terms beyond the degree left out)
     let block = |i: usize, m: &mut [f64]| {
-        for (l, p) in [None, Some(&*x), Some(&*x2)].into_iter().enumerate() {
-            let j = 3 * i + l;
-            match p {
-                _ if j > k => {}
-                None => (0..n).for_each(|d| m[d * n + d] += c[j]),
-                Some(p) => m.iter_mut().zip(p).for_each(|(m, p)| *m += c[j] * p),
-            }
+        let j = 3 * i;
+        if j <= k {
+            (0..n).for_each(|d| m[d * n + d] += c[j]);
+        }
+        if j + 2 <= k {
+            m.iter_mut().zip(x.iter().zip(x2.iter())).for_each(|(m, (p, q))| {
+                *m += c[j + 1] * p;
+                *m += c[j + 2] * q;
+            });
+        } else if j < k {
+            m.iter_mut().zip(x.iter()).for_each(|(m, p)| *m += c[j + 1] * p);
         }
     };
     let blocks = k / 3 + 1;
+    // the partial results alternate between `out` and `t` (no copies);
+    // `in_out` says where the latest one is
     out.iter_mut().for_each(|v| *v = 0.0);
     block(blocks - 1, out);
+    let mut in_out = true;
     for i in (0..blocks - 1).rev() {
-        matmul_into(x3, out, n, t);
-        out.copy_from_slice(t);
-        block(i, out);
+        if in_out {
+            matmul_into(x3, out, n, t);
+            block(i, t);
+        } else {
+            matmul_into(x3, t, n, out);
+            block(i, out);
+        }
+        in_out = !in_out;
     }
     for _ in 0..s {
-        matmul_into(out, out, n, t);
+        if in_out {
+            matmul_into(out, out, n, t);
+        } else {
+            matmul_into(t, t, n, out);
+        }
+        in_out = !in_out;
+    }
+    if !in_out {
         out.copy_from_slice(t);
     }
 }

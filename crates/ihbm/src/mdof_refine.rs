@@ -56,6 +56,10 @@ const ROUNDING_RESIDUAL: f64 = 1e-12;
 /// rounding noise exceeds this keeps the series' multipliers instead.
 const ROUNDING_STEP: f64 = 1e-9;
 
+/// Newton passes over the period (flow, residual and Jacobian) by every
+/// refinement in this process: a diagnostic for benchmarks.
+pub static NEWTON_PASSES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// Why an orbit's switching times could not be refined.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RefineError {
@@ -362,6 +366,7 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
     let (mut residual, mut last_step) = (f64::INFINITY, f64::INFINITY);
     for it in 1..=MAX_ITERATIONS {
         flow.pass(plan, x, &mut r, &mut jac)?;
+        NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         lu.factor(&jac, 1e-14)?;
         let mut step: Vec<f64> = r.iter().map(|v| -v).collect();

@@ -8,6 +8,7 @@ use gearsim::SteadyOptions;
 use ihbm::dense::FACTORIZATIONS;
 use ihbm::mdof::{JACOBIAN_EVALUATIONS, ROOTS_CERTIFIED, ROOTS_TRACKED};
 use ihbm::mdof_frc::{trace_model, ModelCurve};
+use ihbm::mdof_refine::NEWTON_PASSES;
 use ihbm::{Assembly, CurveOptions, GearHb, GearParams, HbSystem, ModelHb, ModelParam, SolveOptions};
 use serde::Serialize;
 use std::time::Instant;
@@ -94,6 +95,13 @@ pub struct GenericReport {
     pub mdof3_n32_curve_s: f64,
     pub mdof3_n32_points: usize,
     pub mdof3_n32_events: usize,
+    /// The 2-DOF idler pair, Omega 0.5 .. 2.0, N = 11, every point and event
+    /// trial on refined switching times (`refine_switching`).
+    pub idler_refined_curve_s: f64,
+    pub idler_refined_points: usize,
+    pub idler_refined_events: usize,
+    /// Newton passes of the refinement (counted) per curve point, trials included.
+    pub refine_passes_per_point: f64,
 }
 
 fn residual_and_jac(sys: &mut GearHb, a: &[f64], omega: f64, r: &mut [f64], j: &mut [f64]) {
@@ -185,6 +193,18 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let mut c3 = None;
     let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), reps);
     let c3 = c3.expect("3-DOF curve");
+    let idler = gearmodel::reference::idler_2dof();
+    let refined = CurveOptions { harmonics: 11, refine_switching: true, ..Default::default() };
+    let trace_refined = || trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined).expect("refined");
+    let passes_before = load(&NEWTON_PASSES);
+    let ci = trace_refined();
+    let passes = (load(&NEWTON_PASSES) - passes_before) as f64;
+    let idler_s = time(
+        || {
+            trace_refined();
+        },
+        reps,
+    );
     GenericReport {
         generic_frc_s: frc_s,
         generic_frc_points: points,
@@ -200,6 +220,10 @@ pub fn run_generic(quick: bool) -> GenericReport {
         mdof3_n32_curve_s: mdof3_s,
         mdof3_n32_points: c3.points.len(),
         mdof3_n32_events: c3.events.len(),
+        idler_refined_curve_s: idler_s,
+        idler_refined_points: ci.points.len(),
+        idler_refined_events: ci.events.len(),
+        refine_passes_per_point: passes / ci.points.len() as f64,
     }
 }
 

@@ -4,26 +4,28 @@
 use crate::error::ModelError;
 use crate::model::{Element, Forcing, Model};
 
-fn finite(field: &str, v: f64) -> Result<(), ModelError> {
+// Field names are formatted only for an error: a continuation in an element
+// parameter re-checks the model at every evaluation.
+fn finite(field: impl FnOnce() -> String, v: f64) -> Result<(), ModelError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ModelError::field(field, format!("must be a finite number, got {v}")))
+        Err(ModelError::field(field(), format!("must be a finite number, got {v}")))
     }
 }
 
-fn vector(field: &str, v: &[f64], n: usize, optional: bool) -> Result<(), ModelError> {
+fn vector(field: &dyn Fn() -> String, v: &[f64], n: usize, optional: bool) -> Result<(), ModelError> {
     if !(v.len() == n || optional && v.is_empty()) {
-        return Err(ModelError::field(field, format!("length {}, mass is {n} x {n}", v.len())));
+        return Err(ModelError::field(field(), format!("length {}, mass is {n} x {n}", v.len())));
     }
-    v.iter().enumerate().try_for_each(|(i, &x)| finite(&format!("{field}[{i}]"), x))
+    v.iter().enumerate().try_for_each(|(i, &x)| finite(|| format!("{}[{i}]", field()), x))
 }
 
 fn matrix(field: &str, m: &[Vec<f64>], n: usize) -> Result<(), ModelError> {
     if m.len() != n {
         return Err(ModelError::field(field, format!("{} rows, mass is {n} x {n}", m.len())));
     }
-    m.iter().enumerate().try_for_each(|(i, row)| vector(&format!("{field}[{i}]"), row, n, false))
+    m.iter().enumerate().try_for_each(|(i, row)| vector(&|| format!("{field}[{i}]"), row, n, false))
 }
 
 /// `M` symmetric (to 1e-12 relative) and positive definite (Cholesky succeeds).
@@ -63,13 +65,13 @@ fn check_element(k: usize, e: &Element, n: usize, names: &[&str]) -> Result<(), 
     if names.contains(&e.name.as_str()) {
         return Err(ModelError::field(f("name"), format!("`{}` is used by an earlier element", e.name)));
     }
-    vector(&f("direction"), &e.direction, n, false)?;
+    vector(&|| f("direction"), &e.direction, n, false)?;
     if e.direction.iter().all(|&w| w == 0.0) {
         return Err(ModelError::field(f("direction"), "must not be all zeros"));
     }
-    finite(&f("stiffness"), e.stiffness)?;
-    finite(&f("gap"), e.gap)?;
-    finite(&f("damping"), e.damping)?;
+    finite(|| f("stiffness"), e.stiffness)?;
+    finite(|| f("gap"), e.gap)?;
+    finite(|| f("damping"), e.damping)?;
     if e.stiffness < 0.0 {
         return Err(ModelError::field(f("stiffness"), format!("{} must be >= 0", e.stiffness)));
     }
@@ -85,8 +87,8 @@ fn check_element(k: usize, e: &Element, n: usize, names: &[&str]) -> Result<(), 
         if sh.harmonic == 0 {
             return Err(ModelError::field(g("harmonic"), "must be >= 1"));
         }
-        finite(&g("eps"), sh.eps)?;
-        finite(&g("phase"), sh.phase)?;
+        finite(|| g("eps"), sh.eps)?;
+        finite(|| g("phase"), sh.phase)?;
         eps_sum += 2.0 * sh.eps.abs();
     }
     if !(eps_sum < 1.0) {
@@ -100,8 +102,8 @@ fn check_element(k: usize, e: &Element, n: usize, names: &[&str]) -> Result<(), 
         if st.harmonic == 0 {
             return Err(ModelError::field(g("harmonic"), "must be >= 1"));
         }
-        finite(&g("cos"), st.cos)?;
-        finite(&g("sin"), st.sin)?;
+        finite(|| g("cos"), st.cos)?;
+        finite(|| g("sin"), st.sin)?;
     }
     Ok(())
 }
@@ -111,10 +113,10 @@ fn check_forcing(j: usize, fo: &Forcing, n: usize) -> Result<(), ModelError> {
     if fo.harmonic == 0 {
         return Err(ModelError::field(f("harmonic"), "must be >= 1 (the constant part is `load`)"));
     }
-    vector(&f("cos"), &fo.cos, n, true)?;
-    vector(&f("sin"), &fo.sin, n, true)?;
-    vector(&f("omega2_cos"), &fo.omega2_cos, n, true)?;
-    vector(&f("omega2_sin"), &fo.omega2_sin, n, true)
+    vector(&|| f("cos"), &fo.cos, n, true)?;
+    vector(&|| f("sin"), &fo.sin, n, true)?;
+    vector(&|| f("omega2_cos"), &fo.omega2_cos, n, true)?;
+    vector(&|| f("omega2_sin"), &fo.omega2_sin, n, true)
 }
 
 /// Every check of [`Model::validated`] (which fills omitted matrices first).
@@ -124,7 +126,7 @@ pub fn check_model(m: &Model) -> Result<(), ModelError> {
     matrix("damping", &m.damping, n)?;
     matrix("stiffness", &m.stiffness, n)?;
     symmetric_positive_definite(&m.mass)?;
-    vector("load", &m.load, n, false)?;
+    vector(&|| "load".to_string(), &m.load, n, false)?;
     for (j, f) in m.forcing.iter().enumerate() {
         check_forcing(j, f, n)?;
     }

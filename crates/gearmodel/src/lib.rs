@@ -22,6 +22,7 @@ pub mod error;
 pub mod model;
 pub mod named;
 pub mod params;
+pub mod phasors;
 pub mod reference;
 pub mod spur;
 
@@ -29,4 +30,5 @@ pub use error::ModelError;
 pub use model::{Element, Forcing, Model, SteHarmonic, StiffnessHarmonic};
 pub use named::{GearedRotor, IdlerSet, Mapping, SteTerm};
 pub use params::{ElementField, ForcingPart, ModelParam, SpurAlias};
+pub use phasors::Phasors;
 pub use spur::{resolve_parameter, GearParams, Parameter};

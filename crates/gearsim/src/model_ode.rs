@@ -25,7 +25,7 @@
 
 use crate::dopri::OdeSystem;
 use backlash::ContactState;
-use gearmodel::{Element, Model, ModelError};
+use gearmodel::{Element, Model, ModelError, Phasors};
 use thiserror::Error;
 
 /// A model the ODE cannot be built from.
@@ -65,6 +65,8 @@ pub struct ModelOde {
     rhs_buf: Vec<f64>,
     k_eff: Vec<f64>,
     tmp: Vec<f64>,
+    /// Stiffness, STE and forcing at one time from one trigonometric table.
+    phasors: Phasors,
 }
 
 /// `A^-1` of a row-major `n x n` matrix, column by column.
@@ -114,6 +116,7 @@ impl ModelOde {
             rhs_buf: vec![0.0; n],
             k_eff: vec![0.0; n * n],
             tmp: vec![0.0; n],
+            phasors: Phasors::new(&model),
             model,
         })
     }
@@ -179,7 +182,8 @@ impl ModelOde {
         let tau = omega * t;
         let (q, v) = (&y[..n], &y[n..2 * n]);
         let mut r = std::mem::take(&mut self.rhs_buf);
-        self.model.forcing_at(omega, tau, &mut r);
+        self.phasors.set(tau);
+        self.phasors.forcing(&self.model, omega, &mut r);
         for i in 0..n {
             r[i] -= (0..n).map(|j| self.c_total[i * n + j] * v[j] + self.k[i * n + j] * q[j]).sum::<f64>();
         }
@@ -187,9 +191,9 @@ impl ModelOde {
             self.k_eff.copy_from_slice(&self.k);
         }
         for (e, el) in self.model.elements.iter().enumerate() {
-            let (s, ds) = el.ste_at(tau);
+            let (s, ds) = self.phasors.ste(el);
             let u = el.direction.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
-            let g = el.stiffness_at(tau);
+            let g = self.phasors.stiffness(e, el);
             let (f, h) = self.law(e, el, u);
             let load = g * f - el.damping * omega * ds;
             for (ri, w) in r.iter_mut().zip(&el.direction) {

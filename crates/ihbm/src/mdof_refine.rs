@@ -408,79 +408,9 @@ struct AffineFlow<'a> {
     force: Vec<f64>,
     /// Every element's stiffness `g_e(Omega t)` at the time of `augmented_into`.
     stiffness: Vec<f64>,
-    waves: Waves,
+    /// The stiffness, STE and forcing at one time (`gearmodel::Phasors`).
+    waves: gearmodel::Phasors,
     z: Vec<f64>,
-}
-
-/// The model's time functions (element stiffness, STE, forcing) from one
-/// table `(cos k tau, sin k tau)`, `k = 1 ..= K`: one `sin_cos` and the
-/// angle-addition recurrence per time instead of a trigonometric call per
-/// harmonic and function; the phases enter as `cos`, `sin` computed once.
-struct Waves {
-    table: Vec<(f64, f64)>,
-    /// Per element: `(k, 2 eps cos phase, 2 eps sin phase)` of each stiffness harmonic.
-    stiffness: Vec<Vec<(usize, f64, f64)>>,
-}
-
-impl Waves {
-    fn new(model: &Model) -> Self {
-        let stiffness = model
-            .elements
-            .iter()
-            .map(|e| {
-                let terms = e.stiffness_harmonics.iter();
-                terms.map(|h| (h.harmonic, 2.0 * h.eps * h.phase.cos(), 2.0 * h.eps * h.phase.sin())).collect()
-            })
-            .collect();
-        Waves { table: vec![(1.0, 0.0); model.max_harmonic()], stiffness }
-    }
-
-    /// The table at `tau`.
-    fn set(&mut self, tau: f64) {
-        let (s1, c1) = tau.sin_cos();
-        let mut p = (c1, s1);
-        for slot in &mut self.table {
-            *slot = p;
-            p = (p.0 * c1 - p.1 * s1, p.1 * c1 + p.0 * s1);
-        }
-    }
-
-    fn at(&self, k: usize) -> (f64, f64) {
-        self.table[k - 1]
-    }
-
-    /// `g_e(tau)` ([`gearmodel::Element::stiffness_at`]).
-    fn stiffness(&self, e: usize, el: &gearmodel::Element) -> f64 {
-        let var: f64 = self.stiffness[e]
-            .iter()
-            .map(|&(k, ac, as_)| {
-                let (c, s) = self.at(k);
-                ac * c - as_ * s
-            })
-            .sum();
-        el.stiffness * (1.0 + var)
-    }
-
-    /// `(s_e, d s_e / d tau)` ([`gearmodel::Element::ste_at`]).
-    fn ste(&self, el: &gearmodel::Element) -> (f64, f64) {
-        el.ste.iter().fold((0.0, 0.0), |(v, dv), h| {
-            let (c, s) = self.at(h.harmonic);
-            (v + h.cos * c + h.sin * s, dv + h.harmonic as f64 * (h.sin * c - h.cos * s))
-        })
-    }
-
-    /// The forcing `F(tau)` into `out` ([`Model::forcing_at`]).
-    fn forcing(&self, model: &Model, omega: f64, out: &mut [f64]) {
-        out.copy_from_slice(&model.load);
-        let o2 = omega * omega;
-        for f in &model.forcing {
-            let (c, s) = self.at(f.harmonic);
-            for (i, o) in out.iter_mut().enumerate() {
-                let e = |v: &[f64]| gearmodel::Forcing::entry(v, i);
-                *o += e(&f.cos) * c + e(&f.sin) * s + o2 * (e(&f.omega2_cos) * c + e(&f.omega2_sin) * s);
-            }
-        }
-    }
 }
 
 impl<'a> AffineFlow<'a> {
@@ -500,7 +430,7 @@ impl<'a> AffineFlow<'a> {
             w: FlowScratch::new(big),
             force: z(n),
             stiffness: z(model.elements.len()),
-            waves: Waves::new(model),
+            waves: gearmodel::Phasors::new(model),
             z: z(big),
         }
     }
@@ -888,29 +818,5 @@ mod tests {
         assert!(other.start(&plan, w, &cold).is_none());
         let fewer = Correction { switches: correction.switches[..3].to_vec(), ..correction };
         assert!(fewer.start(&plan, w, &cold).is_none());
-    }
-
-    /// The table evaluations equal the model's own (direct `cos`, `sin_cos`)
-    /// to rounding, harmonics 1 .. 3 with phases, over several periods.
-    #[test]
-    fn waves_equal_the_model_functions() {
-        let mut model = model();
-        model.elements[0].stiffness_harmonics.push(StiffnessHarmonic { harmonic: 3, eps: 0.04, phase: -2.1 });
-        model.elements[1].ste = vec![SteHarmonic { harmonic: 2, cos: 0.01, sin: 0.03 }];
-        let model = model.validated().unwrap();
-        let mut waves = Waves::new(&model);
-        let (mut want, mut got) = (vec![0.0; 2], vec![0.0; 2]);
-        for k in 0..200 {
-            let tau = -3.0 + 0.173 * k as f64;
-            waves.set(tau);
-            for (e, el) in model.elements.iter().enumerate() {
-                assert!((waves.stiffness(e, el) - el.stiffness_at(tau)).abs() < 1e-14, "stiffness {e} at {tau}");
-                let ((a, da), (b, db)) = (waves.ste(el), el.ste_at(tau));
-                assert!((a - b).abs() < 1e-15 && (da - db).abs() < 1e-15, "ste {e} at {tau}");
-            }
-            model.forcing_at(0.7, tau, &mut want);
-            waves.forcing(&model, 0.7, &mut got);
-            assert!(want.iter().zip(&got).all(|(w, g)| (w - g).abs() < 1e-15), "forcing at {tau}");
-        }
     }
 }

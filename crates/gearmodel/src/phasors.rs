@@ -16,8 +16,9 @@
 use crate::model::{Element, Forcing, Model};
 
 /// The table, and every element's stiffness harmonics as
-/// `(k, 2 eps cos phase, 2 eps sin phase)`: built for one model's values
-/// (rebuild it after changing a stiffness harmonic).
+/// `(k, 2 eps cos phase, 2 eps sin phase)`: built for one validated model
+/// (harmonics `>= 1`), whose stiffness harmonics it keeps; rebuild it after
+/// changing one (or a harmonic's order) of that model.
 #[derive(Debug, Clone)]
 pub struct Phasors {
     table: Vec<(f64, f64)>,
@@ -39,7 +40,13 @@ impl Phasors {
 
     /// The table at `tau`.
     pub fn set(&mut self, tau: f64) {
-        let (s1, c1) = tau.sin_cos();
+        let (s, c) = tau.sin_cos();
+        self.set_phasor((c, s));
+    }
+
+    /// The table at the `tau` of `(cos tau, sin tau)` (a phasor the caller
+    /// rotated to `tau`).
+    pub fn set_phasor(&mut self, (c1, s1): (f64, f64)) {
         let mut p = (c1, s1);
         for slot in &mut self.table {
             *slot = p;
@@ -47,13 +54,15 @@ impl Phasors {
         }
     }
 
-    /// `(cos k tau, sin k tau)`, `k >= 1`.
+    /// `(cos k tau, sin k tau)`, `1 <= k <= K`.
     fn at(&self, k: usize) -> (f64, f64) {
+        assert!((1..=self.table.len()).contains(&k), "harmonic {k} outside the table's 1 ..= {}", self.table.len());
         self.table[k - 1]
     }
 
     /// `g_e(tau)` of element `e` (`el` the model's element `e`).
     pub fn stiffness(&self, e: usize, el: &Element) -> f64 {
+        debug_assert_eq!(self.stiffness[e].len(), el.stiffness_harmonics.len(), "Phasors built for another model");
         let var: f64 = self.stiffness[e]
             .iter()
             .map(|&(k, a_cos, a_sin)| {

@@ -290,6 +290,8 @@ pub(crate) struct Tangent<'a> {
 pub(crate) struct FlowScratch {
     pub(crate) a1: Vec<f64>,
     pub(crate) a2: Vec<f64>,
+    /// `D = K1 - K2` of [`FlowScratch::magnus_step`], `n x n`.
+    dk: Vec<f64>,
     om: Vec<f64>,
     pub(crate) e: Vec<f64>,
     tmp: Vec<f64>,
@@ -299,7 +301,15 @@ pub(crate) struct FlowScratch {
 impl FlowScratch {
     pub(crate) fn new(d: usize) -> Self {
         let z = || vec![0.0; d * d];
-        FlowScratch { a1: z(), a2: z(), om: z(), e: z(), tmp: z(), exp: [z(), z(), z(), z()] }
+        FlowScratch {
+            a1: z(),
+            a2: z(),
+            dk: vec![0.0; (d / 2) * (d / 2)],
+            om: z(),
+            e: z(),
+            tmp: z(),
+            exp: [z(), z(), z(), z()],
+        }
     }
 
     /// The step flow of Magnus-4 over a step `h` into `e`, from the matrices
@@ -307,26 +317,32 @@ impl FlowScratch {
     /// `exp(h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1])`.
     ///
     /// The matrices are those of the variational equation,
-    /// `A_i = [[0, I], [-K_i, -C]]` (order `d = 2n`), or of the augmented flow,
+    /// `A_i = [[0, I], [-K_i, -C]]` (order `d = 2n`; `K_i = M^-1 K(t_i)`,
+    /// `C = M^-1 C_total`), or of the augmented flow,
     /// `[[A_i, (0; f_i)], [0, 0]]` (order `2n + 1`), with the same `C`; then the
     /// commutator is `[[-D, 0, df], [C D, D, -C df], [0, 0, 0]]` with
     /// `D = K1 - K2` and `df = f1 - f2`: one `n x n` product instead of two
     /// of order `d`.
     pub(crate) fn magnus_step(&mut self, h: f64, d: usize) {
         let (n, augmented) = (d / 2, d % 2 == 1);
-        let (a1, a2, om) = (&self.a1, &self.a2, &mut self.om);
+        let (a1, a2, dk, om) = (&self.a1, &self.a2, &mut self.dk, &mut self.om);
         debug_assert!(variational_shape(a1, a2, n, augmented), "magnus_step needs [[0, I], [-K, -C]] matrices");
         let f = 3f64.sqrt() / 12.0 * h * h;
         om.iter_mut().zip(a1.iter().zip(a2)).for_each(|(o, (x, y))| *o = 0.5 * h * (x + y));
         let lower = |a: &[f64], i: usize, j: usize| a[(n + i) * d + j];
+        // D = K1 - K2, with -K_i the lower-left block of A_i
         for i in 0..n {
             for j in 0..n {
-                // D_ij = K1_ij - K2_ij, with -K_i the lower-left block of A_i
-                let dij = lower(a2, i, j) - lower(a1, i, j);
+                dk[i * n + j] = lower(a2, i, j) - lower(a1, i, j);
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let dij = dk[i * n + j];
                 om[i * d + j] -= f * dij;
                 om[(n + i) * d + n + j] += f * dij;
                 // (C D)_ij, with -C the lower-right block
-                let cd: f64 = (0..n).map(|k| -lower(a1, i, n + k) * (lower(a2, k, j) - lower(a1, k, j))).sum();
+                let cd: f64 = (0..n).map(|k| -lower(a1, i, n + k) * dk[k * n + j]).sum();
                 om[(n + i) * d + j] += f * cd;
             }
         }
@@ -739,7 +755,6 @@ mod tests {
     use super::{expm, matmul, matmul_affine_into, matmul_dyn, matmul_into, FlowScratch, StiffnessWave};
     use gearmodel::{Element, StiffnessHarmonic};
 
-    /// The fixed-size products equal the dynamic one (same summation order).
     /// The Magnus step's block commutator against the full one, `A2 A1 - A1 A2`
     /// by products, for the variational (order 4, 6) and augmented (5, 7)
     /// shapes with random blocks; fails with a block of it dropped.
@@ -780,6 +795,7 @@ mod tests {
         }
     }
 
+    /// The fixed-size products equal the dynamic one (same summation order).
     #[test]
     fn fixed_size_products_equal_the_dynamic_product() {
         for n in 1..=10 {

@@ -106,7 +106,10 @@ pub(crate) struct ModelMonitor {
     r: Vec<f64>,
     /// Multipliers on refined switching times (`mdof_refine`) where the refinement succeeds.
     refine: bool,
-    /// The last successful refinement's correction: the next one starts from it.
+    /// The last successful refinement's correction (an accepted point's or an
+    /// event trial's): the next one starts from it, so the refined multipliers
+    /// depend on the order of the refinements to Newton's tolerance (module
+    /// docs of `mdof_refine`).
     warm: Option<crate::mdof_refine::Correction>,
 }
 

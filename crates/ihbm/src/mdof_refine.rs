@@ -29,8 +29,12 @@
 //! kept: where the refined times would reorder (a contact interval vanishing
 //! at grazing) the refinement reports it instead of guessing. Along a curve,
 //! Newton starts from the series' start moved by the last refinement's
-//! [`Correction`] where the switches are the same (the series' error is smooth
-//! along the branch), and from the series' start otherwise.
+//! [`Correction`] where the switches are the same and the start times `t0`
+//! within 0.05 of slow time (the series' error is smooth along the branch),
+//! and from the series' start otherwise or when that fails. The curve's
+//! refined multipliers therefore depend on its history to Newton's tolerance
+//! (~1e-11), and at degenerate points next to folds, where Newton from
+//! either start may end on another orbit or fail, on which start it took.
 
 use crate::dense::{DenseError, DenseLu};
 use crate::floquet::MonodromyOptions;
@@ -162,8 +166,10 @@ pub fn refine_orbit(
 /// series is off in nearly the same way (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Correction {
-    /// `(element, surface)` of each switch in time order after `t0`.
-    switches: Vec<(usize, f64)>,
+    /// `(element, flank)` of each switch in time order after `t0` (`flank`
+    /// `true` for the drive surface `u = +b`: the gap itself may be the
+    /// continuation parameter).
+    switches: Vec<(usize, bool)>,
     /// `t0` in slow time.
     tau0: f64,
     /// Refined minus series state `y(t0)`.
@@ -177,11 +183,23 @@ pub struct Correction {
 const CARRY_TAU0: f64 = 0.05;
 
 impl Correction {
+    /// What the refined `x` moved from the series' start (`y0` and the
+    /// plan's switching times).
+    fn between(plan: &Plan, w: f64, y0: &[f64], x: &[f64]) -> Self {
+        let d = y0.len();
+        Correction {
+            switches: plan.switches.iter().map(|s| (s.element, s.surface > 0.0)).collect(),
+            tau0: w * plan.t0,
+            state: x[..d].iter().zip(y0).map(|(a, b)| a - b).collect(),
+            times: x[d..].iter().zip(&plan.switches).map(|(t, s)| w * (t - s.time)).collect(),
+        }
+    }
+
     /// The start `(y(t0), s_1 .. s_m)` for `plan` from the series' start
     /// `cold`, or `None` if this correction belongs to another sequence of switches.
     fn start(&self, plan: &Plan, w: f64, cold: &[f64]) -> Option<Vec<f64>> {
         let same = self.switches.len() == plan.switches.len()
-            && self.switches.iter().zip(&plan.switches).all(|(a, b)| a.0 == b.element && a.1 == b.surface);
+            && self.switches.iter().zip(&plan.switches).all(|(a, b)| *a == (b.element, b.surface > 0.0));
         let dt = (w * plan.t0 - self.tau0).rem_euclid(fourier::TWO_PI);
         let near = dt.min(fourier::TWO_PI - dt) <= CARRY_TAU0;
         let d = self.state.len();
@@ -224,41 +242,37 @@ fn refine(
     let y0 = series_state(orbit.coeffs, n, orbit.harmonics, w, plan.t0);
     let mut flow = AffineFlow::new(model, orbit.omega, opts);
     let cold: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
-    let warm_start = warm.and_then(|c| c.start(&plan, w, &cold));
-    let mut x = warm_start.clone().unwrap_or_else(|| cold.clone());
-    let solved = match newton(&mut flow, &plan, &mut x) {
-        Err(_) if warm_start.is_some() => {
-            x.copy_from_slice(&cold);
-            newton(&mut flow, &plan, &mut x)
-        }
-        other => other,
+    let mut solve = |start: &[f64]| -> Result<_, RefineError> {
+        let mut x = start.to_vec();
+        let (iterations, residual) = newton(&mut flow, &plan, &mut x)?;
+        let phi = flow.monodromy(&plan, &x)?;
+        let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
+        let extrema = if with_extrema { flow.extrema(&plan, &x) } else { Vec::new() };
+        Ok((x, iterations, residual, floquet, extrema))
     };
-    let (iterations, residual) = solved?;
-    let phi = flow.monodromy(&plan, &x)?;
-    let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
-    let extrema = if with_extrema { flow.extrema(&plan, &x) } else { Vec::new() };
+    // from a neighbour's correction where it fits, the series' start where not or when that fails
+    let warm_solved = warm.and_then(|c| c.start(&plan, w, &cold)).and_then(|start| solve(&start).ok());
+    let (x, iterations, residual, floquet, extrema) = match warm_solved {
+        Some(solved) => solved,
+        None => solve(&cold)?,
+    };
     let mut switching_times = vec![Vec::new(); ivs.len()];
     for (s, t) in plan.switches.iter().zip(&x[d..]) {
         switching_times[s.element].push((w * t).rem_euclid(fourier::TWO_PI));
     }
     switching_times.iter_mut().for_each(|v| v.sort_by(f64::total_cmp));
-    let max_abs = |it: &mut dyn Iterator<Item = f64>| it.fold(0.0f64, |m, v| m.max(v.abs()));
-    let max_shift = max_abs(&mut plan.switches.iter().zip(&x[d..]).map(|(s, t)| w * (t - s.time)));
-    let state_shift = max_abs(&mut y0.iter().zip(&x[..d]).map(|(a, b)| a - b));
+    let correction = Correction::between(&plan, w, &y0, &x);
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let multiplier_change = series.map_or(f64::NAN, |series| {
-        max_abs(&mut series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)))
+        let gaps: Vec<f64> =
+            series.iter().zip(&floquet.multipliers).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)).collect();
+        max_abs(&gaps)
     });
-    let correction = Correction {
-        switches: plan.switches.iter().map(|s| (s.element, s.surface)).collect(),
-        tau0: w * plan.t0,
-        state: x[..d].iter().zip(&y0).map(|(a, b)| a - b).collect(),
-        times: x[d..].iter().zip(&plan.switches).map(|(t, s)| w * (t - s.time)).collect(),
-    };
     let refinement = SwitchingRefinement {
         floquet,
         switching_times,
-        max_shift,
-        state_shift,
+        max_shift: max_abs(&correction.times),
+        state_shift: max_abs(&correction.state),
         multiplier_change,
         iterations,
         residual,
@@ -376,9 +390,10 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
         let step_s = step[d..].iter().fold(0.0f64, |m, v| m.max(v.abs())) / plan.period;
         // one measure for both tolerances
         let step_size = step_y.max(10.0 * step_s);
-        // the error left after this step, from the contraction of the last two
-        // (none before the second step)
-        let left = if last_step.is_finite() { step_size * (step_size / last_step).min(1.0) } else { f64::INFINITY };
+        // the error left after this step if the steps keep contracting as the
+        // last two did (ratio r < 1): r / (1 - r) of it (none before the second step)
+        let r = if last_step.is_finite() { step_size / last_step } else { f64::INFINITY };
+        let left = if r < 1.0 { step_size * r / (1.0 - r) } else { f64::INFINITY };
         // at the rounding floor of an ill-conditioned orbit the steps stop
         // contracting while the residual is at rounding level: accept there
         let stagnant = step_size > 0.5 * last_step
@@ -437,9 +452,14 @@ impl<'a> AffineFlow<'a> {
 
     /// `[[A(t), (0; M^-1 r(t))], [0, 0]]` for the contact set of `piece` into `out`.
     fn augmented_into(&mut self, t: f64, piece: &Piece, out_second: bool) {
+        let (s, c) = (self.omega * t).sin_cos();
+        self.augmented_at((c, s), piece, out_second);
+    }
+
+    /// [`AffineFlow::augmented_into`] at the time whose `(cos, sin)(Omega t)` is `phasor`.
+    fn augmented_at(&mut self, phasor: (f64, f64), piece: &Piece, out_second: bool) {
         let (n, d, big) = (self.n, 2 * self.n, 2 * self.n + 1);
-        let tau = self.omega * t;
-        self.waves.set(tau);
+        self.waves.set_phasor(phasor);
         // each element's stiffness once: for A(t) and for its constant contact force
         let waves = &self.waves;
         let elements = self.model.elements.iter().enumerate();
@@ -484,10 +504,15 @@ impl<'a> AffineFlow<'a> {
         let big = 2 * self.n + 1;
         let h = (t1 - t0) / steps as f64;
         let (g1, g2) = FlowScratch::gauss_points(h);
+        // both Gauss points from one sin_cos at the step's start, turned by
+        // the fixed angles Omega g1, Omega g2 (one rounding, no drift)
+        let turn = |g: f64| (self.omega * g).sin_cos();
+        let ((s1, c1), (s2, c2)) = (turn(g1), turn(g2));
         for s in 0..steps {
             let ts = t0 + h * s as f64;
-            self.augmented_into(ts + g1, piece, false);
-            self.augmented_into(ts + g2, piece, true);
+            let (sn, cs) = (self.omega * ts).sin_cos();
+            self.augmented_at((cs * c1 - sn * s1, sn * c1 + cs * s1), piece, false);
+            self.augmented_at((cs * c2 - sn * s2, sn * c2 + cs * s2), piece, true);
             self.w.magnus_step(h, big);
             mat_vec(&self.w.e, y, &mut self.z);
             y.copy_from_slice(&self.z);
@@ -798,10 +823,11 @@ mod tests {
         let bearing = [iv(0.0, 0.7, Separated), iv(0.7, 3.1, Drive), iv(3.1, two_pi, Separated)];
         let ivs: Vec<&[ContactInterval]> = vec![&mesh, &bearing];
         let w = 0.9;
-        let plan = plan(&model, w, &ivs, 0.02).unwrap();
+        let plan_of = |m: &Model, w: f64, ivs: &[&[ContactInterval]]| plan(m, w, ivs, 0.02).unwrap();
+        let plan = plan_of(&model, w, &ivs);
         let cold: Vec<f64> = (0..4).map(|k| k as f64).chain(plan.switches.iter().map(|s| s.time)).collect();
         let correction = Correction {
-            switches: plan.switches.iter().map(|s| (s.element, s.surface)).collect(),
+            switches: plan.switches.iter().map(|s| (s.element, s.surface > 0.0)).collect(),
             tau0: w * plan.t0 + 0.01,
             state: vec![1e-3, -2e-3, 3e-3, -4e-3],
             times: vec![0.009, -0.018, 0.027, -0.036],
@@ -813,8 +839,17 @@ mod tests {
         }
         let far = Correction { tau0: w * plan.t0 + 0.2, ..correction.clone() };
         assert!(far.start(&plan, w, &cold).is_none());
+        // t0 is an angle: a correction just across 2 pi is near
+        let wrapped = Correction { tau0: w * plan.t0 - 0.01 + two_pi, ..correction.clone() };
+        assert!(wrapped.start(&plan, w, &cold).is_some());
+        // the same switches of a model with other gaps (a continuation in a gap)
+        let mut wider = model.clone();
+        wider.elements.iter_mut().for_each(|e| e.gap *= 1.1);
+        let wider_plan = plan_of(&wider, w, &ivs);
+        assert!(wider_plan.switches.iter().zip(&plan.switches).all(|(a, b)| a.surface != b.surface));
+        assert!(correction.start(&wider_plan, w, &cold).is_some());
         let mut other = correction.clone();
-        other.switches[1].1 = -other.switches[1].1;
+        other.switches[1].1 = !other.switches[1].1;
         assert!(other.start(&plan, w, &cold).is_none());
         let fewer = Correction { switches: correction.switches[..3].to_vec(), ..correction };
         assert!(fewer.start(&plan, w, &cold).is_none());

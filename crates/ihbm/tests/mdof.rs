@@ -411,7 +411,7 @@ fn refined_multipliers_do_not_depend_on_the_number_of_harmonics() {
 
 /// A refinement started from a nearby orbit's correction (`refine_orbit_from`)
 /// finds the orbit the series' start finds, to Newton's tolerance, in fewer
-/// iterations; a correction of another sequence of switches is not used.
+/// iterations (which corrections apply: the unit test in `mdof_refine`).
 #[test]
 fn refinement_from_a_neighbour_finds_the_same_orbit_sooner() {
     use ihbm::mdof_refine::{refine_orbit_from, Orbit};
@@ -432,12 +432,6 @@ fn refinement_from_a_neighbour_finds_the_same_orbit_sooner() {
     for (a, b) in cold.switching_times.iter().flatten().zip(warm.switching_times.iter().flatten()) {
         assert!((a - b).abs() < 1e-12, "switching time {a} vs {b}");
     }
-    // an orbit with other switches starts from its series
-    let other = solve_model(&model, 1.2, None, &mopts(11)).unwrap();
-    let (_, foreign) = refine(&other, None);
-    let (unused, _) = refine(&point, Some(&foreign));
-    assert_eq!(unused.iterations, cold.iterations);
-    assert_eq!(unused.switching_times, cold.switching_times);
 }
 
 /// Largest distance of the series' switching times (ends of the contact

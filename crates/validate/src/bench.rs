@@ -167,7 +167,8 @@ fn whole_process_median_s(runs: usize) -> Option<f64> {
     Some(if t.len() % 2 == 0 { 0.5 * (t[m - 1] + t[m]) } else { t[m] })
 }
 
-/// The generic-path items: the baseline curve per point against its LU solves, the 3-DOF curve.
+/// The generic-path items: the baseline curve per point against its LU
+/// solves, the 3-DOF curve, the idler curve on refined switching times.
 pub fn run_generic(quick: bool) -> GenericReport {
     let reps = if quick { 1 } else { 3 };
     let spur = GearParams::baseline().to_model();

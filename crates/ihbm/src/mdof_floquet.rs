@@ -186,31 +186,25 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
         }
     };
     let blocks = k / 3 + 1;
-    // the partial results alternate between `out` and `t` (no copies);
-    // `in_out` says where the latest one is
     out.iter_mut().for_each(|v| *v = 0.0);
     block(blocks - 1, out);
+    // each product goes into the other buffer (no copies); `in_out` says
+    // whether the latest result is in `out`
+    let (mut cur, mut spare): (&mut [f64], &mut [f64]) = (out, t);
     let mut in_out = true;
     for i in (0..blocks - 1).rev() {
-        if in_out {
-            matmul_into(x3, out, n, t);
-            block(i, t);
-        } else {
-            matmul_into(x3, t, n, out);
-            block(i, out);
-        }
+        matmul_into(x3, cur, n, spare);
+        block(i, spare);
+        std::mem::swap(&mut cur, &mut spare);
         in_out = !in_out;
     }
     for _ in 0..s {
-        if in_out {
-            matmul_into(out, out, n, t);
-        } else {
-            matmul_into(t, t, n, out);
-        }
+        matmul_into(cur, cur, n, spare);
+        std::mem::swap(&mut cur, &mut spare);
         in_out = !in_out;
     }
     if !in_out {
-        out.copy_from_slice(t);
+        spare.copy_from_slice(cur);
     }
 }
 
@@ -290,8 +284,9 @@ pub(crate) struct Tangent<'a> {
 pub(crate) struct FlowScratch {
     pub(crate) a1: Vec<f64>,
     pub(crate) a2: Vec<f64>,
-    /// `D = K1 - K2` of [`FlowScratch::magnus_step`], `n x n`.
+    /// `D = K1 - K2` (`n x n`) and `df = f1 - f2` (`n`) of [`FlowScratch::magnus_step`].
     dk: Vec<f64>,
+    df: Vec<f64>,
     om: Vec<f64>,
     pub(crate) e: Vec<f64>,
     tmp: Vec<f64>,
@@ -305,6 +300,7 @@ impl FlowScratch {
             a1: z(),
             a2: z(),
             dk: vec![0.0; (d / 2) * (d / 2)],
+            df: vec![0.0; d / 2],
             om: z(),
             e: z(),
             tmp: z(),
@@ -325,7 +321,7 @@ impl FlowScratch {
     /// of order `d`.
     pub(crate) fn magnus_step(&mut self, h: f64, d: usize) {
         let (n, augmented) = (d / 2, d % 2 == 1);
-        let (a1, a2, dk, om) = (&self.a1, &self.a2, &mut self.dk, &mut self.om);
+        let (a1, a2, dk, df, om) = (&self.a1, &self.a2, &mut self.dk, &mut self.df, &mut self.om);
         debug_assert!(variational_shape(a1, a2, n, augmented), "magnus_step needs [[0, I], [-K, -C]] matrices");
         let f = 3f64.sqrt() / 12.0 * h * h;
         om.iter_mut().zip(a1.iter().zip(a2)).for_each(|(o, (x, y))| *o = 0.5 * h * (x + y));
@@ -348,9 +344,10 @@ impl FlowScratch {
         }
         if augmented {
             let last = 2 * n;
+            df.iter_mut().enumerate().for_each(|(k, v)| *v = lower(a1, k, last) - lower(a2, k, last));
             for i in 0..n {
-                om[i * d + last] += f * (lower(a1, i, last) - lower(a2, i, last));
-                let cdf: f64 = (0..n).map(|k| lower(a1, i, n + k) * (lower(a1, k, last) - lower(a2, k, last))).sum();
+                om[i * d + last] += f * df[i];
+                let cdf: f64 = (0..n).map(|k| lower(a1, i, n + k) * df[k]).sum();
                 om[(n + i) * d + last] += f * cdf;
             }
         }

@@ -230,6 +230,11 @@ impl Continuation {
         }
     }
 
+    /// Number of unknowns `a` (the branch lives in `dim + 1` dimensions).
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
     /// Fill the bordered matrix `[J r_l; border^T]` at `y`, and the residual.
     fn bordered<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &[f64], border: &[f64]) -> Result<(), SystemError> {
         let n = self.n;
@@ -258,7 +263,7 @@ impl Continuation {
     }
 
     /// Unit tangent at `y`, oriented so that `t . reference > 0`.
-    fn tangent<S: HbSystem + ?Sized>(
+    pub(crate) fn tangent<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         y: &[f64],
@@ -376,7 +381,7 @@ impl Continuation {
         step < self.opts.step_tol && res * (step / previous).min(1.0) < self.opts.residual_tol
     }
 
-    fn make_point<M: BranchMonitor + ?Sized>(
+    pub(crate) fn make_point<M: BranchMonitor + ?Sized>(
         &self,
         mon: &mut M,
         y: &[f64],
@@ -414,6 +419,20 @@ impl Continuation {
         direction: f64,
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
+        let y = self.start_point(sys, a0, lambda0)?;
+        let mut reference = vec![0.0; self.n + 1];
+        reference[self.n] = direction.signum();
+        let start = self.start_progress(sys, mon, y, &reference)?;
+        self.advance(sys, mon, start, on_point)
+    }
+
+    /// The checked options and the start `(a0, lambda0)` corrected at fixed `lambda0`, as `y`.
+    pub(crate) fn start_point<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        a0: &[f64],
+        lambda0: f64,
+    ) -> Result<Vec<f64>, ContinuationError> {
         self.stale();
         let o = self.opts;
         if !(o.ds_min > 0.0 && o.ds_min <= o.ds_initial && o.ds_initial <= o.ds_max) {
@@ -429,16 +448,14 @@ impl Continuation {
                 o.lambda_min, o.lambda_max
             )));
         }
-        let n = self.n;
         let mut a = a0.to_vec();
-        let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
-        NewtonSolver::new(n, nopts).solve(sys, &mut a, lambda0)?;
-        let mut y: Vec<f64> = a.clone();
-        y.push(lambda0);
-        let mut reference = vec![0.0; n + 1];
-        reference[n] = direction.signum();
-        let start = self.start_progress(sys, mon, y, &reference)?;
-        self.advance(sys, mon, start, on_point)
+        NewtonSolver::new(self.n, self.newton_options()).solve(sys, &mut a, lambda0)?;
+        a.push(lambda0);
+        Ok(a)
+    }
+
+    fn newton_options(&self) -> NewtonOptions {
+        NewtonOptions { step_tol: self.opts.step_tol, residual_tol: self.opts.residual_tol, ..Default::default() }
     }
 
     /// Correct `y` onto the branch within the hyperplane through `y` normal to
@@ -491,15 +508,26 @@ impl Continuation {
         progress: BranchProgress,
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
+        self.resume_point(sys, &progress)?;
+        self.advance(sys, mon, progress, on_point)
+    }
+
+    /// Check that `progress` belongs to this run's system and let the system
+    /// accept its last point (a system fresh from its constructor takes its
+    /// per-point state from it).
+    pub(crate) fn resume_point<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        progress: &BranchProgress,
+    ) -> Result<(), ContinuationError> {
         self.stale();
         let n = self.n;
         let valid = |p: &BranchPoint| p.a.len() == n && p.tangent.len() == n + 1;
         let Some(last) = progress.points.last().filter(|_| progress.points.iter().all(valid)) else {
             return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
         };
-        // a system fresh from its constructor takes its per-point state from the last point
         sys.accept(&last.a, last.lambda);
-        self.advance(sys, mon, progress, on_point)
+        Ok(())
     }
 
     /// The stepping loop from `progress`, whose last point the system has accepted.
@@ -511,8 +539,6 @@ impl Continuation {
         mut on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
         let o = self.opts;
-        let n = self.n;
-        let nopts = NewtonOptions { step_tol: o.step_tol, residual_tol: o.residual_tol, ..Default::default() };
         let BranchProgress { mut points, mut events, mut ds } = progress;
         let stop;
         loop {
@@ -521,47 +547,21 @@ impl Continuation {
                 break;
             }
             let last = points.last().expect("non-empty").clone();
-            let mut yl = last.a.clone();
-            yl.push(last.lambda);
-            let mut accepted = None;
-            while ds >= o.ds_min {
-                let mut trial: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + ds * t).collect();
-                if let Some(iters) = self.correct(sys, &mut trial, &last.tangent) {
-                    if let Ok(t) = self.tangent(sys, &trial, &last.tangent) {
-                        let cos = t.iter().zip(&last.tangent).map(|(a, b)| a * b).sum::<f64>();
-                        if cos > o.max_turn.cos() {
-                            accepted = Some((trial, t, iters));
-                            break;
-                        }
-                    }
-                }
-                ds *= 0.5;
-            }
-            let Some((yn, tn, iters)) = accepted else {
+            let Some((yn, tn, iters)) = self.next_point(sys, &last, &mut ds) else {
                 stop = StopReason::StepBelowMinimum;
                 break;
             };
-            let s = last.s + ds;
-            let mut pt = self.make_point(mon, &yn, tn, s, iters);
+            let mut pt = self.make_point(mon, &yn, tn, last.s + ds, iters);
             let ended = mon.ends_branch(&last, &pt);
             if ended && ds > REJOIN_STEPS * o.ds_min {
                 // the branch ends within this step: shorter steps bring its last point close to the end
                 ds *= 0.25;
                 continue;
             }
-            // range end: land exactly on the bound
-            let out_of_range = pt.lambda > o.lambda_max || pt.lambda < o.lambda_min;
+            let out_of_range = self.out_of_range(pt.lambda);
             if out_of_range {
-                let bound = if pt.lambda > o.lambda_max { o.lambda_max } else { o.lambda_min };
-                let frac = (bound - last.lambda) / (pt.lambda - last.lambda);
-                let mut yb: Vec<f64> = yl.iter().zip(&yn).map(|(a, b)| a + frac * (b - a)).collect();
-                let mut ab = yb[..n].to_vec();
-                if NewtonSolver::new(n, nopts).solve(sys, &mut ab, bound).is_ok() {
-                    yb[..n].copy_from_slice(&ab);
-                    yb[n] = bound;
-                    if let Ok(tb) = self.tangent(sys, &yb, &last.tangent) {
-                        pt = self.make_point(mon, &yb, tb, last.s + frac * ds, 0);
-                    }
+                if let Some((yb, tb, sb)) = self.onto_bound(sys, &last, &yn, ds) {
+                    pt = self.make_point(mon, &yb, tb, sb, 0);
                 }
             }
             // events between last and pt
@@ -572,34 +572,87 @@ impl Continuation {
                     }
                 }
             }
-            let done = out_of_range;
             let too_large = max_abs(&pt.a) > o.max_norm;
             sys.accept(&pt.a, pt.lambda);
             points.push(pt);
-            if done {
-                stop = StopReason::RangeEnd;
+            if let Some(reason) = stop_after(out_of_range, ended, too_large) {
+                stop = reason;
                 break;
             }
-            if ended {
-                stop = StopReason::Rejoined;
-                break;
-            }
-            if too_large {
-                stop = StopReason::NormLimit;
-                break;
-            }
-            if iters <= 3 {
-                ds = (ds * 1.5).min(o.ds_max);
-            } else if iters >= 6 {
-                ds *= 0.7;
-            }
-            ds = ds.max(o.ds_min);
+            ds = self.next_step(ds, iters);
             let progress = BranchProgress { points, events, ds };
             on_point(&progress);
             BranchProgress { points, events, ds } = progress;
         }
         events.sort_by(|a, b| a.point.s.total_cmp(&b.point.s));
         Ok(Branch { points, events, stop })
+    }
+
+    /// The point after `last`: a predictor step `ds` along its tangent,
+    /// corrected, whose tangent turns by less than `max_turn`; `ds` is halved
+    /// after every failure. `(y, tangent, corrector iterations)`, or `None`
+    /// once `ds` is below `ds_min`.
+    pub(crate) fn next_point<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        last: &BranchPoint,
+        ds: &mut f64,
+    ) -> Option<(Vec<f64>, Vec<f64>, usize)> {
+        let o = self.opts;
+        let yl = point_y(last);
+        while *ds >= o.ds_min {
+            let mut trial: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + *ds * t).collect();
+            if let Some(iters) = self.correct(sys, &mut trial, &last.tangent) {
+                if let Ok(t) = self.tangent(sys, &trial, &last.tangent) {
+                    let cos = t.iter().zip(&last.tangent).map(|(a, b)| a * b).sum::<f64>();
+                    if cos > o.max_turn.cos() {
+                        return Some((trial, t, iters));
+                    }
+                }
+            }
+            *ds *= 0.5;
+        }
+        None
+    }
+
+    pub(crate) fn out_of_range(&self, lambda: f64) -> bool {
+        lambda > self.opts.lambda_max || lambda < self.opts.lambda_min
+    }
+
+    /// A step from `last` of length `ds` that ended at `yn` beyond the range,
+    /// landed exactly on the bound it crossed: interpolated, then corrected at
+    /// the bound's `lambda`. `(y, tangent, s)`, or `None` when that fails.
+    pub(crate) fn onto_bound<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        last: &BranchPoint,
+        yn: &[f64],
+        ds: f64,
+    ) -> Option<(Vec<f64>, Vec<f64>, f64)> {
+        let (o, n) = (self.opts, self.n);
+        let bound = if yn[n] > o.lambda_max { o.lambda_max } else { o.lambda_min };
+        let frac = (bound - last.lambda) / (yn[n] - last.lambda);
+        let mut yb: Vec<f64> = point_y(last).iter().zip(yn).map(|(a, b)| a + frac * (b - a)).collect();
+        let mut ab = yb[..n].to_vec();
+        NewtonSolver::new(n, self.newton_options()).solve(sys, &mut ab, bound).ok()?;
+        yb[..n].copy_from_slice(&ab);
+        yb[n] = bound;
+        let tb = self.tangent(sys, &yb, &last.tangent).ok()?;
+        Some((yb, tb, last.s + frac * ds))
+    }
+
+    /// The step after a point the corrector reached in `iters` iterations:
+    /// longer after easy corrections, shorter after hard ones.
+    pub(crate) fn next_step(&self, ds: f64, iters: usize) -> f64 {
+        let o = self.opts;
+        let ds = if iters <= 3 {
+            (ds * 1.5).min(o.ds_max)
+        } else if iters >= 6 {
+            ds * 0.7
+        } else {
+            ds
+        };
+        ds.max(o.ds_min)
     }
 
     /// The branch point at arclength offset `sigma` between `from` and `to`
@@ -617,8 +670,7 @@ impl Continuation {
         let th = sigma / h;
         let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));
         let (h01, h11) = (th * th * (3.0 - 2.0 * th), th * th * (th - 1.0));
-        let ends = |p: &BranchPoint| p.a.iter().copied().chain(std::iter::once(p.lambda)).collect::<Vec<f64>>();
-        let (y0, y1) = (ends(from), ends(to));
+        let (y0, y1) = (point_y(from), point_y(to));
         let mut y: Vec<f64> = (0..y0.len())
             .map(|i| h00 * y0[i] + h10 * h * from.tangent[i] + h01 * y1[i] + h11 * h * to.tangent[i])
             .collect();
@@ -630,7 +682,7 @@ impl Continuation {
     /// Illinois on `sigma in (0, h)` for a sign change of test `k` between
     /// `from` and `to`; every trial point is corrected onto the branch and
     /// only its test `k` evaluated, the located point gets all tests.
-    fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+    pub(crate) fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
         mon: &mut M,
@@ -653,6 +705,25 @@ impl Continuation {
         )?;
         Some(self.make_point(mon, &y, t, from.s + sigma, iters))
     }
+}
+
+/// Why a run ends at the point just accepted: it lies on the range's bound,
+/// the monitor ended the branch there, or it is too large.
+pub(crate) fn stop_after(on_bound: bool, ended: bool, too_large: bool) -> Option<StopReason> {
+    if on_bound {
+        Some(StopReason::RangeEnd)
+    } else if ended {
+        Some(StopReason::Rejoined)
+    } else if too_large {
+        Some(StopReason::NormLimit)
+    } else {
+        None
+    }
+}
+
+/// `y = (a, lambda)` of a branch point.
+fn point_y(p: &BranchPoint) -> Vec<f64> {
+    p.a.iter().copied().chain(std::iter::once(p.lambda)).collect()
 }
 
 #[cfg(test)]

@@ -95,6 +95,14 @@ pub struct CurveOptions {
     /// refined on the exact flow (`mdof_refine`), the series' where that fails.
     #[serde(default)]
     pub refine_switching: bool,
+    /// Threads that evaluate the branch monitor (multipliers, extrema, event
+    /// location) while the corrector runs ahead ([`crate::pipeline`]); `0`:
+    /// the sequential run; `None`: one, or two for the generic model's
+    /// refined multipliers (where the monitor is most of the work). The same
+    /// points and events to rounding, in less wall time where cores are
+    /// free; set `0` where curves already run in parallel.
+    #[serde(default)]
+    pub monitor_threads: Option<usize>,
 }
 
 impl Default for CurveOptions {
@@ -106,6 +114,7 @@ impl Default for CurveOptions {
             monodromy: MonodromyOptions::default(),
             amplitude_limit: None,
             refine_switching: false,
+            monitor_threads: None,
         }
     }
 }
@@ -151,6 +160,24 @@ const TEST_PD: usize = 1;
 const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
 impl GearMonitor {
+    /// The monitor of a curve and the system it shares ([`SharedSystem`]),
+    /// built from a clone of `sys` (fresh from its constructor) at each call.
+    fn new(
+        params: &GearParams,
+        parameter: Parameter,
+        omega: f64,
+        opts: &CurveOptions,
+        sys: GearHb,
+    ) -> impl Fn() -> (SharedSystem<GearHb>, GearMonitor) + Sync {
+        let (params, nu, mono) = (params.clone(), opts.nu, opts.monodromy);
+        move || {
+            let sys = SharedSystem(Rc::new(RefCell::new(sys.clone())));
+            let params = params.clone();
+            let mon = GearMonitor { params, parameter, omega, nu, mono, sys: Rc::clone(&sys.0), intervals: Vec::new() };
+            (sys, mon)
+        }
+    }
+
     fn resolve(&self, lambda: f64) -> (f64, GearParams) {
         resolve_parameter(&self.params, self.parameter, self.omega, lambda)
     }
@@ -284,21 +311,21 @@ pub fn trace_resumable(
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
     co.max_norm = norm_limit(params, parameter, from, to, opts);
-    let dim = sys.dim();
-    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
-    let mut mon = GearMonitor {
-        params: params.clone(),
-        parameter,
-        omega,
-        nu: opts.nu,
-        mono: opts.monodromy,
-        sys: Rc::clone(&sys.0),
-        intervals: Vec::new(),
-    };
-    let mut cont = Continuation::new(dim, co);
-    let branch: Branch = match progress {
-        Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
-        None => cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?,
+    let mut cont = Continuation::new(sys.dim(), co);
+    let monitor = GearMonitor::new(params, parameter, omega, opts, sys.clone());
+    let direction = (to - from).signum();
+    let threads = opts.monitor_threads.unwrap_or(1);
+    let branch: Branch = if threads > 0 {
+        match progress {
+            Some(p) => cont.resume_pipelined(&mut sys, monitor, threads, p, on_point)?,
+            None => cont.run_pipelined(&mut sys, monitor, threads, &a0, from, direction, on_point)?,
+        }
+    } else {
+        let (mut sys, mut mon) = monitor();
+        match progress {
+            Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
+            None => cont.run_observed(&mut sys, &mut mon, &a0, from, direction, on_point)?,
+        }
     };
     Ok(build_curve(params, parameter, omega, opts, &branch, co.max_norm))
 }

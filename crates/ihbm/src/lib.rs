@@ -42,6 +42,7 @@ pub mod mdof_pd;
 pub mod mdof_plane;
 pub mod mdof_refine;
 pub mod newton;
+pub mod pipeline;
 pub mod plane;
 pub mod solution;
 pub mod system;

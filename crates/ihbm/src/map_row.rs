@@ -243,6 +243,8 @@ impl BoundarySeeder for SpurSeeder<'_> {
 /// stopped short of it.
 pub fn model_row_curves(model: &Model, omega_range: (f64, f64), opts: &crate::CurveOptions) -> Vec<ModelCurve> {
     let (lo, hi) = omega_range;
+    // rows run in parallel: their curves keep their monitors on their own threads
+    let opts = &crate::CurveOptions { monitor_threads: Some(0), ..*opts };
     let trace = |from, to| crate::mdof_frc::trace_model(model, ModelParam::Omega, f64::NAN, from, to, None, opts);
     let mut curves: Vec<ModelCurve> = trace(lo, hi).into_iter().collect();
     let reached = curves.iter().flat_map(|c| c.points.iter()).map(|p| p.omega).fold(lo, f64::max);

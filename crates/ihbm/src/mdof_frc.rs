@@ -328,11 +328,25 @@ pub fn trace_model_observed(
     co.lambda_min = from.min(to);
     co.lambda_max = from.max(to);
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
-    let dim = sys.dim();
-    let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
-    let mut mon = ModelMonitor::new(&sys.0, opts.monodromy, opts.refine_switching);
-    let mut cont = Continuation::new(dim, co);
-    let branch = cont.run_observed(&mut sys, &mut mon, &a0, from, (to - from).signum(), on_point)?;
+    let mut cont = Continuation::new(sys.dim(), co);
+    let (mono, refine) = (opts.monodromy, opts.refine_switching);
+    let monitor = |sys: ModelHb| {
+        move || {
+            let sys = SharedSystem(Rc::new(RefCell::new(sys.clone())));
+            let mon = ModelMonitor::new(&sys.0, mono, refine);
+            (sys, mon)
+        }
+    };
+    let direction = (to - from).signum();
+    let threads = opts.monitor_threads.unwrap_or(if refine { 2 } else { 1 });
+    let (branch, mon) = if threads > 0 {
+        let build = monitor(sys.clone());
+        let branch = cont.run_pipelined(&mut sys, build, threads, &a0, from, direction, on_point)?;
+        (branch, monitor(sys)().1)
+    } else {
+        let (mut sys, mut mon) = monitor(sys)();
+        (cont.run_observed(&mut sys, &mut mon, &a0, from, direction, on_point)?, mon)
+    };
     Ok(mon.curve(&branch, parameter.name(model)))
 }
 

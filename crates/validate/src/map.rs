@@ -77,6 +77,8 @@ pub fn row(
 ) -> Result<RowResult, String> {
     let mut par = params.clone();
     par.set(parameter, p);
+    // rows run in parallel: their curves keep their monitors on their own threads
+    let opts = &CurveOptions { monitor_threads: Some(0), ..*opts };
     let (lo, hi) = (omegas[0], omegas[omegas.len() - 1]);
     let curve = ihbm::frequency_response(&par, lo, hi, opts)
         .map_err(|e| format!("row {row} ({} = {p}): {e}", parameter.name()))?;

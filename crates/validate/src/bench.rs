@@ -41,7 +41,10 @@ pub struct AssemblyRow {
 
 #[derive(Debug, Serialize)]
 pub struct BenchReport {
+    /// The baseline curve as `spurgear frc` traces it (the monitor on a thread of its own).
     pub frc_ihbm_s: f64,
+    /// The same curve traced sequentially (`monitor_threads = 0`), in the same run.
+    pub frc_ihbm_sequential_s: f64,
     pub frc_points: usize,
     pub frc_events: usize,
     /// `spurgear frc --from 0.2 --to 2.0 --json`, whole process, median of
@@ -73,6 +76,11 @@ pub struct GenericReport {
     pub generic_frc_events: usize,
     /// `frc_s / frc_points` in microseconds.
     pub per_point_us: f64,
+    /// The same curve traced sequentially (`monitor_threads = 0`), in the same
+    /// run, and its cost per point: the CPU cost of a point, where
+    /// `per_point_us` is its wall time with the monitor on a second core.
+    pub generic_frc_sequential_s: f64,
+    pub per_point_sequential_us: f64,
     /// Jacobian evaluations per point, event location included (each was
     /// followed by one LU factorisation and solve until the tangent came to be
     /// refined on the corrector's last factors; see `lu_factorizations_per_point`).
@@ -102,14 +110,17 @@ pub struct GenericReport {
     pub idler_refined_events: usize,
     /// Newton passes of the refinement (counted) per curve point, trials included.
     pub refine_passes_per_point: f64,
+    /// The idler curve traced sequentially (`monitor_threads = 0`; by default
+    /// two monitor threads test the refined points), in the same run.
+    pub idler_refined_sequential_s: f64,
 }
 
 fn residual_and_jac(sys: &mut GearHb, a: &[f64], omega: f64, r: &mut [f64], j: &mut [f64]) {
     sys.evaluate(a, omega, r, Some(j), None).expect("evaluation");
 }
 
-fn curve(model: &Model, from: f64, to: f64, harmonics: usize) -> ModelCurve {
-    let co = CurveOptions { harmonics, ..Default::default() };
+fn curve(model: &Model, from: f64, to: f64, harmonics: usize, monitor_threads: Option<usize>) -> ModelCurve {
+    let co = CurveOptions { harmonics, monitor_threads, ..Default::default() };
     trace_model(model, ModelParam::Omega, f64::NAN, from, to, None, &co).expect("generic curve")
 }
 
@@ -174,14 +185,20 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let spur = GearParams::baseline().to_model();
     let load = |c: &std::sync::atomic::AtomicU64| c.load(std::sync::atomic::Ordering::Relaxed);
     let before = [load(&JACOBIAN_EVALUATIONS), load(&ROOTS_TRACKED), load(&ROOTS_CERTIFIED), load(&FACTORIZATIONS)];
-    let c = curve(&spur, 0.2, 2.0, 11);
+    let c = curve(&spur, 0.2, 2.0, 11, None);
     let solves = load(&JACOBIAN_EVALUATIONS) - before[0];
     let factorizations = (load(&FACTORIZATIONS) - before[3]) as f64;
     let tracked = (load(&ROOTS_TRACKED) - before[1]) as f64;
     let certified = (load(&ROOTS_CERTIFIED) - before[2]) as f64;
     let frc_s = time(
         || {
-            curve(&spur, 0.2, 2.0, 11);
+            curve(&spur, 0.2, 2.0, 11, None);
+        },
+        reps,
+    );
+    let sequential_s = time(
+        || {
+            curve(&spur, 0.2, 2.0, 11, Some(0));
         },
         reps,
     );
@@ -192,17 +209,25 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let lu_per_point_us = lu_solves_per_point * lu_solve_s * 1e6;
     let model3 = gearmodel::reference::rotor_3dof();
     let mut c3 = None;
-    let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32)), reps);
+    let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32, None)), reps);
     let c3 = c3.expect("3-DOF curve");
     let idler = gearmodel::reference::idler_2dof();
-    let refined = CurveOptions { harmonics: 11, refine_switching: true, ..Default::default() };
-    let trace_refined = || trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined).expect("refined");
+    let refined = |monitor_threads| CurveOptions { harmonics: 11, refine_switching: true, monitor_threads, ..Default::default() };
+    let trace_refined = |threads| {
+        trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined(threads)).expect("refined")
+    };
     let passes_before = load(&NEWTON_PASSES);
-    let ci = trace_refined();
+    let ci = trace_refined(None);
     let passes = (load(&NEWTON_PASSES) - passes_before) as f64;
     let idler_s = time(
         || {
-            trace_refined();
+            trace_refined(None);
+        },
+        reps,
+    );
+    let idler_sequential_s = time(
+        || {
+            trace_refined(Some(0));
         },
         reps,
     );
@@ -211,6 +236,8 @@ pub fn run_generic(quick: bool) -> GenericReport {
         generic_frc_points: points,
         generic_frc_events: c.events.len(),
         per_point_us,
+        generic_frc_sequential_s: sequential_s,
+        per_point_sequential_us: sequential_s / points as f64 * 1e6,
         lu_solves_per_point,
         lu_solve_us: lu_solve_s * 1e6,
         lu_per_point_us,
@@ -225,6 +252,7 @@ pub fn run_generic(quick: bool) -> GenericReport {
         idler_refined_points: ci.points.len(),
         idler_refined_events: ci.events.len(),
         refine_passes_per_point: passes / ci.points.len() as f64,
+        idler_refined_sequential_s: idler_sequential_s,
     }
 }
 
@@ -237,6 +265,13 @@ pub fn run(quick: bool) -> BenchReport {
     let frc_s = time(
         || {
             ihbm::frequency_response(&p, 0.2, 2.0, &co).expect("baseline curve");
+        },
+        reps,
+    );
+    let sequential = CurveOptions { monitor_threads: Some(0), ..co };
+    let frc_sequential_s = time(
+        || {
+            ihbm::frequency_response(&p, 0.2, 2.0, &sequential).expect("baseline curve");
         },
         reps,
     );
@@ -329,6 +364,7 @@ pub fn run(quick: bool) -> BenchReport {
     let exponent = (last.1.ln() - y0) / ((last.0 as f64).ln() - x0);
     BenchReport {
         frc_ihbm_s: frc_s,
+        frc_ihbm_sequential_s: frc_sequential_s,
         frc_points: curve.points.len(),
         frc_events: curve.events.len(),
         frc_process_median_s: whole_process_median_s(if quick { 5 } else { 20 }),
@@ -350,6 +386,11 @@ pub fn table(r: &BenchReport) -> String {
     s.push_str(&format!(
         "1. baseline FRC by IHBM continuation (N = 11, Omega 0.2..2.0, Floquet stability + events): {:.4} s, {} points, {} events\n",
         r.frc_ihbm_s, r.frc_points, r.frc_events
+    ));
+    s.push_str(&format!(
+        "   the same curve traced sequentially (monitor_threads = 0): {:.4} s (the monitor thread's speed-up {:.2})\n",
+        r.frc_ihbm_sequential_s,
+        r.frc_ihbm_sequential_s / r.frc_ihbm_s
     ));
     if let Some(m) = r.frc_process_median_s {
         s.push_str(&format!("   the same curve as `spurgear frc --json`, whole process, median: {m:.4} s\n"));
@@ -394,12 +435,22 @@ pub fn table(r: &BenchReport) -> String {
         g.lu_factorizations_per_point, g.per_point_over_factorizations
     ));
     s.push_str(&format!(
+        "   traced sequentially: {:.4} s, per point {:.1} us (ratio {:.2} to the factorisations)\n",
+        g.generic_frc_sequential_s,
+        g.per_point_sequential_us,
+        g.per_point_sequential_us / (g.lu_factorizations_per_point * g.lu_solve_us)
+    ));
+    s.push_str(&format!(
         "   root-finder calls answered by tracking: {:.1} % (the rest by the certified finder)\n",
         100.0 * g.roots_tracked_share
     ));
     s.push_str(&format!(
         "6. 3-DOF model (two bearings with clearance, a mesh), N = 32, Omega 0.5 .. 2.0: {:.3} s, {} points, {} events\n",
         g.mdof3_n32_curve_s, g.mdof3_n32_points, g.mdof3_n32_events
+    ));
+    s.push_str(&format!(
+        "7. 2-DOF idler pair on refined switching times, N = 11, Omega 0.5 .. 2.0: {:.3} s ({:.3} s sequentially), {} points, {} events, {:.2} Newton passes per point\n",
+        g.idler_refined_curve_s, g.idler_refined_sequential_s, g.idler_refined_points, g.idler_refined_events, g.refine_passes_per_point
     ));
     s
 }

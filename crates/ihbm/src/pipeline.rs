@@ -346,18 +346,30 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
 
 /// The next item from `rx`: polled for a while (a point arrives every few
 /// tens of microseconds, and waking a parked thread costs the sender a
-/// system call per point), then waited for. `None` once the sender is gone.
+/// system call per point), first busily, then yielding the core to any other
+/// thread that wants it (the corrector, where monitor threads outnumber the
+/// free cores), then waited for. `None` once the sender is gone.
 fn poll<T>(rx: &Receiver<T>) -> Option<T> {
     let start = Instant::now();
     loop {
         match rx.try_recv() {
             Ok(item) => return Some(item),
             Err(TryRecvError::Disconnected) => return None,
-            Err(TryRecvError::Empty) if start.elapsed() < SPIN => std::hint::spin_loop(),
-            Err(TryRecvError::Empty) => return rx.recv().ok(),
+            Err(TryRecvError::Empty) => {
+                let waited = start.elapsed();
+                if waited < SPIN {
+                    std::hint::spin_loop();
+                } else if waited < YIELD {
+                    std::thread::yield_now();
+                } else {
+                    return rx.recv().ok();
+                }
+            }
         }
     }
 }
 
-/// How long a monitor thread polls for its next item before it blocks.
-const SPIN: Duration = Duration::from_micros(200);
+/// How long a monitor thread polls busily for its next item, and how long
+/// it polls in all before it blocks.
+const SPIN: Duration = Duration::from_micros(20);
+const YIELD: Duration = Duration::from_micros(300);

@@ -131,8 +131,11 @@ impl ModelMonitor {
     /// The curve of a traced branch: points and classified events from the payloads.
     pub(crate) fn curve(&self, branch: &crate::continuation::Branch, parameter: String) -> ModelCurve {
         let dim = self.sys.borrow().dim();
-        let points = branch.points.iter().map(|bp| self.curve_point(bp)).collect();
-        let events = branch.events.iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim)).collect();
+        // each point's regimes against its own gaps (the system holds the last evaluation's parameter)
+        let mut at = self.sys.borrow().model().clone();
+        let points = branch.points.iter().map(|bp| self.curve_point(bp, &mut at)).collect();
+        let events =
+            branch.events.iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim, &mut at)).collect();
         let (nu, harmonics) = (self.sys.borrow().nu(), self.sys.borrow().harmonics());
         ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop }
     }
@@ -243,11 +246,16 @@ fn element_extrema(sys: &ModelHb, e: usize) -> (f64, f64) {
 }
 
 impl ModelMonitor {
-    fn curve_point(&self, bp: &BranchPoint) -> ModelCurvePoint {
+    /// The curve point of `bp`, its regimes classified on `at` (a scratch
+    /// copy of the model, set to the point's parameter value).
+    fn curve_point(&self, bp: &BranchPoint, at: &mut Model) -> ModelCurvePoint {
         let t = self.tests_len();
         let sys = self.sys.borrow();
         let d = 2 * sys.dof();
-        let model = sys.model();
+        if sys.parameter() != ModelParam::Omega {
+            at.set(sys.parameter(), bp.lambda);
+        }
+        let model = &*at;
         let multipliers: Vec<(f64, f64)> = (0..d).map(|k| (bp.tests[t + 2 * k], bp.tests[t + 2 * k + 1])).collect();
         let elements = model
             .elements
@@ -355,8 +363,9 @@ fn classify_event(
     points: &[BranchPoint],
     ev: &crate::continuation::LocatedEvent,
     dim: usize,
+    at: &mut Model,
 ) -> Option<ModelCurveEvent> {
-    let cp = mon.curve_point(&ev.point);
+    let cp = mon.curve_point(&ev.point, at);
     let (kind, element, detail) = match ev.index {
         TEST_FOLD => {
             let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];

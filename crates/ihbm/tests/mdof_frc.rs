@@ -64,3 +64,22 @@ fn neimark_sacker_points_bound_the_combination_resonance() {
     let c0 = trace_model(&idler_2dof_light(0.0), ModelParam::Omega, f64::NAN, 2.3, 3.2, None, &opts).unwrap();
     assert!(c0.events.iter().all(|e| e.kind != ModelEventKind::NeimarkSacker), "{:?}", c0.events);
 }
+
+/// Along a continuation in an element's gap, each point's regime is that of
+/// its own gap: at Omega = 1 the spur pair's mesh loses contact on one side
+/// for small backlash and both for large (and the two regimes occur on the curve).
+#[test]
+fn regimes_along_a_gap_continuation_use_each_points_gap() {
+    use ihbm::mdof::ElementRegime;
+    let model = GearParams::baseline().to_model();
+    let gap = ModelParam::parse("mesh.gap", &model).unwrap();
+    let opts = CurveOptions { harmonics: 11, ..Default::default() };
+    let c = trace_model(&model, gap, 1.0, 0.05, 3.0, None, &opts).unwrap();
+    let mut seen = std::collections::BTreeSet::new();
+    for p in &c.points {
+        let e = &p.elements[0];
+        assert_eq!(e.regime, ElementRegime::classify(e.u_max, e.u_min, p.lambda), "gap {}", p.lambda);
+        seen.insert(e.regime.as_str());
+    }
+    assert!(seen.len() >= 2, "one regime along the whole curve: {seen:?}");
+}

@@ -68,6 +68,13 @@ pub struct ContinuationOptions {
     pub event_tol: f64,
     /// Stop when `max |a|` exceeds this (a branch running off to infinity).
     pub max_norm: f64,
+    /// Stop (as [`StopReason::StepBelowMinimum`]) once this many consecutive
+    /// steps were all shorter than [`CREEP_STEPS`] `ds_min`: the branch creeps
+    /// at a point it cannot pass (a kink where the contact structure changes
+    /// under a boundary curve), where it would otherwise take thousands of
+    /// minimal steps. `None`: never.
+    #[serde(default)]
+    pub creep_points: Option<usize>,
 }
 
 impl Default for ContinuationOptions {
@@ -85,9 +92,14 @@ impl Default for ContinuationOptions {
             max_turn: 0.35,
             event_tol: 1e-12,
             max_norm: 1e3,
+            creep_points: None,
         }
     }
 }
+
+/// A step shorter than this many `ds_min` counts as creeping
+/// ([`ContinuationOptions::creep_points`]).
+pub const CREEP_STEPS: f64 = 16.0;
 
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
@@ -98,6 +110,8 @@ const REJOIN_STEPS: f64 = 16.0;
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     RangeEnd,
+    /// No step of at least `ds_min` could be taken, or every step stayed
+    /// near it for [`ContinuationOptions::creep_points`] points.
     StepBelowMinimum,
     PointLimit,
     /// The solution norm exceeded [`ContinuationOptions::max_norm`].
@@ -540,6 +554,7 @@ impl Continuation {
     ) -> Result<Branch, ContinuationError> {
         let o = self.opts;
         let BranchProgress { mut points, mut events, mut ds } = progress;
+        let mut creep = Creep::after(&o, &points);
         let stop;
         loop {
             if points.len() >= o.max_points {
@@ -573,9 +588,10 @@ impl Continuation {
                 }
             }
             let too_large = max_abs(&pt.a) > o.max_norm;
+            let stalled = creep.step(pt.s - last.s);
             sys.accept(&pt.a, pt.lambda);
             points.push(pt);
-            if let Some(reason) = stop_after(out_of_range, ended, too_large) {
+            if let Some(reason) = stop_after(out_of_range, ended, too_large, stalled) {
                 stop = reason;
                 break;
             }
@@ -708,16 +724,42 @@ impl Continuation {
 }
 
 /// Why a run ends at the point just accepted: it lies on the range's bound,
-/// the monitor ended the branch there, or it is too large.
-pub(crate) fn stop_after(on_bound: bool, ended: bool, too_large: bool) -> Option<StopReason> {
+/// the monitor ended the branch there, it is too large, or the branch creeps.
+pub(crate) fn stop_after(on_bound: bool, ended: bool, too_large: bool, stalled: bool) -> Option<StopReason> {
     if on_bound {
         Some(StopReason::RangeEnd)
     } else if ended {
         Some(StopReason::Rejoined)
     } else if too_large {
         Some(StopReason::NormLimit)
+    } else if stalled {
+        Some(StopReason::StepBelowMinimum)
     } else {
         None
+    }
+}
+
+/// The run of consecutive creeping steps at the end of a branch
+/// ([`ContinuationOptions::creep_points`]), counted from the points
+/// themselves so that a resumed run stops where the uninterrupted one does.
+pub(crate) struct Creep {
+    limit: Option<usize>,
+    short: f64,
+    run: usize,
+}
+
+impl Creep {
+    /// The count after `points` (a progress's points).
+    pub(crate) fn after(o: &ContinuationOptions, points: &[BranchPoint]) -> Creep {
+        let short = CREEP_STEPS * o.ds_min;
+        let run = points.windows(2).rev().take_while(|w| w[1].s - w[0].s < short).count();
+        Creep { limit: o.creep_points, short, run }
+    }
+
+    /// Count an accepted step of length `ds`; `true` once the run is long enough to stop.
+    pub(crate) fn step(&mut self, ds: f64) -> bool {
+        self.run = if ds < self.short { self.run + 1 } else { 0 };
+        self.limit.is_some_and(|k| self.run >= k)
     }
 }
 

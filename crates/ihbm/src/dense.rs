@@ -55,6 +55,20 @@ pub struct DenseLu {
     factored: bool,
 }
 
+/// A copy with the same factors and a workspace of its own.
+impl Clone for DenseLu {
+    fn clone(&self) -> Self {
+        DenseLu {
+            lu: self.lu.clone(),
+            pivots: self.pivots.clone(),
+            perm: self.perm.clone(),
+            perm_inv: self.perm_inv.clone(),
+            factored: self.factored,
+            ..DenseLu::new(self.n)
+        }
+    }
+}
+
 impl std::fmt::Debug for DenseLu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("DenseLu").field("n", &self.n).finish()

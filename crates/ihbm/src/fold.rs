@@ -56,6 +56,7 @@ pub trait PlaneHb {
 }
 
 /// The spur pair with `p` one of its [`Parameter`]s.
+#[derive(Clone)]
 pub struct SpurPlane {
     hb: GearHb,
     parameter: Parameter,
@@ -97,6 +98,7 @@ impl PlaneHb for SpurPlane {
 }
 
 /// The minimally augmented fold system with `p` as continuation parameter.
+#[derive(Clone)]
 pub struct FoldSystem<H: PlaneHb = SpurPlane> {
     hb: H,
     /// Border column `b` (approximate left null vector) and row `c` (right).

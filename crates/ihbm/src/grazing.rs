@@ -20,6 +20,7 @@ use crate::system::{HbSystem, SystemError};
 use fourier::SeriesView;
 
 /// The extended system for one grazing condition.
+#[derive(Clone)]
 pub struct GrazingSystem {
     hb: GearHb,
     parameter: Parameter,

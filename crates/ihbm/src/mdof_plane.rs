@@ -27,6 +27,7 @@ use fourier::SeriesView;
 use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
 
 /// The generic model with `p` one of its [`ModelParam`]s (not `omega`).
+#[derive(Clone)]
 pub struct ModelPlane {
     hb: ModelHb,
     parameter: ModelParam,
@@ -116,6 +117,7 @@ fn element_p_derivatives(parameter: ModelParam, element: usize, nu: usize, tau: 
 }
 
 /// The extended system of one element's grazing condition.
+#[derive(Clone)]
 pub struct ModelGrazingSystem {
     plane: ModelPlane,
     element: usize,
@@ -223,6 +225,7 @@ impl HbSystem for ModelGrazingSystem {
 }
 
 /// The extended system of a fold or an element's grazing boundary.
+#[derive(Clone)]
 pub enum ModelBoundarySystem {
     Fold(Box<ModelFoldSystem>),
     Grazing(Box<ModelGrazingSystem>),

@@ -46,7 +46,7 @@
 //! resumed from it continues exactly as the uninterrupted one.
 
 use crate::continuation::{
-    stop_after, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
+    stop_after, Branch, Creep, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
     ContinuationOptions, LocatedEvent, StopReason,
 };
 use crate::newton::max_abs;
@@ -150,6 +150,7 @@ impl Continuation {
         // the untested start goes to the first monitor; a resumed run's last point is the next point's predecessor
         let start = if last_tested { None } else { points.pop() };
         let count = points.len() + usize::from(start.is_some());
+        let creep = Creep::after(&self.opts, &points);
         let (opts, n) = (self.opts, self.n());
         std::thread::scope(|scope| {
             let (done_tx, done) = channel();
@@ -179,7 +180,7 @@ impl Continuation {
                 let _ = work[0].send(Work { point, index: 0, keep: true });
             }
             let mut collector = Collector { points, events, pending: BTreeMap::new(), due: VecDeque::new(), on_point };
-            let stop = self.step_ahead(sys, &mut last, count, ds, &work, &done, &mut collector);
+            let stop = self.step_ahead(sys, &mut last, (count, creep), ds, &work, &done, &mut collector);
             drop(work);
             for tested in done.iter() {
                 collector.take(tested);
@@ -196,14 +197,14 @@ impl Continuation {
     }
 
     /// The corrector's side: accepted points after `last` (the run's point
-    /// `count - 1`) to the monitor threads (point `k` to thread `k mod W`)
+    /// `count - 1`, `creep` the count of creeping steps before it) to the monitor threads (point `k` to thread `k mod W`)
     /// until the run stops, tested points from `done` to the collector meanwhile.
     #[allow(clippy::too_many_arguments)]
     fn step_ahead<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         last: &mut BranchPoint,
-        mut count: usize,
+        (mut count, mut creep): (usize, Creep),
         mut ds: f64,
         work: &[Sender<Work>],
         done: &Receiver<Tested>,
@@ -229,11 +230,12 @@ impl Continuation {
                 }
             }
             let too_large = max_abs(&pt.a) > o.max_norm;
+            let stalled = creep.step(pt.s - last.s);
             sys.accept(&pt.a, pt.lambda);
             send(pt.clone(), count, true);
             *last = pt;
             count += 1;
-            if let Some(reason) = stop_after(out_of_range, false, too_large) {
+            if let Some(reason) = stop_after(out_of_range, false, too_large, stalled) {
                 return reason;
             }
             ds = self.next_step(ds, iters);

@@ -46,8 +46,15 @@ impl BranchMonitor for NoEvents {
 }
 
 fn options(opts: ContinuationOptions, within: (f64, f64)) -> ContinuationOptions {
-    ContinuationOptions { lambda_min: within.0, lambda_max: within.1, max_norm: f64::INFINITY, ..opts }
+    let creep_points = opts.creep_points.or(Some(CREEP_POINTS));
+    ContinuationOptions { lambda_min: within.0, lambda_max: within.1, max_norm: f64::INFINITY, creep_points, ..opts }
 }
+
+/// A boundary curve ends where this many consecutive steps stayed near the
+/// minimal step ([`ContinuationOptions::creep_points`]): at a kink of the
+/// boundary (its extended system loses smoothness where the contact
+/// structure changes) the corrector fails at every longer step.
+const CREEP_POINTS: usize = 64;
 
 /// When a traced curve counts as closed: a segment `[y_(k-1), y_k]` of the
 /// extended state passes the start point `y_0` closer than `fraction` times its
@@ -250,7 +257,7 @@ pub fn trace_closing<S: HbSystem>(
 
 /// Trace the whole curve through `y0` at `p0` within `within`: both directions,
 /// joined; a curve that closes in the first direction is its one loop.
-pub fn trace_through<S: HbSystem>(
+pub fn trace_through<S: HbSystem + Clone + Send>(
     sys: &mut S,
     y0: &[f64],
     p0: f64,
@@ -262,7 +269,12 @@ pub fn trace_through<S: HbSystem>(
 }
 
 /// [`trace_through`] with the given closure test (`None`: never closed).
-pub fn trace_through_closing<S: HbSystem>(
+///
+/// The two directions are traced at once, the second on a thread of its own
+/// with a copy of `sys` as it is at the start (so neither direction depends
+/// on where the other ended); the second's work is dropped when the first
+/// closes the curve.
+pub fn trace_through_closing<S: HbSystem + Clone + Send>(
     sys: &mut S,
     y0: &[f64],
     p0: f64,
@@ -272,18 +284,26 @@ pub fn trace_through_closing<S: HbSystem>(
     closure: Option<ClosureTest>,
 ) -> Result<PlaneCurve, ContinuationError> {
     let (lo, hi) = within;
+    let mut up_sys = sys.clone();
+    let trace_to = |sys: &mut S, end: f64| trace_closing(sys, y0, p0, end, within, stations, opts, closure);
+    let (down, up) = std::thread::scope(|scope| {
+        let up = (p0 < hi).then(|| scope.spawn(|| trace_to(&mut up_sys, hi)));
+        let down = (p0 > lo).then(|| trace_to(sys, lo));
+        let up = up.map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)));
+        (down, up)
+    });
     let mut points = Vec::new();
     let mut stops = [StopReason::RangeEnd; 2];
-    if p0 > lo {
-        let (down, stop) = trace_closing(sys, y0, p0, lo, within, stations, opts, closure)?;
+    if let Some(down) = down {
+        let (down, stop) = down?;
         points.extend(down.into_iter().rev());
         stops[0] = stop;
         if stop == StopReason::Closed {
             return Ok(PlaneCurve { points, stops: [StopReason::Closed; 2] });
         }
     }
-    if p0 < hi {
-        let (up, stop) = trace_closing(sys, y0, p0, hi, within, stations, opts, closure)?;
+    if let Some(up) = up {
+        let (up, stop) = up?;
         if stop == StopReason::Closed {
             // the loop passes through whatever the first direction traced
             return Ok(PlaneCurve { points: up, stops: [StopReason::Closed; 2] });
@@ -296,6 +316,7 @@ pub fn trace_through_closing<S: HbSystem>(
 }
 
 /// The extended system of a fold or grazing boundary.
+#[derive(Clone)]
 pub enum BoundarySystem {
     Fold(Box<crate::fold::FoldSystem>),
     Grazing(Box<crate::grazing::GrazingSystem>),

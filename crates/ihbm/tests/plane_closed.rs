@@ -12,6 +12,7 @@ const OMEGA_C: f64 = 1.2;
 const P_C: f64 = 0.4;
 const RADIUS: f64 = 0.15;
 
+#[derive(Clone)]
 struct Circle;
 
 impl HbSystem for Circle {

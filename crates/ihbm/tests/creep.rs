@@ -1,0 +1,103 @@
+//! A branch that creeps: past `lambda = 0.5` the system below fails any
+//! evaluation farther than `REACH` from the last accepted point, so only
+//! steps near the minimal one succeed (as at a kink of a boundary curve,
+//! where the corrector fails at every longer step). With `creep_points` the
+//! run stops there after that many points, also when resumed from the middle
+//! of the creeping stretch; without it, it creeps on to the point limit.
+
+use ihbm::continuation::{BranchMonitor, BranchProgress, Continuation, CREEP_STEPS};
+use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
+
+/// `r = a - lambda`, with evaluations past the kink limited to `REACH` of the last accepted `lambda`.
+#[derive(Default)]
+struct Kink {
+    accepted: f64,
+}
+
+const KINK: f64 = 0.5;
+const DS_MIN: f64 = 1e-7;
+/// Steps (in arclength, `sqrt 2` per unit of `lambda`) up to about 4 `ds_min` succeed past the kink.
+const REACH: f64 = 3.0 * DS_MIN;
+
+impl HbSystem for Kink {
+    fn dim(&self) -> usize {
+        1
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        if lambda > KINK && (lambda - self.accepted).abs() > REACH {
+            return Err(SystemError::NonFinite("beyond the kink's reach".into()));
+        }
+        r[0] = a[0] - lambda;
+        if let Some(j) = jac {
+            j[0] = 1.0;
+        }
+        if let Some(d) = dr_dl {
+            d[0] = -1.0;
+        }
+        Ok(())
+    }
+
+    fn accept(&mut self, _a: &[f64], lambda: f64) {
+        self.accepted = lambda;
+    }
+}
+
+struct Silent;
+
+impl BranchMonitor for Silent {
+    fn count(&self) -> usize {
+        0
+    }
+
+    fn tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) {}
+}
+
+fn options(creep_points: Option<usize>) -> ContinuationOptions {
+    ContinuationOptions {
+        lambda_min: 0.0,
+        lambda_max: 1.0,
+        ds_min: DS_MIN,
+        ds_max: 0.05,
+        max_points: 3000,
+        creep_points,
+        ..Default::default()
+    }
+}
+
+fn run(creep_points: Option<usize>, observe: impl FnMut(&BranchProgress)) -> ihbm::continuation::Branch {
+    let mut cont = Continuation::new(1, options(creep_points));
+    cont.run_observed(&mut Kink::default(), &mut Silent, &[0.0], 0.0, 1.0, observe).expect("branch")
+}
+
+#[test]
+fn a_creeping_branch_stops_after_creep_points_steps_near_the_minimum() {
+    let creeping = run(None, |_| {});
+    assert_eq!(creeping.stop, StopReason::PointLimit, "without the option the branch creeps on");
+    let mut saved = Vec::new();
+    let stopped = run(Some(64), |p| {
+        if p.points.last().is_some_and(|q| q.lambda > KINK) && saved.len() < 40 {
+            saved.push(p.clone());
+        }
+    });
+    assert_eq!(stopped.stop, StopReason::StepBelowMinimum);
+    let points = &stopped.points;
+    let steps: Vec<f64> = points.windows(2).map(|w| w[1].s - w[0].s).collect();
+    let short = |ds: &f64| *ds < CREEP_STEPS * DS_MIN;
+    assert!(steps[steps.len() - 64..].iter().all(short), "the last 64 steps creep");
+    assert!(!short(&steps[steps.len() - 65]), "and stop at the 64th: {:e}", steps[steps.len() - 65]);
+    assert!(points[points.len() - 65].lambda <= KINK + REACH && points.last().unwrap().lambda < KINK + 1e-4);
+    // resumed from inside the creeping stretch, the run stops at the same point
+    let progress = saved.pop().expect("progress past the kink");
+    let k = progress.points.len();
+    let mut sys = Kink { accepted: progress.points[k - 1].lambda };
+    let resumed = Continuation::new(1, options(Some(64))).resume(&mut sys, &mut Silent, progress, |_| {}).unwrap();
+    assert_eq!(resumed.points, stopped.points, "resumed from point {k}");
+}

@@ -46,8 +46,8 @@
 //! resumed from it continues exactly as the uninterrupted one.
 
 use crate::continuation::{
-    stop_after, Branch, Creep, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
-    ContinuationOptions, LocatedEvent, StopReason,
+    stop_after, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
+    ContinuationOptions, Creep, LocatedEvent, StopReason,
 };
 use crate::newton::max_abs;
 use crate::system::HbSystem;
@@ -173,7 +173,9 @@ impl Continuation {
                 let spawned = std::thread::Builder::new()
                     .name(format!("branch-monitor-{j}"))
                     .spawn_scoped(scope, move || monitor_thread(monitor, opts, n, first, lane));
-                workers.push(spawned.map_err(|e| ContinuationError::Options(format!("cannot start a monitor thread: {e}")))?);
+                workers.push(
+                    spawned.map_err(|e| ContinuationError::Options(format!("cannot start a monitor thread: {e}")))?,
+                );
             }
             drop((batons, done_tx));
             if let Some(point) = start {
@@ -283,8 +285,11 @@ impl<F: FnMut(&BranchProgress)> Collector<F> {
             }
             self.due.pop_front();
             if i == index {
-                let progress =
-                    BranchProgress { points: std::mem::take(&mut self.points), events: std::mem::take(&mut self.events), ds };
+                let progress = BranchProgress {
+                    points: std::mem::take(&mut self.points),
+                    events: std::mem::take(&mut self.events),
+                    ds,
+                };
                 (self.on_point)(&progress);
                 (self.points, self.events) = (progress.points, progress.events);
             }

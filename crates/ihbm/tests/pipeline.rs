@@ -30,7 +30,11 @@ fn a_pipelined_spur_curve_is_the_sequential_one() {
             assert_eq!((&p.coeffs, p.lambda), (&q.coeffs, q.lambda), "{threads} threads: a point moved");
             assert_eq!(p.regime, q.regime);
             for (m, w) in p.multipliers.iter().zip(&q.multipliers) {
-                assert!((m.0 - w.0).abs() + (m.1 - w.1).abs() < 1e-12, "{threads} threads at {}: {m:?} vs {w:?}", p.omega);
+                assert!(
+                    (m.0 - w.0).abs() + (m.1 - w.1).abs() < 1e-12,
+                    "{threads} threads at {}: {m:?} vs {w:?}",
+                    p.omega
+                );
             }
             assert!((p.x_max - q.x_max).abs() < 1e-13 && (p.x_min - q.x_min).abs() < 1e-13);
         }

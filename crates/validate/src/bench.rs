@@ -212,10 +212,10 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let mdof3_s = time(|| c3 = Some(curve(&model3, 0.5, 2.0, 32, None)), reps);
     let c3 = c3.expect("3-DOF curve");
     let idler = gearmodel::reference::idler_2dof();
-    let refined = |monitor_threads| CurveOptions { harmonics: 11, refine_switching: true, monitor_threads, ..Default::default() };
-    let trace_refined = |threads| {
-        trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined(threads)).expect("refined")
-    };
+    let refined =
+        |monitor_threads| CurveOptions { harmonics: 11, refine_switching: true, monitor_threads, ..Default::default() };
+    let trace_refined =
+        |threads| trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined(threads)).expect("refined");
     let passes_before = load(&NEWTON_PASSES);
     let ci = trace_refined(None);
     let passes = (load(&NEWTON_PASSES) - passes_before) as f64;

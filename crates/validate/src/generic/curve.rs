@@ -3,6 +3,7 @@
 //! period-2 branches switched at the period doublings, the RK45 sweep overlay.
 
 use super::*;
+use rayon::prelude::*;
 
 /// Column headers per element: `NAME_u_max, NAME_u_min, NAME_regime`.
 pub(super) fn element_headers(model: &Model) -> Vec<String> {
@@ -257,6 +258,28 @@ pub(super) fn curve_study(
 const MAX_PERIOD2: usize = 3;
 const MAX_PERIOD2_POINTS: usize = 1000;
 
+/// The report line of period-2 branch number `index`, switched at `at`.
+fn switched_line(b: &ModelCurve, at: f64, index: usize) -> String {
+    let stable = b.points.iter().filter(|p| p.stable).count();
+    // runs of a single stable point are left out of the ranges
+    let runs: Vec<(f64, f64)> = stable_ranges(&b.points, |_| true).into_iter().filter(|r| r.0 != r.1).collect();
+    let ranges = fmt_ranges(&runs);
+    let (wmin, wmax) =
+        b.points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), p| (a.min(p.omega), z.max(p.omega)));
+    let stable_text = match (stable, runs.is_empty()) {
+        (0, _) => "no stable point".to_string(),
+        (k, true) => format!("{k} isolated stable points"),
+        (k, false) => format!("{k} stable points, stable for Omega in {ranges}"),
+    };
+    format!(
+        "- Omega = {at:.6}: period-{} branch {index} ({} points over Omega {wmin:.4} .. {wmax:.4}, {stable_text}; {} events; stop {:?}).",
+        b.nu,
+        b.points.len(),
+        b.events.len(),
+        b.stop
+    )
+}
+
 /// Does the traced period-2 branch `c` pass through the period-1 orbit of the
 /// period doubling `pd`? Between two consecutive points that bracket its
 /// frequency, the element extrema interpolated linearly to it agree with the
@@ -317,9 +340,16 @@ fn period2_branches(
     if pds.is_empty() {
         return Vec::new();
     }
+    let mut co2 = *co;
+    co2.continuation.max_points = co2.continuation.max_points.min(MAX_PERIOD2_POINTS);
+    let switch = |i: usize| {
+        let (c, pd) = pds[i];
+        switch_model_at_period_doubling(model, ModelParam::Omega, f64::NAN, pd, c.nu, lo, hi, &co2)
+    };
     let mut out: Vec<ModelCurve> = Vec::new();
     let mut lines = Vec::new();
-    for (c, pd) in &pds {
+    let mut traced = std::collections::BTreeMap::new();
+    for (i, (_, pd)) in pds.iter().enumerate() {
         let at = pd.point.omega;
         if let Some(k) = out.iter().position(|b| passes_through(b, pd)) {
             lines.push(format!("- Omega = {at:.6}: on the period-{} branch already traced from an earlier period doubling (branch {}), not switched again.", out[k].nu, branches.len() + k));
@@ -329,32 +359,17 @@ fn period2_branches(
             lines.push(format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per study)."));
             continue;
         }
-        let mut co2 = *co;
-        co2.continuation.max_points = co2.continuation.max_points.min(MAX_PERIOD2_POINTS);
-        match switch_model_at_period_doubling(model, ModelParam::Omega, f64::NAN, pd, c.nu, lo, hi, &co2) {
+        if !traced.contains_key(&i) {
+            // this one and the next that would be switched as things stand, traced at
+            // once; decided in order as above, so the result is the one-by-one result
+            let slots = (MAX_PERIOD2 - out.len()).max(2);
+            let next: Vec<usize> =
+                (i..pds.len()).filter(|&j| !out.iter().any(|b| passes_through(b, pds[j].1))).take(slots).collect();
+            traced.extend(next.into_par_iter().map(|j| (j, switch(j))).collect::<Vec<_>>());
+        }
+        match traced.remove(&i).expect("traced above") {
             Ok(b) => {
-                let stable = b.points.iter().filter(|p| p.stable).count();
-                // runs of a single stable point are left out of the ranges
-                let runs: Vec<(f64, f64)> =
-                    stable_ranges(&b.points, |_| true).into_iter().filter(|r| r.0 != r.1).collect();
-                let ranges = fmt_ranges(&runs);
-                let (wmin, wmax) = b
-                    .points
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), p| (a.min(p.omega), z.max(p.omega)));
-                let stable_text = match (stable, runs.is_empty()) {
-                    (0, _) => "no stable point".to_string(),
-                    (k, true) => format!("{k} isolated stable points"),
-                    (k, false) => format!("{k} stable points, stable for Omega in {ranges}"),
-                };
-                lines.push(format!(
-                    "- Omega = {at:.6}: period-{} branch {} ({} points over Omega {wmin:.4} .. {wmax:.4}, {stable_text}; {} events; stop {:?}).",
-                    b.nu,
-                    branches.len() + out.len(),
-                    b.points.len(),
-                    b.events.len(),
-                    b.stop
-                ));
+                lines.push(switched_line(&b, at, branches.len() + out.len()));
                 out.push(b);
             }
             Err(e) => lines.push(format!("- Omega = {at:.6}: branch switching failed: {e}.")),

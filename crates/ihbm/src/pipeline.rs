@@ -199,8 +199,9 @@ impl Continuation {
     }
 
     /// The corrector's side: accepted points after `last` (the run's point
-    /// `count - 1`, `creep` the count of creeping steps before it) to the monitor threads (point `k` to thread `k mod W`)
-    /// until the run stops, tested points from `done` to the collector meanwhile.
+    /// `count - 1`; `creep` counts the creeping steps up to it) to the
+    /// monitor threads (point `k` to thread `k mod W`) until the run stops,
+    /// tested points from `done` to the collector meanwhile.
     #[allow(clippy::too_many_arguments)]
     fn step_ahead<S: HbSystem + ?Sized>(
         &mut self,

@@ -348,9 +348,11 @@ pub fn trace_model_observed(
     let direction = (to - from).signum();
     let threads = opts.monitor_threads.unwrap_or(if refine { 2 } else { 1 });
     let (branch, mon) = if threads > 0 {
+        // the curve is read with a monitor of the system as the threads' monitors
+        // were built (its layout of tests and payload follows the gaps at the start)
         let build = monitor(sys.clone());
-        let branch = cont.run_pipelined(&mut sys, build, threads, &a0, from, direction, on_point)?;
-        (branch, monitor(sys)().1)
+        let branch = cont.run_pipelined(&mut sys, &build, threads, &a0, from, direction, on_point)?;
+        (branch, build().1)
     } else {
         let (mut sys, mut mon) = monitor(sys)();
         (cont.run_observed(&mut sys, &mut mon, &a0, from, direction, on_point)?, mon)

@@ -83,3 +83,22 @@ fn regimes_along_a_gap_continuation_use_each_points_gap() {
     }
     assert!(seen.len() >= 2, "one regime along the whole curve: {seen:?}");
 }
+
+/// The curve of a pipelined run is read with the layout of tests and payload
+/// its monitors had: that of the start. Traced from a mesh gap of 0 (a linear
+/// spring, no gap tests) upwards, the system's last evaluation has a gap, and
+/// a monitor built from it would read the points at other offsets (this
+/// panicked); pipelined and sequential curves are equal.
+#[test]
+fn a_gap_continuation_from_zero_reads_its_points_with_the_starts_layout() {
+    let mut model = GearParams::baseline().to_model();
+    model.elements[0].gap = 0.0;
+    let gap = ModelParam::parse("mesh.gap", &model).unwrap();
+    let curve = |threads| {
+        let opts = CurveOptions { harmonics: 9, monitor_threads: Some(threads), ..Default::default() };
+        trace_model(&model, gap, 1.0, 0.0, 0.6, None, &opts).unwrap()
+    };
+    let (sequential, pipelined) = (curve(0), curve(1));
+    assert!(!sequential.points.is_empty());
+    assert_eq!(sequential, pipelined);
+}

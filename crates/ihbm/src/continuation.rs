@@ -72,7 +72,8 @@ pub struct ContinuationOptions {
     /// steps were all shorter than [`CREEP_STEPS`] `ds_min`: the branch creeps
     /// at a point it cannot pass (a kink where the contact structure changes
     /// under a boundary curve), where it would otherwise take thousands of
-    /// minimal steps. `None`: never.
+    /// minimal steps. `None`: never (boundary curves, `crate::plane`, use 64
+    /// unless set).
     #[serde(default)]
     pub creep_points: Option<usize>,
 }
@@ -170,6 +171,12 @@ pub trait BranchMonitor {
     /// Whether the branch ends at this accepted point (after `previous`); the
     /// run then stops with [`StopReason::Rejoined`]. Default: never.
     fn ends_branch(&mut self, _previous: &BranchPoint, _point: &BranchPoint) -> bool {
+        false
+    }
+    /// Whether [`BranchMonitor::ends_branch`] may ever say yes: such a
+    /// monitor decides a step and needs the sequential run (a pipelined run,
+    /// [`crate::pipeline`], refuses it). Default: no.
+    fn may_end_branch(&self) -> bool {
         false
     }
 }
@@ -454,6 +461,9 @@ impl Continuation {
                 "need 0 < ds_min <= ds_initial <= ds_max, got {} {} {}",
                 o.ds_min, o.ds_initial, o.ds_max
             )));
+        }
+        if o.creep_points == Some(0) {
+            return Err(ContinuationError::Options("creep_points must be at least 1 (or none)".into()));
         }
         let in_range = o.lambda_min < o.lambda_max && lambda0 >= o.lambda_min && lambda0 <= o.lambda_max;
         if !in_range {

@@ -59,12 +59,13 @@ pub struct DenseLu {
 impl Clone for DenseLu {
     fn clone(&self) -> Self {
         DenseLu {
+            n: self.n,
             lu: self.lu.clone(),
             pivots: self.pivots.clone(),
             perm: self.perm.clone(),
             perm_inv: self.perm_inv.clone(),
+            mem: Self::workspace(self.n),
             factored: self.factored,
-            ..DenseLu::new(self.n)
         }
     }
 }
@@ -77,18 +78,23 @@ impl std::fmt::Debug for DenseLu {
 
 impl DenseLu {
     pub fn new(n: usize) -> Self {
-        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
-            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq))
-            .or(solve::solve_transpose_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
         DenseLu {
             n,
             lu: vec![0.0; n * n],
             pivots: vec![0; n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
-            mem: MemBuffer::new(req),
+            mem: Self::workspace(n),
             factored: false,
         }
+    }
+
+    /// faer's scratch for the factorisation and both solves of order `n`.
+    fn workspace(n: usize) -> MemBuffer {
+        let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
+            .or(solve::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq))
+            .or(solve::solve_transpose_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        MemBuffer::new(req)
     }
 
     pub fn dim(&self) -> usize {

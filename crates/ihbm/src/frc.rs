@@ -99,8 +99,11 @@ pub struct CurveOptions {
     /// location) while the corrector runs ahead ([`crate::pipeline`]); `0`:
     /// the sequential run; `None`: one, or two for the generic model's
     /// refined multipliers (where the monitor is most of the work). The same
-    /// points and events to rounding, in less wall time where cores are
-    /// free; set `0` where curves already run in parallel.
+    /// points, the test values and events to rounding with one thread (with
+    /// more, state a monitor carries between points, the warm start of
+    /// refined multipliers, comes from that many points back, and results
+    /// that depend on it depend on the count); less wall time where cores
+    /// are free. Set `0` where curves already run in parallel.
     #[serde(default)]
     pub monitor_threads: Option<usize>,
 }
@@ -149,8 +152,9 @@ struct GearMonitor {
     omega: f64,
     nu: usize,
     mono: MonodromyOptions,
-    /// The continuation's system ([`SharedSystem`]): its contact finder
-    /// tracks the accepted point's roots from the corrector's last iterate.
+    /// The system the monitor shares with its event trials ([`SharedSystem`];
+    /// the continuation's own in the sequential run, whose contact finder then
+    /// tracks the accepted point's roots from the corrector's last iterate).
     sys: Rc<RefCell<GearHb>>,
     intervals: Vec<ContactInterval>,
 }
@@ -162,7 +166,7 @@ const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 impl GearMonitor {
     /// The monitor of a curve and the system it shares ([`SharedSystem`]),
     /// built from a clone of `sys` (fresh from its constructor) at each call.
-    fn new(
+    fn factory(
         params: &GearParams,
         parameter: Parameter,
         omega: f64,
@@ -312,7 +316,7 @@ pub fn trace_resumable(
     co.lambda_max = from.max(to);
     co.max_norm = norm_limit(params, parameter, from, to, opts);
     let mut cont = Continuation::new(sys.dim(), co);
-    let monitor = GearMonitor::new(params, parameter, omega, opts, sys.clone());
+    let monitor = GearMonitor::factory(params, parameter, omega, opts, sys.clone());
     let direction = (to - from).signum();
     let threads = opts.monitor_threads.unwrap_or(1);
     let branch: Branch = if threads > 0 {

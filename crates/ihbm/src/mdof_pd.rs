@@ -207,6 +207,10 @@ impl BranchMonitor for RejoinWatch<'_> {
         self.inner.tests(a, lambda, tangent, out)
     }
 
+    fn may_end_branch(&self) -> bool {
+        true
+    }
+
     fn ends_branch(&mut self, previous: &BranchPoint, point: &BranchPoint) -> bool {
         let mut now = Vec::with_capacity(self.odd.len());
         odd_part(&point.a, self.dof, &mut now);

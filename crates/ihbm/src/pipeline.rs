@@ -42,8 +42,13 @@
 //! `on_point` runs on the calling thread with the progress the sequential run
 //! passes after the same point (the points tested so far, their events, the
 //! step after the last of them), once the monitors have finished that point:
-//! later than in the sequential run, with the same contents, so a run
-//! resumed from it continues exactly as the uninterrupted one.
+//! later than in the sequential run, with the same points and step (their
+//! test values to rounding, as above), so a run resumed from it continues
+//! exactly as the uninterrupted pipelined run.
+//!
+//! A monitor thread that panics stops the run at the next point sent to it
+//! (the panic reaches the caller); a monitor that may end branches
+//! ([`BranchMonitor::may_end_branch`]) is refused, as a programming error.
 
 use crate::continuation::{
     stop_after, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
@@ -167,9 +172,9 @@ impl Continuation {
                 let _ = batons[count % threads].send(last.clone());
             }
             let mut workers = Vec::new();
+            let first = start.is_some().then_some(0);
             for (j, (wr, br)) in receivers.into_iter().enumerate() {
                 let lane = Lane { work: wr, baton: br, next: batons[(j + 1) % threads].clone(), done: done_tx.clone() };
-                let first = start.is_some().then_some(0);
                 let spawned = std::thread::Builder::new()
                     .name(format!("branch-monitor-{j}"))
                     .spawn_scoped(scope, move || monitor_thread(monitor, opts, n, first, lane));
@@ -214,9 +219,9 @@ impl Continuation {
         collector: &mut Collector<impl FnMut(&BranchProgress)>,
     ) -> StopReason {
         let o = self.opts;
-        // a failed send means that monitor thread panicked: its join reports it
+        // a failed send means that monitor thread panicked: the run stops, its join reports it
         let send = |point: BranchPoint, index: usize, keep: bool| {
-            let _ = work[index % work.len()].send(Work { point, index, keep });
+            work[index % work.len()].send(Work { point, index, keep }).is_ok()
         };
         loop {
             if count >= o.max_points {
@@ -229,13 +234,17 @@ impl Continuation {
             let out_of_range = self.out_of_range(pt.lambda);
             if out_of_range {
                 if let Some((yb, tb, sb)) = self.onto_bound(sys, last, &yn, ds) {
-                    send(std::mem::replace(&mut pt, untested(&yb, tb, sb, 0)), count, false);
+                    if !send(std::mem::replace(&mut pt, untested(&yb, tb, sb, 0)), count, false) {
+                        return StopReason::PointLimit;
+                    }
                 }
             }
             let too_large = max_abs(&pt.a) > o.max_norm;
             let stalled = creep.step(pt.s - last.s);
             sys.accept(&pt.a, pt.lambda);
-            send(pt.clone(), count, true);
+            if !send(pt.clone(), count, true) {
+                return StopReason::PointLimit;
+            }
             *last = pt;
             count += 1;
             if let Some(reason) = stop_after(out_of_range, false, too_large, stalled) {
@@ -319,6 +328,7 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
     lane: Lane,
 ) {
     let (mut sys, mut mon) = build();
+    assert!(!mon.may_end_branch(), "a monitor that ends branches needs the sequential run");
     let mut ws = Continuation::new(n, opts);
     while let Some(Work { point, index, keep }) = poll(&lane.work) {
         let y: Vec<f64> = point.a.iter().copied().chain([point.lambda]).collect();
@@ -336,7 +346,6 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
         };
         let mut events = Vec::new();
         if let Some(p) = prev.as_ref() {
-            debug_assert!(!mon.ends_branch(p, &point), "a pipelined run's monitor may not end branches");
             for k in 0..mon.count() {
                 if p.tests[k] * point.tests[k] < 0.0 {
                     if let Some(ev) = ws.locate(&mut sys, &mut mon, p, &point, k) {

@@ -270,10 +270,10 @@ pub fn trace_through<S: HbSystem + Clone + Send>(
 
 /// [`trace_through`] with the given closure test (`None`: never closed).
 ///
-/// The two directions are traced at once, the second on a thread of its own
-/// with a copy of `sys` as it is at the start (so neither direction depends
-/// on where the other ended); the second's work is dropped when the first
-/// closes the curve.
+/// Where both directions are needed they are traced at once, the second on a
+/// thread of its own with a copy of `sys` as it is at the start (so neither
+/// direction depends on where the other ended); the second is traced to its
+/// end and then discarded when the first closes the curve (or fails).
 pub fn trace_through_closing<S: HbSystem + Clone + Send>(
     sys: &mut S,
     y0: &[f64],
@@ -284,14 +284,17 @@ pub fn trace_through_closing<S: HbSystem + Clone + Send>(
     closure: Option<ClosureTest>,
 ) -> Result<PlaneCurve, ContinuationError> {
     let (lo, hi) = within;
-    let mut up_sys = sys.clone();
     let trace_to = |sys: &mut S, end: f64| trace_closing(sys, y0, p0, end, within, stations, opts, closure);
-    let (down, up) = std::thread::scope(|scope| {
-        let up = (p0 < hi).then(|| scope.spawn(|| trace_to(&mut up_sys, hi)));
-        let down = (p0 > lo).then(|| trace_to(sys, lo));
-        let up = up.map(|h| h.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)));
-        (down, up)
-    });
+    let (down, up) = if p0 > lo && p0 < hi {
+        let mut up_sys = sys.clone();
+        std::thread::scope(|scope| {
+            let up = scope.spawn(|| trace_to(&mut up_sys, hi));
+            let down = trace_to(sys, lo);
+            (Some(down), Some(up.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))))
+        })
+    } else {
+        ((p0 > lo).then(|| trace_to(sys, lo)), (p0 < hi).then(|| trace_to(sys, hi)))
+    };
     let mut points = Vec::new();
     let mut stops = [StopReason::RangeEnd; 2];
     if let Some(down) = down {

@@ -101,3 +101,21 @@ fn a_creeping_branch_stops_after_creep_points_steps_near_the_minimum() {
     let resumed = Continuation::new(1, options(Some(64))).resume(&mut sys, &mut Silent, progress, |_| {}).unwrap();
     assert_eq!(resumed.points, stopped.points, "resumed from point {k}");
 }
+
+/// The pipelined run counts creeping steps as the sequential one does.
+#[test]
+fn a_pipelined_creeping_branch_stops_where_the_sequential_one_does() {
+    let sequential = run(Some(64), |_| {});
+    let mut cont = Continuation::new(1, options(Some(64)));
+    let monitor = || (Kink::default(), Silent);
+    let pipelined = cont.run_pipelined(&mut Kink::default(), monitor, 1, &[0.0], 0.0, 1.0, |_| {}).expect("branch");
+    assert_eq!(pipelined.stop, StopReason::StepBelowMinimum);
+    assert_eq!(pipelined.points, sequential.points);
+}
+
+#[test]
+fn creep_points_of_zero_are_refused() {
+    let mut cont = Continuation::new(1, options(Some(0)));
+    let err = cont.run(&mut Kink::default(), &mut Silent, &[0.0], 0.0, 1.0).expect_err("creep_points = 0");
+    assert!(err.to_string().contains("creep_points"), "{err}");
+}

@@ -2,9 +2,10 @@
 //! sequential run: the same steps and points, the same events to rounding,
 //! the same progress passed to `on_point`.
 
-use ihbm::continuation::BranchProgress;
-use ihbm::mdof_frc::{trace_model, ModelCurve};
-use ihbm::{trace_resumable, Curve, CurveOptions, GearParams, ModelParam, Parameter};
+use ihbm::continuation::{BranchMonitor, BranchPoint, BranchProgress, Continuation};
+use ihbm::mdof_frc::{trace_model_observed, ModelCurve};
+use ihbm::SystemError;
+use ihbm::{trace_resumable, ContinuationOptions, Curve, CurveOptions, GearParams, HbSystem, ModelParam, Parameter};
 
 fn spur(threads: usize, progress: &mut Vec<(usize, usize, f64)>) -> Curve {
     let opts = CurveOptions { monitor_threads: Some(threads), ..Default::default() };
@@ -67,10 +68,11 @@ fn a_pipelined_curve_resumes_exactly() {
     }
 }
 
-fn generic(threads: usize) -> ModelCurve {
+fn generic(threads: usize, progress: &mut Vec<(usize, usize, f64)>) -> ModelCurve {
     let model = gearmodel::GearParams::baseline().to_model();
     let opts = CurveOptions { harmonics: 9, monitor_threads: Some(threads), ..Default::default() };
-    trace_model(&model, ModelParam::Omega, f64::NAN, 0.5, 1.6, None, &opts).unwrap()
+    let record = |p: &BranchProgress| progress.push((p.points.len(), p.events.len(), p.ds));
+    trace_model_observed(&model, ModelParam::Omega, f64::NAN, 0.5, 1.6, None, &opts, record).unwrap()
 }
 
 /// The generic model tracks its roots across accepted points, so its
@@ -78,10 +80,13 @@ fn generic(threads: usize) -> ModelCurve {
 /// points and events to 1e-12.
 #[test]
 fn a_pipelined_generic_curve_is_the_sequential_one() {
-    let sequential = generic(0);
+    let mut seen0 = Vec::new();
+    let sequential = generic(0, &mut seen0);
     assert!(sequential.events.len() >= 6, "{} events", sequential.events.len());
     for threads in [1, 2] {
-        let c = generic(threads);
+        let mut seen = Vec::new();
+        let c = generic(threads, &mut seen);
+        assert_eq!(seen, seen0, "{threads} threads: the progress passed on");
         assert_eq!(c.points.len(), sequential.points.len(), "{threads} threads");
         for (p, q) in c.points.iter().zip(&sequential.points) {
             let moved = p.coeffs.iter().zip(&q.coeffs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -112,4 +117,98 @@ fn an_unwinding_callback_ends_a_pipelined_trace() {
     });
     let message = stopped.expect_err("the callback unwinds");
     assert_eq!(message.downcast_ref::<&str>(), Some(&"stop at point 20"));
+}
+
+/// `r = a - lambda`, counting the points the continuation accepts.
+#[derive(Clone, Default)]
+struct Line {
+    accepted: usize,
+}
+
+impl HbSystem for Line {
+    fn dim(&self) -> usize {
+        1
+    }
+
+    fn evaluate(
+        &mut self,
+        a: &[f64],
+        lambda: f64,
+        r: &mut [f64],
+        jac: Option<&mut [f64]>,
+        dr_dl: Option<&mut [f64]>,
+    ) -> Result<(), SystemError> {
+        r[0] = a[0] - lambda;
+        if let Some(j) = jac {
+            j[0] = 1.0;
+        }
+        if let Some(d) = dr_dl {
+            d[0] = -1.0;
+        }
+        Ok(())
+    }
+
+    fn accept(&mut self, _a: &[f64], _lambda: f64) {
+        self.accepted += 1;
+    }
+}
+
+/// Panics at its `fail_at`-th point; `ends` says whether it may end branches.
+struct Faulty {
+    tested: usize,
+    fail_at: usize,
+    ends: bool,
+}
+
+impl BranchMonitor for Faulty {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, a: &[f64], _lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        self.tested += 1;
+        assert!(self.tested < self.fail_at, "the monitor fails at point {}", self.fail_at);
+        out[0] = a[0] - 0.5;
+    }
+
+    fn may_end_branch(&self) -> bool {
+        self.ends
+    }
+
+    fn ends_branch(&mut self, _previous: &BranchPoint, _point: &BranchPoint) -> bool {
+        false
+    }
+}
+
+fn line_options() -> ContinuationOptions {
+    ContinuationOptions { lambda_min: 0.0, lambda_max: 10.0, ds_max: 0.01, max_points: 5_000, ..Default::default() }
+}
+
+/// A monitor thread's panic reaches the caller (the run ends, nothing hangs).
+/// The corrector stops at the first point it cannot send to the dead thread;
+/// when that is depends on how long the panic takes to unwind (printing a
+/// backtrace, say), so only the end of the run is asserted.
+#[test]
+fn a_panicking_monitor_thread_reaches_the_caller() {
+    let mut sys = Line::default();
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let monitor = || (Line::default(), Faulty { tested: 0, fail_at: 20, ends: false });
+        Continuation::new(1, line_options()).run_pipelined(&mut sys, monitor, 2, &[0.0], 0.0, 1.0, |_| {})
+    }));
+    let panic = run.expect_err("the monitor thread's panic");
+    let message = panic.downcast_ref::<String>().map(String::as_str).unwrap_or_default();
+    assert!(message.contains("the monitor fails at point 20"), "{message}");
+    assert!(sys.accepted >= 20, "the corrector ran ahead of the monitor");
+}
+
+/// A monitor that may end branches decides steps: a pipelined run refuses it.
+#[test]
+fn a_monitor_that_ends_branches_is_refused_by_a_pipelined_run() {
+    let run = std::panic::catch_unwind(|| {
+        let monitor = || (Line::default(), Faulty { tested: 0, fail_at: usize::MAX, ends: true });
+        Continuation::new(1, line_options()).run_pipelined(&mut Line::default(), monitor, 1, &[0.0], 0.0, 1.0, |_| {})
+    });
+    let panic = run.expect_err("refused");
+    let message = panic.downcast_ref::<&str>().copied().unwrap_or_default();
+    assert!(message.contains("needs the sequential run"), "{message}");
 }

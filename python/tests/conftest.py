@@ -2,11 +2,18 @@
 
 import json
 import pathlib
+import signal
 import subprocess
 
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+# Python leaves SIGINT ignored when it starts with it ignored (a job started
+# with `&` from a non-interactive shell, or under `nohup`): the Ctrl-C tests
+# would then never see a KeyboardInterrupt. They test the package, not the
+# launcher, so the interpreter's own handler is put back.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def cli_binary():

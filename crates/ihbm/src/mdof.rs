@@ -454,8 +454,8 @@ impl ModelHb {
                     d[coord * d1 + row] = -PI * f;
                 }
             }
-            ModelParam::Element { element, field: ElementField::Gap } => self.gap_derivative(element, d),
-            ModelParam::Spur(SpurAlias::Backlash) => self.gap_derivative(0, d),
+            ModelParam::Element { element, field: ElementField::Gap } => self.gap_derivative(element, a, d)?,
+            ModelParam::Spur(SpurAlias::Backlash) => self.gap_derivative(0, a, d)?,
             ModelParam::Spur(SpurAlias::Ste(j)) => {
                 let h = j * self.nu;
                 if h <= nh {
@@ -468,7 +468,19 @@ impl ModelHb {
         Ok(())
     }
 
-    fn gap_derivative(&self, element: usize, d: &mut [f64]) {
+    /// `dr/db_e = -w_e (x) P_e`. At a gap of 0 the element is a linear spring
+    /// without a projection, and the derivative is the one from above (a gap
+    /// cannot be negative): `P_e` of the element at the smallest positive gap,
+    /// the projection of `k_e(t) sign(u_e)`.
+    fn gap_derivative(&mut self, element: usize, a: &[f64], d: &mut [f64]) -> Result<(), SystemError> {
+        if !self.model.elements[element].has_gap() {
+            self.model.elements[element].gap = f64::MIN_POSITIVE;
+            let states = self.compute_elements(a);
+            self.model.elements[element].gap = 0.0;
+            // the states belong to the gap just above 0: the residual recomputes its own
+            self.elements_at = None;
+            states?;
+        }
         let d1 = 2 * self.harmonics + 1;
         let (st, e) = (&self.elements[element], &self.model.elements[element]);
         for (i, wi) in e.direction.iter().enumerate() {
@@ -476,6 +488,7 @@ impl ModelHb {
                 *di -= wi * p;
             }
         }
+        Ok(())
     }
 
     fn central_difference(&mut self, a: &[f64], lambda: f64, d: &mut [f64]) -> Result<(), SystemError> {

@@ -114,12 +114,19 @@ pub(crate) struct ModelMonitor {
 }
 
 impl ModelMonitor {
-    /// The monitor of a branch traced on `sys` (the same system evaluates the test functions).
+    /// The monitor of a branch traced on `sys` (the same system evaluates the
+    /// test functions). Watched for grazing: the elements with a gap, and the
+    /// element whose gap is continued (from a gap of 0, it opens on the way).
     pub(crate) fn new(sys: &Rc<RefCell<ModelHb>>, mono: crate::MonodromyOptions, refine: bool) -> Self {
         let (gaps, dim) = {
             let s = sys.borrow();
             let model = s.model();
-            ((0..model.elements.len()).filter(|&e| model.elements[e].has_gap()).collect(), s.dim())
+            let continued = |e: usize| match s.parameter() {
+                ModelParam::Element { element, field: gearmodel::ElementField::Gap } => element == e,
+                ModelParam::Spur(gearmodel::SpurAlias::Backlash) => e == 0,
+                _ => false,
+            };
+            ((0..model.elements.len()).filter(|&e| model.elements[e].has_gap() || continued(e)).collect(), s.dim())
         };
         ModelMonitor { sys: Rc::clone(sys), gaps, mono, r: vec![0.0; dim], refine, warm: None }
     }

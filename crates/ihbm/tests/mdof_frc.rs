@@ -84,13 +84,13 @@ fn regimes_along_a_gap_continuation_use_each_points_gap() {
     assert!(seen.len() >= 2, "one regime along the whole curve: {seen:?}");
 }
 
-/// The curve of a pipelined run is read with the layout of tests and payload
-/// its monitors had: that of the start. Traced from a mesh gap of 0 (a linear
-/// spring, no gap tests) upwards, the system's last evaluation has a gap, and
-/// a monitor built from it would read the points at other offsets (this
-/// panicked); pipelined and sequential curves are equal.
+/// A continuation in the mesh gap from 0 (a linear spring) leaves 0 along the
+/// derivative from above, watches the opening gap for grazing and reaches the
+/// end of the range (it stopped at its first step, and a pipelined curve read
+/// with a monitor of the system's end state, whose gaps differed from the
+/// start's, panicked); pipelined and sequential curves agree.
 #[test]
-fn a_gap_continuation_from_zero_reads_its_points_with_the_starts_layout() {
+fn a_gap_continuation_from_zero_opens_the_gap() {
     let mut model = GearParams::baseline().to_model();
     model.elements[0].gap = 0.0;
     let gap = ModelParam::parse("mesh.gap", &model).unwrap();
@@ -99,6 +99,50 @@ fn a_gap_continuation_from_zero_reads_its_points_with_the_starts_layout() {
         trace_model(&model, gap, 1.0, 0.0, 0.6, None, &opts).unwrap()
     };
     let (sequential, pipelined) = (curve(0), curve(1));
-    assert!(!sequential.points.is_empty());
-    assert_eq!(sequential, pipelined);
+    assert_eq!(sequential.stop, ihbm::StopReason::RangeEnd, "{} points", sequential.points.len());
+    assert!(sequential.points.len() > 20);
+    assert_eq!(sequential.points.len(), pipelined.points.len());
+    for (p, q) in sequential.points.iter().zip(&pipelined.points) {
+        let moved = p.coeffs.iter().zip(&q.coeffs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(moved < 1e-12 && p.multipliers.len() == q.multipliers.len(), "at gap {}", p.lambda);
+        for (m, w) in p.multipliers.iter().zip(&q.multipliers) {
+            assert!((m.0 - w.0).abs() + (m.1 - w.1).abs() < 1e-9, "at gap {}", p.lambda);
+        }
+        assert_eq!(p.elements[0].regime, q.elements[0].regime);
+    }
+    let kinds =
+        |c: &ihbm::mdof_frc::ModelCurve| c.events.iter().map(|e| (e.kind, e.detail.clone())).collect::<Vec<_>>();
+    assert_eq!(kinds(&sequential), kinds(&pipelined));
+    let grazing = sequential.events.iter().find(|e| e.kind == ModelEventKind::Grazing).expect("the gap grazes");
+    assert_eq!(grazing.element.as_deref(), Some("mesh"));
+    let b = grazing.point.lambda;
+    assert!(
+        (grazing.point.elements[0].u_min + b).abs() < 1e-9,
+        "u_min = -b at the event: {:?}",
+        grazing.point.elements[0]
+    );
+}
+
+/// At a gap of 0 the derivative in the gap is the one from above: a forward
+/// difference over 1e-7 agrees with it (at 0 the element is a linear spring;
+/// its derivative was 0, and a continuation from 0 could not leave it).
+#[test]
+fn the_gap_derivative_at_zero_is_the_one_from_above() {
+    use ihbm::HbSystem;
+    let mut model = GearParams::baseline().to_model();
+    model.elements[0].gap = 0.0;
+    let gap = ModelParam::parse("mesh.gap", &model).unwrap();
+    let mut sys = ihbm::ModelHb::new(model, 9, 1).unwrap();
+    sys.set_parameter(gap, 1.0);
+    let a = sys.linear_guess(1.0).unwrap();
+    let n = sys.dim();
+    let (mut r0, mut r1, mut d) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    sys.evaluate(&a, 0.0, &mut r0, None, Some(&mut d)).unwrap();
+    let h = 1e-7;
+    sys.evaluate(&a, h, &mut r1, None, None).unwrap();
+    let scale = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(scale > 1.0, "the derivative from above is not small: {scale}");
+    for ((x0, x1), di) in r0.iter().zip(&r1).zip(&d) {
+        assert!(((x1 - x0) / h - di).abs() < 1e-5 * scale, "{} vs {di}", (x1 - x0) / h);
+    }
 }

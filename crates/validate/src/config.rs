@@ -178,7 +178,16 @@ pub struct SolverConfig {
     /// times refined on the exact piecewise-linear flow (docs/theory.md 4.3.4.3).
     #[serde(default)]
     pub refine_switching: RefineSwitching,
+    /// Threads that evaluate a curve's test functions and locate its events
+    /// while the corrector runs ahead (`frc` and `param` studies; map rows
+    /// always trace sequentially): `0` traces sequentially (for a task with
+    /// one core); default one, two for refined generic curves.
+    #[serde(default)]
+    pub monitor_threads: Option<usize>,
 }
+
+/// Largest `[solver] monitor_threads`.
+const MAX_MONITOR_THREADS: usize = 16;
 
 /// `[solver] refine_switching`: which orbits of a generic model get their
 /// multipliers on refined switching times (the series' are off by `O(N^-3)`
@@ -261,6 +270,7 @@ impl Default for SolverConfig {
             max_iter: 50,
             amplitude_limit: None,
             refine_switching: RefineSwitching::Curves,
+            monitor_threads: None,
         }
     }
 }
@@ -486,6 +496,9 @@ impl Config {
             if !(a.is_finite() && a > 0.0) {
                 return Err(invalid(file, "solver.amplitude_limit", a, "must be finite and > 0"));
             }
+        }
+        if let Some(t) = s.monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
+            return Err(invalid(file, "solver.monitor_threads", t, "must be in 0..=16"));
         }
         if s.max_iter == 0 || s.max_iter > 10_000 {
             return Err(invalid(file, "solver.max_iter", s.max_iter, "must be in 1..=10000"));

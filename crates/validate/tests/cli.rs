@@ -98,13 +98,14 @@ fn bad_configs_exit_two_naming_the_field() {
         ("negative backlash", format!("[model]\nbacklash = -1.0\n{study}"), "model.backlash"),
         ("ste too long", format!("[model]\nste = [{}]\n{study}", vec!["0.001"; 65].join(", ")), "model.ste"),
         ("inf tolerance", format!("[model]\n[solver]\nresidual_tol = inf\n{study}"), "solver.residual_tol"),
+        ("monitor threads", format!("[model]\n[solver]\nmonitor_threads = 17\n{study}"), "solver.monitor_threads"),
         ("nan physical", format!("[model.physical]\ninertia_a = 1.0\ninertia_b = 1.0\nradius_a = 0.05\nradius_b = 0.08\nmesh_stiffness = 1e8\nstiffness_variation = 1e7\ndamping = nan\ntorque_a = 100.0\nbacklash = 1e-5\n{study}"), "damping"),
         ("frequency far too large", "[model]\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.5\nto = 1e308\n".into(), "study[0].to"),
         ("reversed map range", "[model]\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.5\nrows = 3\nomega_from = 1.2\nomega_to = 0.6\ncolumns = 5\n".into(), "omega_from/omega_to"),
         ("map without rows", "[model]\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.5\nrows = 0\nomega_from = 0.6\nomega_to = 1.2\ncolumns = 5\n".into(), "study[0].rows"),
         ("duplicate study names", format!("[model]\n{study}{study}"), "study[1].name"),
     ];
-    assert_eq!(cases.len(), 24, "the catalogue in the closing note counts these");
+    assert_eq!(cases.len(), 25, "the catalogue in the closing note counts these");
     for (what, text, needle) in &cases {
         let cfg = write(&d, "bad.toml", text);
         let out = bin()

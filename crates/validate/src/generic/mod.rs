@@ -46,6 +46,7 @@ pub(crate) fn curve_opts(v: &Validated, harmonics: Option<usize>, map_row: bool)
         nu: v.solve.nu,
         amplitude_limit: v.config.solver.amplitude_limit,
         refine_switching: v.config.solver.refine_switching.curves(map_row),
+        monitor_threads: v.config.solver.monitor_threads,
         ..Default::default()
     }
 }

@@ -157,6 +157,7 @@ fn curve_options(v: &Validated) -> CurveOptions {
         nu: opts.nu,
         monodromy: opts.monodromy,
         amplitude_limit: v.config.solver.amplitude_limit,
+        monitor_threads: v.config.solver.monitor_threads,
         ..Default::default()
     }
 }

@@ -298,7 +298,7 @@ def _curve(d: Dict[str, Any]) -> Curve:
 
 
 def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, nu: int = 1,
-        guess: Optional[Sequence[float]] = None) -> Curve:
+        guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None) -> Curve:
     """The frequency-response curve over ``[omega_from, omega_to]`` by continuation.
 
     Folds, period doublings, Neimark-Sacker points (general models) and grazing
@@ -308,29 +308,46 @@ def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, n
     ``SpurPair`` the curve equals ``spurgear frc --from A --to B --json`` to the
     last bit. Ctrl-C stops the continuation at its next point.
 
+    ``monitor_threads``: threads that compute the multipliers and locate the
+    events while the continuation runs ahead (default one, two for a general
+    model's refined multipliers; ``0`` traces sequentially, for a notebook on
+    one core). The same points either way, multipliers and events to rounding.
+
     Raises:
-        InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``;
+        InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``/``monitor_threads``;
         ConvergenceError: the start point did not converge.
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, "omega", float("nan"), float(omega_from), float(omega_to), int(harmonics),
-                            int(nu), g)
+                            int(nu), g, _threads(monitor_threads))
     return _curve(d)
 
 
+def _threads(monitor_threads: Optional[int]) -> Optional[int]:
+    """``monitor_threads`` for the binding: ``None`` or a count (``InputError`` if negative)."""
+    if monitor_threads is None:
+        return None
+    t = int(monitor_threads)
+    if t < 0:
+        err = InputError(f"monitor_threads = {t}: must be in 0..=16")
+        err.field = "monitor_threads"
+        raise err
+    return t
+
+
 def param(model: Model, parameter: str, omega: float, from_: float, to: float, harmonics: int = 11,
-          nu: int = 1, guess: Optional[Sequence[float]] = None) -> Curve:
+          nu: int = 1, guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None) -> Curve:
     """Continuation in a model parameter from ``from_`` to ``to`` at fixed ``omega``.
 
     ``parameter``: for a ``SpurPair`` ``mu``, ``f0``, ``eps``, ``backlash``,
     ``ste1``..; for a ``GeneralModel`` any addressable name (``load[0]``,
     ``mesh1.gap``, ``mass[0][1]``, ``ste.mesh.cos1``, ...). Both range ends must
     be valid values (``InputError`` naming ``from_`` or ``to`` otherwise). Ctrl-C stops the
-    continuation at its next point.
+    continuation at its next point. ``monitor_threads`` as for ``frc``.
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, str(parameter), float(omega), float(from_), float(to), int(harmonics),
-                            int(nu), g)
+                            int(nu), g, _threads(monitor_threads))
     return _curve(d)
 
 

@@ -34,6 +34,17 @@ def test_curve_shapes():
     assert {e.kind for e in c.events} >= {"fold", "grazing"}
 
 
+def test_monitor_threads_change_nothing_but_rounding():
+    # the corrector's side is the same whatever evaluates the multipliers and events
+    base = spurgear.frc(spurgear.SpurPair(), 0.5, 1.5, harmonics=8)
+    for threads in (0, 2):
+        c = spurgear.frc(spurgear.SpurPair(), 0.5, 1.5, harmonics=8, monitor_threads=threads)
+        assert np.array_equal(c.omega, base.omega) and np.array_equal(c.coeffs, base.coeffs)
+        assert np.max(np.abs(c.multipliers - base.multipliers)) < 1e-12
+        assert [e.kind for e in c.events] == [e.kind for e in base.events]
+        assert np.allclose([e.omega for e in c.events], [e.omega for e in base.events], rtol=0, atol=1e-12)
+
+
 def test_param_curve_in_mu():
     c = spurgear.param(spurgear.SpurPair(), "mu", 0.85, 0.3, 0.05)
     assert c.parameter == "mu"

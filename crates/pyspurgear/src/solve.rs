@@ -27,6 +27,9 @@ pub fn check_omega(field: &str, v: f64) -> Result<(), Failure> {
 }
 
 /// Check `harmonics` and `nu` as the CLI does.
+/// Largest `monitor_threads` of a curve (as `[solver] monitor_threads`).
+const MAX_MONITOR_THREADS: usize = 16;
+
 pub fn check_orders(harmonics: usize, nu: usize) -> Result<(), Failure> {
     if harmonics == 0 || harmonics > MAX_HARMONICS {
         return Err(Failure::input("harmonics", format!("harmonics = {harmonics}: must be in 1..={MAX_HARMONICS}")));
@@ -243,7 +246,8 @@ fn trace_job(job: TraceJob, cancel: &Cancel) -> Result<Traced, Failure> {
 
 /// `frc` / `param`: a curve by continuation in `parameter` (`omega` for an FRC) as a dict of columns.
 #[pyfunction]
-#[pyo3(signature = (model, parameter, omega, from_, to, harmonics=11, nu=1, guess=None))]
+#[pyo3(signature = (model, parameter, omega, from_, to, harmonics=11, nu=1, guess=None, monitor_threads=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn trace_raw<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -254,12 +258,19 @@ pub fn trace_raw<'py>(
     harmonics: usize,
     nu: usize,
     guess: Option<Vec<f64>>,
+    monitor_threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let job = call(py, || {
         check_orders(harmonics, nu)?;
+        if let Some(t) = monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
+            return Err(Failure::input(
+                "monitor_threads",
+                format!("monitor_threads = {t}: must be in 0..={MAX_MONITOR_THREADS}"),
+            ));
+        }
         let m = AnyModel::from_py(model)?;
         // general models: multipliers on refined switching times, as the studies' default
-        let opts = CurveOptions { harmonics, nu, refine_switching: true, ..Default::default() };
+        let opts = CurveOptions { harmonics, nu, refine_switching: true, monitor_threads, ..Default::default() };
         resolve_trace(m, parameter, omega, from_, to, opts, guess)
     })?;
     match interruptible(py, move |c| trace_job(job, c))? {

@@ -410,10 +410,9 @@ impl Continuation {
         s: f64,
         iters: usize,
     ) -> BranchPoint {
-        let n = self.n;
-        let mut tests = vec![0.0; mon.count() + mon.payload()];
-        mon.tests(&y[..n], y[n], &t, &mut tests);
-        BranchPoint { a: y[..n].to_vec(), lambda: y[n], tangent: t, s, tests, corrector_iterations: iters }
+        let mut point = untested(y, t, s, iters);
+        fill_tests(mon, &mut point);
+        point
     }
 
     /// Trace a branch from `(a0, lambda0)` (corrected first at fixed `lambda0`)
@@ -441,9 +440,7 @@ impl Continuation {
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
         let y = self.start_point(sys, a0, lambda0)?;
-        let mut reference = vec![0.0; self.n + 1];
-        reference[self.n] = direction.signum();
-        let start = self.start_progress(sys, mon, y, &reference)?;
+        let start = self.start_progress(sys, mon, y, &leaving(self.n, direction))?;
         self.advance(sys, mon, start, on_point)
     }
 
@@ -512,15 +509,23 @@ impl Continuation {
         y: Vec<f64>,
         reference: &[f64],
     ) -> Result<BranchProgress, ContinuationError> {
+        let mut progress = self.untested_start(sys, y, reference)?;
+        fill_tests(mon, &mut progress.points[0]);
+        Ok(progress)
+    }
+
+    /// [`Continuation::start_progress`] without the start point's tests.
+    pub(crate) fn untested_start<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        y: Vec<f64>,
+        reference: &[f64],
+    ) -> Result<BranchProgress, ContinuationError> {
         self.stale();
         let n = self.n;
         sys.accept(&y[..n], y[n]);
         let t = self.tangent(sys, &y, reference)?;
-        Ok(BranchProgress {
-            points: vec![self.make_point(mon, &y, t, 0.0, 0)],
-            events: Vec::new(),
-            ds: self.opts.ds_initial,
-        })
+        Ok(BranchProgress { points: vec![untested(&y, t, 0.0, 0)], events: Vec::new(), ds: self.opts.ds_initial })
     }
 
     /// Continue a run from `progress` (the start, or what `on_point` was given by
@@ -771,6 +776,27 @@ impl Creep {
         self.run = if ds < self.short { self.run + 1 } else { 0 };
         self.limit.is_some_and(|k| self.run >= k)
     }
+}
+
+/// The reference that picks the start tangent of a run leaving in
+/// `direction` (`+1`: increasing `lambda`), for `n` unknowns.
+pub(crate) fn leaving(n: usize, direction: f64) -> Vec<f64> {
+    let mut reference = vec![0.0; n + 1];
+    reference[n] = direction.signum();
+    reference
+}
+
+/// The branch point at `y = (a, lambda)` without its tests.
+pub(crate) fn untested(y: &[f64], tangent: Vec<f64>, s: f64, iters: usize) -> BranchPoint {
+    let n = y.len() - 1;
+    BranchPoint { a: y[..n].to_vec(), lambda: y[n], tangent, s, tests: Vec::new(), corrector_iterations: iters }
+}
+
+/// The monitor's test values and payload at `point`, into its `tests`.
+pub(crate) fn fill_tests<M: BranchMonitor + ?Sized>(mon: &mut M, point: &mut BranchPoint) {
+    let mut tests = vec![0.0; mon.count() + mon.payload()];
+    mon.tests(&point.a, point.lambda, &point.tangent, &mut tests);
+    point.tests = tests;
 }
 
 /// `y = (a, lambda)` of a branch point.

@@ -16,6 +16,7 @@ use crate::continuation::{
 };
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
+use crate::pipeline::RunStart;
 use crate::solution::Regime;
 use crate::system::HbSystem;
 use crate::system::SharedSystem;
@@ -317,20 +318,11 @@ pub fn trace_resumable(
     co.max_norm = norm_limit(params, parameter, from, to, opts);
     let mut cont = Continuation::new(sys.dim(), co);
     let monitor = GearMonitor::factory(params, parameter, omega, opts, sys.clone());
-    let direction = (to - from).signum();
-    let threads = opts.monitor_threads.unwrap_or(1);
-    let branch: Branch = if threads > 0 {
-        match progress {
-            Some(p) => cont.resume_pipelined(&mut sys, monitor, threads, p, on_point)?,
-            None => cont.run_pipelined(&mut sys, monitor, threads, &a0, from, direction, on_point)?,
-        }
-    } else {
-        let (mut sys, mut mon) = monitor();
-        match progress {
-            Some(p) => cont.resume(&mut sys, &mut mon, p, on_point)?,
-            None => cont.run_observed(&mut sys, &mut mon, &a0, from, direction, on_point)?,
-        }
+    let start = match progress {
+        Some(p) => RunStart::Resume(p),
+        None => RunStart::At { a0: &a0, lambda0: from, direction: (to - from).signum() },
     };
+    let branch = cont.run_monitored(&mut sys, &monitor, opts.monitor_threads.unwrap_or(1), start, on_point)?;
     Ok(build_curve(params, parameter, omega, opts, &branch, co.max_norm))
 }
 

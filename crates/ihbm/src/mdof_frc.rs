@@ -21,6 +21,7 @@ use crate::continuation::{BranchMonitor, BranchPoint, Continuation, Continuation
 use crate::frc::CurveOptions;
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, floquet_multipliers};
+use crate::pipeline::RunStart;
 use crate::system::{HbSystem, SharedSystem};
 use gearmodel::{Model, ModelParam};
 use serde::{Deserialize, Serialize};
@@ -345,26 +346,17 @@ pub fn trace_model_observed(
     co.max_norm = co.max_norm.min(opts.amplitude_limit.unwrap_or_else(|| amplitude_limit(model)));
     let mut cont = Continuation::new(sys.dim(), co);
     let (mono, refine) = (opts.monodromy, opts.refine_switching);
-    let monitor = |sys: ModelHb| {
-        move || {
-            let sys = SharedSystem(Rc::new(RefCell::new(sys.clone())));
-            let mon = ModelMonitor::new(&sys.0, mono, refine);
-            (sys, mon)
-        }
+    let fresh = sys.clone();
+    let build = move || {
+        let sys = SharedSystem(Rc::new(RefCell::new(fresh.clone())));
+        let mon = ModelMonitor::new(&sys.0, mono, refine);
+        (sys, mon)
     };
-    let direction = (to - from).signum();
     let threads = opts.monitor_threads.unwrap_or(if refine { 2 } else { 1 });
-    let (branch, mon) = if threads > 0 {
-        // the curve is read with a monitor of the system as the threads' monitors
-        // were built (its layout of tests and payload follows the gaps at the start)
-        let build = monitor(sys.clone());
-        let branch = cont.run_pipelined(&mut sys, &build, threads, &a0, from, direction, on_point)?;
-        (branch, build().1)
-    } else {
-        let (mut sys, mut mon) = monitor(sys)();
-        (cont.run_observed(&mut sys, &mut mon, &a0, from, direction, on_point)?, mon)
-    };
-    Ok(mon.curve(&branch, parameter.name(model)))
+    let start = RunStart::At { a0: &a0, lambda0: from, direction: (to - from).signum() };
+    let branch = cont.run_monitored(&mut sys, &build, threads, start, on_point)?;
+    // read with a monitor as the run's were built (its layout of tests follows the gaps at the start)
+    Ok(build().1.curve(&branch, parameter.name(model)))
 }
 
 fn classify_event(

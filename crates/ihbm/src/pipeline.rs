@@ -51,8 +51,8 @@
 //! ([`BranchMonitor::may_end_branch`]) is refused, as a programming error.
 
 use crate::continuation::{
-    stop_after, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
-    ContinuationOptions, Creep, LocatedEvent, StopReason,
+    fill_tests, leaving, stop_after, untested, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation,
+    ContinuationError, ContinuationOptions, Creep, LocatedEvent, StopReason,
 };
 use crate::newton::max_abs;
 use crate::system::HbSystem;
@@ -82,7 +82,51 @@ struct Seed {
     last_tested: bool,
 }
 
+/// Where a run of [`Continuation::run_monitored`] starts.
+pub enum RunStart<'a> {
+    /// At `(a0, lambda0)`, corrected at fixed `lambda0`, leaving in `direction`.
+    At { a0: &'a [f64], lambda0: f64, direction: f64 },
+    /// From a saved progress ([`Continuation::resume`]).
+    Resume(BranchProgress),
+}
+
 impl Continuation {
+    /// A run with the monitor `monitor` builds: on `threads` monitor threads
+    /// while the corrector runs on `sys`, or, with `threads = 0`, sequentially
+    /// ([`Continuation::run_observed`], [`Continuation::resume`]) on the
+    /// system the monitor shares (a copy of `sys` as `monitor` made it; `sys`
+    /// itself is then not used).
+    pub fn run_monitored<S, S2, M2, F>(
+        &mut self,
+        sys: &mut S,
+        monitor: &F,
+        threads: usize,
+        start: RunStart<'_>,
+        on_point: impl FnMut(&BranchProgress),
+    ) -> Result<Branch, ContinuationError>
+    where
+        S: HbSystem + ?Sized,
+        S2: HbSystem,
+        M2: BranchMonitor,
+        F: Fn() -> (S2, M2) + Sync,
+    {
+        if threads == 0 {
+            let (mut shared, mut mon) = monitor();
+            return match start {
+                RunStart::At { a0, lambda0, direction } => {
+                    self.run_observed(&mut shared, &mut mon, a0, lambda0, direction, on_point)
+                }
+                RunStart::Resume(progress) => self.resume(&mut shared, &mut mon, progress, on_point),
+            };
+        }
+        match start {
+            RunStart::At { a0, lambda0, direction } => {
+                self.run_pipelined(sys, monitor, threads, a0, lambda0, direction, on_point)
+            }
+            RunStart::Resume(progress) => self.resume_pipelined(sys, monitor, threads, progress, on_point),
+        }
+    }
+
     /// [`Continuation::run_observed`] with the monitor on `threads` threads of
     /// its own (module docs; at least one). `monitor` builds, on each of them,
     /// a monitor and the system its event trials are corrected on (normally a
@@ -104,14 +148,8 @@ impl Continuation {
         M2: BranchMonitor,
         F: Fn() -> (S2, M2) + Sync,
     {
-        let n = self.n();
         let y = self.start_point(sys, a0, lambda0)?;
-        let mut reference = vec![0.0; n + 1];
-        reference[n] = direction.signum();
-        sys.accept(&y[..n], y[n]);
-        let tangent = self.tangent(sys, &y, &reference)?;
-        let start = untested(&y, tangent, 0.0, 0);
-        let progress = BranchProgress { points: vec![start], events: Vec::new(), ds: self.opts.ds_initial };
+        let progress = self.untested_start(sys, y, &leaving(self.n(), direction))?;
         self.pipeline(sys, &monitor, threads, Seed { progress, last_tested: false }, on_point)
     }
 
@@ -259,12 +297,6 @@ impl Continuation {
     }
 }
 
-/// A branch point without its tests (a monitor thread fills them).
-fn untested(y: &[f64], tangent: Vec<f64>, s: f64, iters: usize) -> BranchPoint {
-    let n = y.len() - 1;
-    BranchPoint { a: y[..n].to_vec(), lambda: y[n], tangent, s, tests: Vec::new(), corrector_iterations: iters }
-}
-
 /// The tested points and events in order on the calling thread, and the
 /// `on_point` calls due for them.
 struct Collector<F> {
@@ -330,9 +362,8 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
     let (mut sys, mut mon) = build();
     assert!(!mon.may_end_branch(), "a monitor that ends branches needs the sequential run");
     let mut ws = Continuation::new(n, opts);
-    while let Some(Work { point, index, keep }) = poll(&lane.work) {
-        let y: Vec<f64> = point.a.iter().copied().chain([point.lambda]).collect();
-        let point = ws.make_point(&mut mon, &y, point.tangent, point.s, point.corrector_iterations);
+    while let Some(Work { mut point, index, keep }) = poll(&lane.work) {
+        fill_tests(&mut mon, &mut point);
         if !keep {
             continue;
         }

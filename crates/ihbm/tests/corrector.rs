@@ -5,6 +5,9 @@
 //! `r(a, lambda) = (a^3 + a - lambda, a2 - a^2)` has the branch
 //! `lambda = a^3 + a`, `a2 = a^2`: curved in both unknowns, no fold.
 
+mod common;
+
+use common::Silent;
 use ihbm::continuation::{BranchMonitor, Continuation};
 use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
 
@@ -51,16 +54,6 @@ impl BranchMonitor for Crossing {
     fn tests(&mut self, a: &[f64], _lambda: f64, _tangent: &[f64], out: &mut [f64]) {
         out[0] = a[0] - 0.5;
     }
-}
-
-struct Silent;
-
-impl BranchMonitor for Silent {
-    fn count(&self) -> usize {
-        0
-    }
-
-    fn tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) {}
 }
 
 fn options() -> ContinuationOptions {

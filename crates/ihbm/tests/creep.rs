@@ -1,63 +1,24 @@
-//! A branch that creeps: past `lambda = 0.5` the system below fails any
-//! evaluation farther than `REACH` from the last accepted point, so only
-//! steps near the minimal one succeed (as at a kink of a boundary curve,
-//! where the corrector fails at every longer step). With `creep_points` the
+//! A branch that creeps: past `lambda = 0.5` the system (`common::Line` with
+//! a kink) fails any evaluation farther than `REACH` from the last accepted
+//! point, so only steps near the minimal one succeed (as at a kink of a
+//! boundary curve, where the corrector fails at every longer step). With `creep_points` the
 //! run stops there after that many points, also when resumed from the middle
 //! of the creeping stretch; without it, it creeps on to the point limit.
 
-use ihbm::continuation::{BranchMonitor, BranchProgress, Continuation, CREEP_STEPS};
-use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
+mod common;
 
-/// `r = a - lambda`, with evaluations past the kink limited to `REACH` of the last accepted `lambda`.
-#[derive(Default)]
-struct Kink {
-    accepted: f64,
-}
+use common::{Line, Silent};
+use ihbm::continuation::{BranchProgress, Continuation, CREEP_STEPS};
+use ihbm::{ContinuationOptions, StopReason};
 
 const KINK: f64 = 0.5;
 const DS_MIN: f64 = 1e-7;
 /// Steps (in arclength, `sqrt 2` per unit of `lambda`) up to about 4 `ds_min` succeed past the kink.
 const REACH: f64 = 3.0 * DS_MIN;
 
-impl HbSystem for Kink {
-    fn dim(&self) -> usize {
-        1
-    }
-
-    fn evaluate(
-        &mut self,
-        a: &[f64],
-        lambda: f64,
-        r: &mut [f64],
-        jac: Option<&mut [f64]>,
-        dr_dl: Option<&mut [f64]>,
-    ) -> Result<(), SystemError> {
-        if lambda > KINK && (lambda - self.accepted).abs() > REACH {
-            return Err(SystemError::NonFinite("beyond the kink's reach".into()));
-        }
-        r[0] = a[0] - lambda;
-        if let Some(j) = jac {
-            j[0] = 1.0;
-        }
-        if let Some(d) = dr_dl {
-            d[0] = -1.0;
-        }
-        Ok(())
-    }
-
-    fn accept(&mut self, _a: &[f64], lambda: f64) {
-        self.accepted = lambda;
-    }
-}
-
-struct Silent;
-
-impl BranchMonitor for Silent {
-    fn count(&self) -> usize {
-        0
-    }
-
-    fn tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) {}
+/// `r = a - lambda`, with evaluations past the kink limited to `REACH` of the last accepted `lambda`.
+fn kink() -> Line {
+    Line { kink: Some((KINK, REACH)), ..Line::default() }
 }
 
 fn options(creep_points: Option<usize>) -> ContinuationOptions {
@@ -74,7 +35,7 @@ fn options(creep_points: Option<usize>) -> ContinuationOptions {
 
 fn run(creep_points: Option<usize>, observe: impl FnMut(&BranchProgress)) -> ihbm::continuation::Branch {
     let mut cont = Continuation::new(1, options(creep_points));
-    cont.run_observed(&mut Kink::default(), &mut Silent, &[0.0], 0.0, 1.0, observe).expect("branch")
+    cont.run_observed(&mut kink(), &mut Silent, &[0.0], 0.0, 1.0, observe).expect("branch")
 }
 
 #[test]
@@ -97,7 +58,7 @@ fn a_creeping_branch_stops_after_creep_points_steps_near_the_minimum() {
     // resumed from inside the creeping stretch, the run stops at the same point
     let progress = saved.pop().expect("progress past the kink");
     let k = progress.points.len();
-    let mut sys = Kink { accepted: progress.points[k - 1].lambda };
+    let mut sys = Line { last: progress.points[k - 1].lambda, ..kink() };
     let resumed = Continuation::new(1, options(Some(64))).resume(&mut sys, &mut Silent, progress, |_| {}).unwrap();
     assert_eq!(resumed.points, stopped.points, "resumed from point {k}");
 }
@@ -107,8 +68,8 @@ fn a_creeping_branch_stops_after_creep_points_steps_near_the_minimum() {
 fn a_pipelined_creeping_branch_stops_where_the_sequential_one_does() {
     let sequential = run(Some(64), |_| {});
     let mut cont = Continuation::new(1, options(Some(64)));
-    let monitor = || (Kink::default(), Silent);
-    let pipelined = cont.run_pipelined(&mut Kink::default(), monitor, 1, &[0.0], 0.0, 1.0, |_| {}).expect("branch");
+    let monitor = || (kink(), Silent);
+    let pipelined = cont.run_pipelined(&mut kink(), monitor, 1, &[0.0], 0.0, 1.0, |_| {}).expect("branch");
     assert_eq!(pipelined.stop, StopReason::StepBelowMinimum);
     assert_eq!(pipelined.points, sequential.points);
 }
@@ -116,6 +77,6 @@ fn a_pipelined_creeping_branch_stops_where_the_sequential_one_does() {
 #[test]
 fn creep_points_of_zero_are_refused() {
     let mut cont = Continuation::new(1, options(Some(0)));
-    let err = cont.run(&mut Kink::default(), &mut Silent, &[0.0], 0.0, 1.0).expect_err("creep_points = 0");
+    let err = cont.run(&mut kink(), &mut Silent, &[0.0], 0.0, 1.0).expect_err("creep_points = 0");
     assert!(err.to_string().contains("creep_points"), "{err}");
 }

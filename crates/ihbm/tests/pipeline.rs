@@ -2,10 +2,12 @@
 //! sequential run: the same steps and points, the same events to rounding,
 //! the same progress passed to `on_point`.
 
+mod common;
+
+use common::Line;
 use ihbm::continuation::{BranchMonitor, BranchPoint, BranchProgress, Continuation};
 use ihbm::mdof_frc::{trace_model_observed, ModelCurve};
-use ihbm::SystemError;
-use ihbm::{trace_resumable, ContinuationOptions, Curve, CurveOptions, GearParams, HbSystem, ModelParam, Parameter};
+use ihbm::{trace_resumable, ContinuationOptions, Curve, CurveOptions, GearParams, ModelParam, Parameter};
 
 fn spur(threads: usize, progress: &mut Vec<(usize, usize, f64)>) -> Curve {
     let opts = CurveOptions { monitor_threads: Some(threads), ..Default::default() };
@@ -117,40 +119,6 @@ fn an_unwinding_callback_ends_a_pipelined_trace() {
     });
     let message = stopped.expect_err("the callback unwinds");
     assert_eq!(message.downcast_ref::<&str>(), Some(&"stop at point 20"));
-}
-
-/// `r = a - lambda`, counting the points the continuation accepts.
-#[derive(Clone, Default)]
-struct Line {
-    accepted: usize,
-}
-
-impl HbSystem for Line {
-    fn dim(&self) -> usize {
-        1
-    }
-
-    fn evaluate(
-        &mut self,
-        a: &[f64],
-        lambda: f64,
-        r: &mut [f64],
-        jac: Option<&mut [f64]>,
-        dr_dl: Option<&mut [f64]>,
-    ) -> Result<(), SystemError> {
-        r[0] = a[0] - lambda;
-        if let Some(j) = jac {
-            j[0] = 1.0;
-        }
-        if let Some(d) = dr_dl {
-            d[0] = -1.0;
-        }
-        Ok(())
-    }
-
-    fn accept(&mut self, _a: &[f64], _lambda: f64) {
-        self.accepted += 1;
-    }
 }
 
 /// Panics at its `fail_at`-th point; `ends` says whether it may end branches.

@@ -337,6 +337,70 @@ fn pair(c: (f64, f64)) -> [f64; 2] {
     [c.0, c.1]
 }
 
+/// `frc --json` of the spur pair: `{events: [{detail, kind, omega, x_max,
+/// x_min}], points: [{a0, floquet_multipliers, omega, regime, stable,
+/// x_max, x_min}], stop}`, the keys in the sorted order the format has
+/// always had (it was printed from `serde_json` maps).
+#[derive(serde::Serialize)]
+struct FrcJson<'a> {
+    events: Vec<FrcEventJson<'a>>,
+    points: Vec<FrcPointJson>,
+    stop: String,
+}
+
+#[derive(serde::Serialize)]
+struct FrcEventJson<'a> {
+    detail: &'a str,
+    kind: ihbm::EventKind,
+    omega: f64,
+    x_max: f64,
+    x_min: f64,
+}
+
+#[derive(serde::Serialize)]
+struct FrcPointJson {
+    a0: f64,
+    floquet_multipliers: [[f64; 2]; 2],
+    omega: f64,
+    regime: &'static str,
+    stable: bool,
+    x_max: f64,
+    x_min: f64,
+}
+
+impl<'a> FrcJson<'a> {
+    fn of(c: &'a ihbm::Curve) -> Self {
+        let events = c
+            .events
+            .iter()
+            .map(|e| FrcEventJson { detail: &e.detail, kind: e.kind, omega: e.omega, x_max: e.x_max, x_min: e.x_min })
+            .collect();
+        let points = c
+            .points
+            .iter()
+            .map(|q| FrcPointJson {
+                a0: q.a0,
+                floquet_multipliers: [pair(q.multipliers[0]), pair(q.multipliers[1])],
+                omega: q.omega,
+                regime: q.regime.as_str(),
+                stable: q.stable,
+                x_max: q.x_max,
+                x_min: q.x_min,
+            })
+            .collect();
+        FrcJson { events, points, stop: format!("{:?}", c.stop) }
+    }
+}
+
+/// `v` as one line of JSON on stdout, in one write (a `println!` of a long
+/// line goes out in 1 KiB pieces through stdout's line buffer).
+pub(crate) fn print_json(v: &impl serde::Serialize) -> Result<(), Fail> {
+    use std::io::Write;
+    let mut line = serde_json::to_vec(v).map_err(|e| Fail::Compute(e.to_string()))?;
+    line.push(b'\n');
+    std::io::stdout().lock().write_all(&line).map_err(|e| Fail::Compute(format!("stdout: {e}")))
+}
+
 /// `spurgear slurm`: validate, copy the config, write the two batch scripts, optionally submit them.
 #[allow(clippy::too_many_arguments)]
 fn slurm_cmd(
@@ -586,9 +650,7 @@ fn frc_cmd(model: ModelArgs, from: f64, to: f64, csv: Option<PathBuf>, json: boo
             .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
     }
     if json {
-        let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
-        let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
-        println!("{}", serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+        print_json(&FrcJson::of(&c))?;
     } else {
         println!("{} points, stop {:?}", c.points.len(), c.stop);
         for e in &c.events {
@@ -680,7 +742,7 @@ fn merge_cmd(config: PathBuf, out: PathBuf, name: Option<String>, shards: usize)
 fn bench_cmd(json: bool, quick: bool) -> Result<u8, Fail> {
     let r = crate::bench::run(quick);
     if json {
-        println!("{}", serde_json::to_string(&r).map_err(|e| Fail::Compute(e.to_string()))?);
+        print_json(&r)?;
     } else {
         print!("{}", crate::bench::table(&r));
     }

@@ -159,7 +159,7 @@ pub(crate) fn frc(
             .iter()
             .map(|e| json!({"kind": e.kind.as_str(), "omega": e.point.omega, "element": e.element, "detail": e.detail}))
             .collect();
-        println!("{}", json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}));
+        crate::cli::print_json(&json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}))?;
     } else {
         println!("{} points, stop {:?}", c.points.len(), c.stop);
         for e in &c.events {
@@ -231,7 +231,7 @@ pub(crate) fn lyapunov(
 ) -> Result<u8, Fail> {
     let r = crate::beyond::lyapunov_at(model, omega, periods, transient).map_err(Fail::Compute)?;
     if json {
-        println!("{}", r.json());
+        crate::cli::print_json(&r.json())?;
     } else {
         let v = r.json();
         let (lmax, err) = r.spectrum.largest();
@@ -256,7 +256,7 @@ pub(crate) fn basins(
 ) -> Result<u8, Fail> {
     let r = crate::beyond::basins_at(model, omega, x, v, grid, coordinate, harmonics).map_err(Fail::Compute)?;
     if json {
-        println!("{}", r.json());
+        crate::cli::print_json(&r.json())?;
         return Ok(0);
     }
     let b = &r.basins;
@@ -298,7 +298,7 @@ pub(crate) fn bifurcation(
                           "lambda_max": p.lambda_max, "lambda_max_error": p.lambda_max_error, "samples": xv, "states": p.samples}))
             })
             .collect();
-        println!("{}", json!({"points": pts?}));
+        crate::cli::print_json(&json!({"points": pts?}))?;
     } else {
         for p in points {
             let class = serde_json::to_value(p.classification).map_err(|e| Fail::Compute(e.to_string()))?;

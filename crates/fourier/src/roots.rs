@@ -29,7 +29,7 @@
 //! everywhere are merged into one [`RootKind::Tangent`] root: rounding cannot
 //! tell them apart from a touch, and the contact state does not change there.
 
-use crate::series::SeriesView;
+use crate::series::{HarmonicIter, SeriesView};
 use crate::TWO_PI;
 
 pub mod extrema;
@@ -84,6 +84,77 @@ pub struct RootFinder {
     /// kept in `leaves` (the certificate [`tracking::RootTracker`] reuses).
     record: bool,
     leaves: Vec<Leaf>,
+    grid: GridTable,
+}
+
+/// The initial grid's trigonometric table for one number of harmonics `N`:
+/// `cos k tau_j`, `sin k tau_j` at the `2N + 3` ends `tau_j` of the `2N + 2`
+/// cells, from the rotation recurrence [`SeriesView::eval_derivs`] runs, so
+/// that the values of `p, p', p''` summed from it equal `eval_derivs` bit for
+/// bit, without a `sin_cos` and a chain of rotations per point (and with the
+/// points in independent lanes).
+#[derive(Debug, Default, Clone)]
+struct GridTable {
+    harmonics: usize,
+    taus: Vec<f64>,
+    /// Harmonic-major: `cos[(k - 1) * points + j] = cos(k tau_j)`.
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+    /// `p, p', p''` at the grid points of the last [`GridTable::evaluate`].
+    values: [Vec<f64>; 3],
+}
+
+impl GridTable {
+    /// The table for `n` harmonics (kept while `n` stays the same).
+    fn prepare(&mut self, n: usize) {
+        if self.harmonics == n && !self.taus.is_empty() {
+            return;
+        }
+        let cells = 2 * n + 2;
+        let h = TWO_PI / cells as f64;
+        self.harmonics = n;
+        self.taus = (0..=cells).map(|k| if k == cells { TWO_PI } else { h * k as f64 }).collect();
+        let points = self.taus.len();
+        self.cos = vec![0.0; n * points];
+        self.sin = vec![0.0; n * points];
+        for (j, &t) in self.taus.iter().enumerate() {
+            for (k, (c, s)) in HarmonicIter::new(t).take(n).enumerate() {
+                self.cos[k * points + j] = c;
+                self.sin[k * points + j] = s;
+            }
+        }
+    }
+
+    /// `p = x - level`, `p'`, `p''` at every grid point into `values`, each
+    /// summed over the harmonics in the order of [`SeriesView::eval_derivs`].
+    fn evaluate(&mut self, x: SeriesView<'_>, level: f64) {
+        let (n, points) = (self.harmonics, self.taus.len());
+        let c = x.coeffs();
+        let [p0, p1, p2] = &mut self.values;
+        p0.clear();
+        p0.resize(points, c[0]);
+        p1.clear();
+        p1.resize(points, 0.0);
+        p2.clear();
+        p2.resize(points, 0.0);
+        for k in 0..n {
+            let m = (k + 1) as f64;
+            let (a, b) = (c[1 + k], c[n + 1 + k]);
+            let (cr, sr) = (&self.cos[k * points..(k + 1) * points], &self.sin[k * points..(k + 1) * points]);
+            for j in 0..points {
+                let (cj, sj) = (cr[j], sr[j]);
+                let v = a * cj + b * sj;
+                p0[j] += v;
+                p1[j] += m * (b * cj - a * sj);
+                p2[j] -= m * m * v;
+            }
+        }
+        p0.iter_mut().for_each(|v| *v -= level);
+    }
+
+    fn at(&self, j: usize) -> [f64; 3] {
+        [self.values[0][j], self.values[1][j], self.values[2][j]]
+    }
 }
 
 /// What decided a final cell of the subdivision (values `p, p', p''` at the ends kept in [`Leaf`]).
@@ -173,7 +244,7 @@ fn derivative_bounds(x: SeriesView<'_>) -> [f64; 4] {
 
 impl RootFinder {
     pub fn new(opts: RootOptions) -> Self {
-        RootFinder { opts, stack: Vec::new(), raw: Vec::new(), record: false, leaves: Vec::new() }
+        RootFinder { opts, stack: Vec::new(), raw: Vec::new(), record: false, leaves: Vec::new(), grid: GridTable::default() }
     }
 
     pub fn options(&self) -> RootOptions {
@@ -200,15 +271,11 @@ impl RootFinder {
             return;
         }
         let prob = Problem::new(x, level, bound, self.opts.tangent_tol);
-        let cells = 2 * n + 2;
-        let h = TWO_PI / cells as f64;
-        let mut prev = prob.eval(0.0);
-        for k in 0..cells {
-            let l = h * k as f64;
-            let r = if k + 1 == cells { TWO_PI } else { h * (k + 1) as f64 };
-            let next = prob.eval(r);
-            self.stack.push(Cell { l, r, pl: prev, pr: next });
-            prev = next;
+        self.grid.prepare(n);
+        self.grid.evaluate(x, level);
+        let g = &self.grid;
+        for k in 0..g.taus.len() - 1 {
+            self.stack.push(Cell { l: g.taus[k], r: g.taus[k + 1], pl: g.at(k), pr: g.at(k + 1) });
         }
         // Process left to right so raw roots come out nearly sorted.
         self.stack.reverse();

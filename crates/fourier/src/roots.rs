@@ -566,6 +566,26 @@ mod tests {
     use super::*;
     use crate::FourierSeries;
 
+    /// The grid table's `p, p', p''` are `eval_derivs`' bit for bit at every
+    /// grid point, for orders below and beyond the recurrence's reseeding
+    /// (every 16 harmonics), and the table follows a change of order.
+    #[test]
+    fn grid_table_values_equal_eval_derivs_bit_for_bit() {
+        let mut grid = GridTable::default();
+        for n in [1usize, 11, 16, 17, 40, 11] {
+            let c: Vec<f64> = (0..2 * n + 1).map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0).collect();
+            let x = SeriesView::new(&c).unwrap();
+            grid.prepare(n);
+            grid.evaluate(x, 0.3);
+            assert_eq!(grid.taus.len(), 2 * n + 3);
+            for (j, &t) in grid.taus.iter().enumerate() {
+                let mut want = x.eval_derivs(t);
+                want[0] -= 0.3;
+                assert_eq!(grid.at(j).map(f64::to_bits), want.map(f64::to_bits), "N = {n}, point {j}");
+            }
+        }
+    }
+
     #[test]
     fn cosine_has_two_roots() {
         let x = FourierSeries::from_parts(0.0, &[1.0], &[0.0]).unwrap();

@@ -129,6 +129,29 @@ impl TrigMoments {
         }
     }
 
+    /// [`TrigMoments::add_interval`] of one interval into `self` with weight
+    /// `weight` and into `other` with `other_weight`, the trigonometric values
+    /// computed once (each set's moments bit for bit those of its own
+    /// `add_interval`). Both sets must have the same `kmax`.
+    pub fn add_interval_to_both(&mut self, other: &mut TrigMoments, t1: f64, t2: f64, weight: f64, other_weight: f64) {
+        let kmax = self.kmax();
+        assert_eq!(kmax, other.kmax(), "moment sets of different orders");
+        let (m, d) = (0.5 * (t1 + t2), 0.5 * (t2 - t1));
+        self.c[0] += weight * 2.0 * d;
+        other.c[0] += other_weight * 2.0 * d;
+        let rot_m = HarmonicIter::new(m);
+        let rot_d = HarmonicIter::new(d);
+        for (k, ((cm, sm), (_, sd))) in rot_m.zip(rot_d).take(kmax).enumerate() {
+            let kk = (k + 1) as f64;
+            let f = weight * 2.0 * sd / kk;
+            self.c[k + 1] += f * cm;
+            self.s[k + 1] += f * sm;
+            let g = other_weight * 2.0 * sd / kk;
+            other.c[k + 1] += g * cm;
+            other.s[k + 1] += g * sm;
+        }
+    }
+
     /// `C_k` for any integer `k` within range (`C_{-k} = C_k`).
     #[inline]
     pub fn cos(&self, k: i64) -> f64 {

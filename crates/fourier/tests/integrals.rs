@@ -198,3 +198,30 @@ proptest! {
 fn p_of(t: &fourier::WeightTerm) -> f64 {
     t.sin_phase.atan2(t.cos_phase)
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// One interval added to two moment sets at once gives each set the
+    /// moments of its own `add_interval`, bit for bit (orders below and beyond
+    /// the recurrence's reseeding every 16 harmonics).
+    #[test]
+    fn interval_added_to_both_sets_equals_two_single_adds(kmax in 1usize..40, t1 in 0.0f64..TWO_PI,
+                                                          len in 0.0f64..TWO_PI, w in -2.0f64..2.0,
+                                                          v in -2.0f64..2.0) {
+        let (mut a, mut b) = (TrigMoments::new(kmax), TrigMoments::new(kmax));
+        let (mut a1, mut b1) = (TrigMoments::new(kmax), TrigMoments::new(kmax));
+        for m in [&mut a, &mut b, &mut a1, &mut b1] {
+            m.add_interval(0.1, 0.7, 0.5);
+        }
+        a.add_interval_to_both(&mut b, t1, t1 + len, w, v);
+        a1.add_interval(t1, t1 + len, w);
+        b1.add_interval(t1, t1 + len, v);
+        for k in -(kmax as i64)..=kmax as i64 {
+            prop_assert_eq!(a.cos(k).to_bits(), a1.cos(k).to_bits());
+            prop_assert_eq!(a.sin(k).to_bits(), a1.sin(k).to_bits());
+            prop_assert_eq!(b.cos(k).to_bits(), b1.cos(k).to_bits());
+            prop_assert_eq!(b.sin(k).to_bits(), b1.sin(k).to_bits());
+        }
+    }
+}

@@ -158,8 +158,7 @@ impl GearHb {
         for iv in &self.intervals {
             let s = iv.state.sign();
             if s != 0.0 {
-                self.m_all.add_interval(iv.start, iv.end, 1.0);
-                self.m_sign.add_interval(iv.start, iv.end, s);
+                self.m_all.add_interval_to_both(&mut self.m_sign, iv.start, iv.end, 1.0, s);
             }
         }
         self.gram.iter_mut().for_each(|v| *v = 0.0);

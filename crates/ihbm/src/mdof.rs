@@ -537,8 +537,7 @@ fn closed_form(
         for iv in &st.intervals {
             let s = iv.state.sign();
             if s != 0.0 {
-                st.m_all.add_interval(iv.start, iv.end, 1.0);
-                st.m_sign.add_interval(iv.start, iv.end, s);
+                st.m_all.add_interval_to_both(&mut st.m_sign, iv.start, iv.end, 1.0, s);
             }
         }
     } else {

@@ -256,6 +256,40 @@ fn unblocked_solve_transpose(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f6
     }
 }
 
+/// `out[p] = sum_q m[p d + q] x[q]` (`d = x.len()`, `out.len()` blocks of
+/// `d` in `m`): the products of a symmetric column-major matrix read by its
+/// contiguous columns as rows. Each sum runs in the order and from the start
+/// (`-0.0`) of `Iterator::sum`, so every entry is bit for bit
+/// `m[p d..].iter().zip(x).map(|(a, b)| a * b).sum()`; four sums run side by
+/// side, as one alone is a chain of dependent additions.
+pub fn row_dots(m: &[f64], x: &[f64], out: &mut [f64]) {
+    let d = x.len();
+    assert_eq!(m.len(), d * out.len(), "row_dots: {} entries for {} rows of {d}", m.len(), out.len());
+    if d == 0 {
+        out.iter_mut().for_each(|o| *o = -0.0);
+        return;
+    }
+    let mut blocks = m.chunks_exact(4 * d);
+    let mut outs = out.chunks_exact_mut(4);
+    for (block, o) in (&mut blocks).zip(&mut outs) {
+        let (r0, rest) = block.split_at(d);
+        let (r1, rest) = rest.split_at(d);
+        let (r2, r3) = rest.split_at(d);
+        let mut acc = [-0.0f64; 4];
+        for q in 0..d {
+            let xq = x[q];
+            acc[0] += r0[q] * xq;
+            acc[1] += r1[q] * xq;
+            acc[2] += r2[q] * xq;
+            acc[3] += r3[q] * xq;
+        }
+        o.copy_from_slice(&acc);
+    }
+    for (row, o) in blocks.remainder().chunks_exact(d).zip(outs.into_remainder()) {
+        *o = row.iter().zip(x).map(|(a, b)| a * b).sum();
+    }
+}
+
 /// Eigenvalues `(re, im)` of a dense column-major `n x n` matrix.
 pub fn eigenvalues(a: &[f64], n: usize) -> Result<Vec<(f64, f64)>, DenseError> {
     if a.iter().any(|v| !v.is_finite()) {
@@ -326,6 +360,30 @@ mod tests {
     }
 
     /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
+    /// Every entry of `row_dots` is its row's `Iterator::sum` bit for bit:
+    /// orders 0 .. 30, row counts that are and are not multiples of four, and
+    /// signed zeros (a sum of `-0.0` products is `-0.0`).
+    #[test]
+    fn row_dots_equal_iterator_sums_bit_for_bit() {
+        for d in 0..30 {
+            for rows in [1usize, 3, 4, 7, 8, 9] {
+                let m = uniform(d * rows).iter().map(|v| v * 1e3).collect::<Vec<f64>>();
+                let x = uniform(d + 3)[3..].to_vec();
+                let mut out = vec![f64::NAN; rows];
+                row_dots(&m, &x, &mut out);
+                for p in 0..rows {
+                    let want: f64 = m[p * d..(p + 1) * d].iter().zip(&x).map(|(a, b)| a * b).sum();
+                    assert_eq!(out[p].to_bits(), want.to_bits(), "d = {d}, rows = {rows}, row {p}");
+                }
+            }
+        }
+        let (m, x) = (vec![0.0; 20], vec![-0.0; 4]);
+        let mut out = vec![f64::NAN; 5];
+        row_dots(&m, &x, &mut out);
+        let want: f64 = m[..4].iter().zip(&x).map(|(a, b)| a * b).sum();
+        assert!(out.iter().all(|v| v.to_bits() == want.to_bits()), "{out:?} vs {want:?}");
+    }
+
     #[test]
     fn solves_a_random_system_and_detects_singularity() {
         for n in [23, SMALL_ORDER, 80] {

@@ -263,9 +263,9 @@ impl HbSystem for GearHb {
         // r = G a - b p + linear + forcing
         // G is symmetric (exactly in closed form, to rounding by AFT): its
         // column i is read as the contiguous row i
-        for (i, ri) in r.iter_mut().enumerate() {
-            let dot: f64 = self.gram[i * dim..(i + 1) * dim].iter().zip(a).map(|(g, x)| g * x).sum();
-            *ri = dot - b * self.proj[i];
+        crate::dense::row_dots(&self.gram, a, r);
+        for (ri, pi) in r.iter_mut().zip(&self.proj) {
+            *ri -= b * pi;
         }
         r[0] -= TWO_PI * f0;
         for k in 1..=n {

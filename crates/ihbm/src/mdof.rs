@@ -274,12 +274,11 @@ impl ModelHb {
                 Assembly::ClosedForm => closed_form(st, e, nh, &mut self.cw, &mut self.sw)?,
                 Assembly::Aft { samples } => aft(st, e, nh, self.nu, samples.max(2 * d1)),
             }
-            for p in 0..d1 {
-                // G_e is symmetric (exactly in closed form, to rounding by AFT):
-                // its column p is read as the contiguous row p
-                let row = &st.gram[p * d1..(p + 1) * d1];
-                let dot: f64 = row.iter().zip(&st.deflection).map(|(g, u)| g * u).sum();
-                st.y[p] = dot - e.gap * st.proj[p];
+            // G_e is symmetric (exactly in closed form, to rounding by AFT):
+            // its column p is read as the contiguous row p
+            crate::dense::row_dots(&st.gram, &st.deflection, &mut st.y);
+            for (y, p) in st.y.iter_mut().zip(&st.proj) {
+                *y -= e.gap * p;
             }
         }
         Ok(())

@@ -94,9 +94,11 @@ pub struct RootFinder {
 /// bit, without a `sin_cos` and a chain of rotations per point (and with the
 /// points in independent lanes).
 #[derive(Debug, Default, Clone)]
-struct GridTable {
+pub(crate) struct GridTable {
     harmonics: usize,
-    taus: Vec<f64>,
+    /// Points `2 pi k / (2N + 2)` (the extrema's grid) instead of `h k`.
+    uniform: bool,
+    pub(crate) taus: Vec<f64>,
     /// Harmonic-major: `cos[(k - 1) * points + j] = cos(k tau_j)`.
     cos: Vec<f64>,
     sin: Vec<f64>,
@@ -105,15 +107,31 @@ struct GridTable {
 }
 
 impl GridTable {
-    /// The table for `n` harmonics (kept while `n` stays the same).
+    /// The table for `n` harmonics at the root finder's cell ends `h k`,
+    /// `h = 2 pi / (2N + 2)` (kept while `n` stays the same).
     fn prepare(&mut self, n: usize) {
-        if self.harmonics == n && !self.taus.is_empty() {
+        self.prepare_grid(n, false);
+    }
+
+    /// The table for `n` harmonics at the extrema's grid `2 pi k / (2N + 2)`.
+    pub(crate) fn prepare_uniform(&mut self, n: usize) {
+        self.prepare_grid(n, true);
+    }
+
+    fn prepare_grid(&mut self, n: usize, uniform: bool) {
+        if self.harmonics == n && self.uniform == uniform && !self.taus.is_empty() {
             return;
         }
         let cells = 2 * n + 2;
         let h = TWO_PI / cells as f64;
+        let tau = |k: usize| match (k == cells, uniform) {
+            (true, _) => TWO_PI,
+            (false, true) => TWO_PI * k as f64 / cells as f64,
+            (false, false) => h * k as f64,
+        };
         self.harmonics = n;
-        self.taus = (0..=cells).map(|k| if k == cells { TWO_PI } else { h * k as f64 }).collect();
+        self.uniform = uniform;
+        self.taus = (0..=cells).map(tau).collect();
         let points = self.taus.len();
         self.cos = vec![0.0; n * points];
         self.sin = vec![0.0; n * points];
@@ -127,7 +145,7 @@ impl GridTable {
 
     /// `p = x - level`, `p'`, `p''` at every grid point into `values`, each
     /// summed over the harmonics in the order of [`SeriesView::eval_derivs`].
-    fn evaluate(&mut self, x: SeriesView<'_>, level: f64) {
+    pub(crate) fn evaluate(&mut self, x: SeriesView<'_>, level: f64) {
         let (n, points) = (self.harmonics, self.taus.len());
         let c = x.coeffs();
         let [p0, p1, p2] = &mut self.values;
@@ -152,7 +170,7 @@ impl GridTable {
         p0.iter_mut().for_each(|v| *v -= level);
     }
 
-    fn at(&self, j: usize) -> [f64; 3] {
+    pub(crate) fn at(&self, j: usize) -> [f64; 3] {
         [self.values[0][j], self.values[1][j], self.values[2][j]]
     }
 }
@@ -567,21 +585,35 @@ mod tests {
     use crate::FourierSeries;
 
     /// The grid table's `p, p', p''` are `eval_derivs`' bit for bit at every
-    /// grid point, for orders below and beyond the recurrence's reseeding
-    /// (every 16 harmonics), and the table follows a change of order.
+    /// grid point, on both grids (the finder's and the extrema's), for orders
+    /// below and beyond the recurrence's reseeding (every 16 harmonics), and
+    /// the table follows a change of order or grid.
     #[test]
     fn grid_table_values_equal_eval_derivs_bit_for_bit() {
         let mut grid = GridTable::default();
         for n in [1usize, 11, 16, 17, 40, 11] {
             let c: Vec<f64> = (0..2 * n + 1).map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0).collect();
             let x = SeriesView::new(&c).unwrap();
-            grid.prepare(n);
-            grid.evaluate(x, 0.3);
-            assert_eq!(grid.taus.len(), 2 * n + 3);
-            for (j, &t) in grid.taus.iter().enumerate() {
-                let mut want = x.eval_derivs(t);
-                want[0] -= 0.3;
-                assert_eq!(grid.at(j).map(f64::to_bits), want.map(f64::to_bits), "N = {n}, point {j}");
+            for uniform in [false, true, false] {
+                let (level, cells) = (if uniform { 0.0 } else { 0.3 }, 2 * n + 2);
+                if uniform {
+                    grid.prepare_uniform(n);
+                } else {
+                    grid.prepare(n);
+                }
+                grid.evaluate(x, level);
+                assert_eq!(grid.taus.len(), cells + 1);
+                for (j, &t) in grid.taus.iter().enumerate() {
+                    let want_t = match (j == cells, uniform) {
+                        (true, _) => TWO_PI,
+                        (false, true) => TWO_PI * j as f64 / cells as f64,
+                        (false, false) => TWO_PI / cells as f64 * j as f64,
+                    };
+                    assert_eq!(t.to_bits(), want_t.to_bits(), "N = {n}, point {j}, uniform {uniform}");
+                    let mut want = x.eval_derivs(t);
+                    want[0] -= level;
+                    assert_eq!(grid.at(j).map(f64::to_bits), want.map(f64::to_bits), "N = {n}, point {j}");
+                }
             }
         }
     }

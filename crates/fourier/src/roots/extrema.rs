@@ -29,13 +29,19 @@
 //! at a fraction of the cost: only the cells near the two extrema are refined,
 //! and only their two critical points polished.
 
-use super::{derivative_bounds, polish, Problem};
+use super::{derivative_bounds, polish, GridTable, Problem};
 use crate::series::{Extrema, SeriesView};
 use crate::TWO_PI;
 
 /// Cells narrower than this are not bisected further (a safety net; the
 /// certified tests decide long before).
 const MIN_WIDTH: f64 = 1e-13;
+
+thread_local! {
+    /// The grid table of the last order taken on this thread ([`extrema`]
+    /// has no finder object of its own to keep it in).
+    static GRID: std::cell::RefCell<GridTable> = std::cell::RefCell::new(GridTable::default());
+}
 
 /// One cell with `sign * (x, x', x'')` at its ends.
 #[derive(Debug, Clone, Copy)]
@@ -76,12 +82,13 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
     // the root finder's problem for the level 0: its bounds, rounding slack and sign tests
     let b = Problem::new(x, 0.0, bound, 0.0);
     let cells = 2 * n + 2;
-    let grid: Vec<(f64, [f64; 3])> = (0..=cells)
-        .map(|k| {
-            let t = if k == cells { TWO_PI } else { TWO_PI * k as f64 / cells as f64 };
-            (t, x.eval_derivs(t))
-        })
-        .collect();
+    // the grid's values from this thread's table (those of eval_derivs, bit for bit)
+    let grid: Vec<(f64, [f64; 3])> = GRID.with(|g| {
+        let mut g = g.borrow_mut();
+        g.prepare_uniform(n);
+        g.evaluate(x, 0.0);
+        g.taus.iter().enumerate().map(|(j, &t)| (t, g.at(j))).collect()
+    });
     let budget = 4 * cells + 64;
     match (largest(x, &b, &grid, 1.0, budget), largest(x, &b, &grid, -1.0, budget)) {
         (Some((max, tau_max, _)), Some((min, tau_min, _))) => Extrema { max, tau_max, min: -min, tau_min },

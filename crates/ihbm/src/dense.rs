@@ -191,35 +191,88 @@ fn all_finite(a: &[f64]) -> bool {
 
 /// `PA = LU` in place (column-major `n x n`; unit `L` below the diagonal, `U`
 /// on and above it), the largest entry of each column as its pivot.
+///
+/// The right-looking elimination taken two steps at a time: step `k` is
+/// applied to column `k + 1` alone, which then gives step `k + 1` its pivot,
+/// and every later column gets both steps in one sweep (each entry is loaded
+/// and stored once for two updates instead of twice). Every entry sees the
+/// same subtractions in the same order as one step at a time: step `k + 1`'s
+/// row interchange touches rows below `k` only and moves their multipliers of
+/// step `k` with them, so it commutes with step `k`'s update of the later columns.
 fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
-    for k in 0..n {
-        let col = &a[k * n + k..(k + 1) * n];
-        let (mut p, mut best) = (0, col[0].abs());
-        for (i, v) in col.iter().enumerate().skip(1) {
-            if v.abs() > best {
-                (p, best) = (i, v.abs());
-            }
-        }
-        let p = k + p;
-        pivots[k] = p;
-        if p != k {
-            a.chunks_exact_mut(n).for_each(|c| c.swap(k, p));
-        }
-        let pivot = a[k * n + k];
-        if pivot == 0.0 {
+    let mut k = 0;
+    while k < n {
+        if !pivot_step(a, n, k, pivots) || k + 1 == n {
+            k += 1;
             continue;
         }
-        let inv = 1.0 / pivot;
-        let (left, right) = a.split_at_mut((k + 1) * n);
-        let lk = &mut left[k * n + k + 1..];
-        lk.iter_mut().for_each(|v| *v *= inv);
-        for cj in right.chunks_exact_mut(n) {
-            let (head, tail) = cj.split_at_mut(k + 1);
-            let ukj = head[k];
-            if ukj != 0.0 {
-                tail.iter_mut().zip(&*lk).for_each(|(v, l)| *v -= l * ukj);
+        let (done, later) = a.split_at_mut((k + 1) * n);
+        eliminate(&mut later[..n], k, &done[k * n + k + 1..]);
+        let second = pivot_step(a, n, k + 1, pivots);
+        let (done, later) = a.split_at_mut((k + 2) * n);
+        let (lk, lk1) = (&done[k * n + k + 1..(k + 1) * n], &done[(k + 1) * n + k + 2..]);
+        for cj in later.chunks_exact_mut(n) {
+            eliminate_two(cj, k, lk, second.then_some(lk1));
+        }
+        k += 2;
+    }
+}
+
+/// Step `k`'s pivot: the first largest `|a_ik|`, `i >= k`, its row swapped
+/// with row `k` in every column, the multipliers below it scaled; `false`
+/// (nothing to eliminate) when that pivot is 0.
+fn pivot_step(a: &mut [f64], n: usize, k: usize, pivots: &mut [usize]) -> bool {
+    let col = &a[k * n + k..(k + 1) * n];
+    let (mut p, mut best) = (0, col[0].abs());
+    for (i, v) in col.iter().enumerate().skip(1) {
+        if v.abs() > best {
+            (p, best) = (i, v.abs());
+        }
+    }
+    let p = k + p;
+    pivots[k] = p;
+    if p != k {
+        a.chunks_exact_mut(n).for_each(|c| c.swap(k, p));
+    }
+    let pivot = a[k * n + k];
+    if pivot == 0.0 {
+        return false;
+    }
+    let inv = 1.0 / pivot;
+    a[k * n + k + 1..(k + 1) * n].iter_mut().for_each(|v| *v *= inv);
+    true
+}
+
+/// Step `k` on column `c`: rows below `k` minus the multipliers `lk` times its
+/// row-`k` entry (skipped when that is 0).
+#[inline(always)]
+fn eliminate(c: &mut [f64], k: usize, lk: &[f64]) {
+    let ukj = c[k];
+    if ukj != 0.0 {
+        c[k + 1..].iter_mut().zip(lk).for_each(|(v, l)| *v -= l * ukj);
+    }
+}
+
+/// Steps `k` and (with its multipliers `lk1`) `k + 1` on column `c`, the
+/// rows below `k + 1` in one sweep; each step skipped where its row entry is 0.
+#[inline(always)]
+fn eliminate_two(c: &mut [f64], k: usize, lk: &[f64], lk1: Option<&[f64]>) {
+    let u0 = c[k];
+    if u0 != 0.0 {
+        c[k + 1] -= lk[0] * u0;
+    }
+    let u1 = c[k + 1];
+    let (rows, l0) = (&mut c[k + 2..], &lk[1..]);
+    match lk1.filter(|_| u1 != 0.0) {
+        Some(l1) if u0 != 0.0 => {
+            for ((v, a0), a1) in rows.iter_mut().zip(l0).zip(l1) {
+                *v -= a0 * u0;
+                *v -= a1 * u1;
             }
         }
+        Some(l1) => rows.iter_mut().zip(l1).for_each(|(v, l)| *v -= l * u1),
+        None if u0 != 0.0 => rows.iter_mut().zip(l0).for_each(|(v, l)| *v -= l * u0),
+        None => {}
     }
 }
 
@@ -360,6 +413,63 @@ mod tests {
     }
 
     /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
+    /// The right-looking elimination one step at a time, as the reference.
+    fn one_step_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
+        for k in 0..n {
+            let col = &a[k * n + k..(k + 1) * n];
+            let (mut p, mut best) = (0, col[0].abs());
+            for (i, v) in col.iter().enumerate().skip(1) {
+                if v.abs() > best {
+                    (p, best) = (i, v.abs());
+                }
+            }
+            pivots[k] = k + p;
+            if p != 0 {
+                a.chunks_exact_mut(n).for_each(|c| c.swap(k, k + p));
+            }
+            let pivot = a[k * n + k];
+            if pivot == 0.0 {
+                continue;
+            }
+            let inv = 1.0 / pivot;
+            let (left, right) = a.split_at_mut((k + 1) * n);
+            let lk = &mut left[k * n + k + 1..];
+            lk.iter_mut().for_each(|v| *v *= inv);
+            for cj in right.chunks_exact_mut(n) {
+                let ukj = cj[k];
+                if ukj != 0.0 {
+                    cj[k + 1..].iter_mut().zip(&*lk).for_each(|(v, l)| *v -= l * ukj);
+                }
+            }
+        }
+    }
+
+    /// Two steps at a time give the one-step factors and pivots bit for bit:
+    /// orders 1 .. 33 (odd and even), dense matrices, ones with many zero
+    /// entries (the skipped updates) and with zero columns (zero pivots).
+    #[test]
+    fn two_step_elimination_equals_one_step_bit_for_bit() {
+        for n in 1..34 {
+            for variant in 0..3 {
+                let mut a = uniform(n * n);
+                if variant >= 1 {
+                    a.iter_mut().enumerate().filter(|(k, _)| k % 3 == 1).for_each(|(_, v)| *v = 0.0);
+                }
+                if variant == 2 {
+                    let j = n / 2;
+                    a[j * n..(j + 1) * n].iter_mut().for_each(|v| *v = 0.0);
+                }
+                let (mut got, mut want) = (a.clone(), a);
+                let (mut pg, mut pw) = (vec![0; n], vec![0; n]);
+                unblocked_lu(&mut got, n, &mut pg);
+                one_step_lu(&mut want, n, &mut pw);
+                assert_eq!(pg, pw, "order {n}, variant {variant}: pivots");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "order {n}, variant {variant}: factors");
+            }
+        }
+    }
+
     /// Every entry of `row_dots` is its row's `Iterator::sum` bit for bit:
     /// orders 0 .. 30, row counts that are and are not multiples of four, and
     /// signed zeros (a sum of `-0.0` products is `-0.0`).

@@ -10,7 +10,8 @@
 //! sequence: at these sizes faer's recursive blocking costs more than the
 //! arithmetic (the bordered system of order 24 of the spur curve at N = 11:
 //! 3.4 against 4.3 us per factor-and-solve, interleaved runs; at order 47
-//! both take ~15 us). Larger systems use faer.
+//! both take ~15 us), taken two elimination steps per sweep over the later
+//! columns (bit for bit the one-step factors). Larger systems use faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};

@@ -215,7 +215,8 @@ impl ContactFinder {
     fn level_roots(&mut self, x: SeriesView<'_>, b: f64) {
         let n = x.harmonics();
         // sqrt(a^2 + b^2), not hypot: within an ulp of it, several times cheaper, and the slack covers it
-        let amp: f64 = (1..=n).map(|k| (x.cos_coeff(k) * x.cos_coeff(k) + x.sin_coeff(k) * x.sin_coeff(k)).sqrt()).sum();
+        let amp: f64 =
+            (1..=n).map(|k| (x.cos_coeff(k) * x.cos_coeff(k) + x.sin_coeff(k) * x.sin_coeff(k)).sqrt()).sum();
         let slack = 8.0 * f64::EPSILON * (n as f64 + 2.0) * (x.a0().abs() + b + amp);
         let clear = |c: f64| (x.a0() - c).abs() > amp + slack;
         let levels = [(b, &mut self.upper), (-b, &mut self.lower)];

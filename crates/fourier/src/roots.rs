@@ -262,7 +262,14 @@ fn derivative_bounds(x: SeriesView<'_>) -> [f64; 4] {
 
 impl RootFinder {
     pub fn new(opts: RootOptions) -> Self {
-        RootFinder { opts, stack: Vec::new(), raw: Vec::new(), record: false, leaves: Vec::new(), grid: GridTable::default() }
+        RootFinder {
+            opts,
+            stack: Vec::new(),
+            raw: Vec::new(),
+            record: false,
+            leaves: Vec::new(),
+            grid: GridTable::default(),
+        }
     }
 
     pub fn options(&self) -> RootOptions {

@@ -159,7 +159,9 @@ pub(crate) fn frc(
             .iter()
             .map(|e| json!({"kind": e.kind.as_str(), "omega": e.point.omega, "element": e.element, "detail": e.detail}))
             .collect();
-        crate::cli::print_json(&json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}))?;
+        crate::cli::print_json(
+            &json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}),
+        )?;
     } else {
         println!("{} points, stop {:?}", c.points.len(), c.stop);
         for e in &c.events {

@@ -214,7 +214,8 @@ impl ContactFinder {
     /// The roots of `x = b` and `x = -b` into `upper` and `lower`.
     fn level_roots(&mut self, x: SeriesView<'_>, b: f64) {
         let n = x.harmonics();
-        // sqrt(a^2 + b^2), not hypot: within an ulp of it, several times cheaper, and the slack covers it
+        // sqrt(a^2 + b^2), not hypot: within two ulps of it away from overflow, several times
+        // cheaper, and the slack covers it (an overflow makes amp infinite: the search runs)
         let amp: f64 =
             (1..=n).map(|k| (x.cos_coeff(k) * x.cos_coeff(k) + x.sin_coeff(k) * x.sin_coeff(k)).sqrt()).sum();
         let slack = 8.0 * f64::EPSILON * (n as f64 + 2.0) * (x.a0().abs() + b + amp);

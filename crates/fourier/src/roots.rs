@@ -131,10 +131,13 @@ impl GridTable {
         };
         self.harmonics = n;
         self.uniform = uniform;
-        self.taus = (0..=cells).map(tau).collect();
+        self.taus.clear();
+        self.taus.extend((0..=cells).map(tau));
         let points = self.taus.len();
-        self.cos = vec![0.0; n * points];
-        self.sin = vec![0.0; n * points];
+        for table in [&mut self.cos, &mut self.sin] {
+            table.clear();
+            table.resize(n * points, 0.0);
+        }
         for (j, &t) in self.taus.iter().enumerate() {
             for (k, (c, s)) in HarmonicIter::new(t).take(n).enumerate() {
                 self.cos[k * points + j] = c;
@@ -146,6 +149,7 @@ impl GridTable {
     /// `p = x - level`, `p'`, `p''` at every grid point into `values`, each
     /// summed over the harmonics in the order of [`SeriesView::eval_derivs`].
     pub(crate) fn evaluate(&mut self, x: SeriesView<'_>, level: f64) {
+        debug_assert_eq!(x.harmonics(), self.harmonics, "grid table of another order");
         let (n, points) = (self.harmonics, self.taus.len());
         let c = x.coeffs();
         let [p0, p1, p2] = &mut self.values;
@@ -598,10 +602,11 @@ mod tests {
     #[test]
     fn grid_table_values_equal_eval_derivs_bit_for_bit() {
         let mut grid = GridTable::default();
-        for n in [1usize, 11, 16, 17, 40, 11] {
-            let c: Vec<f64> = (0..2 * n + 1).map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0).collect();
+        for (draw, n) in [1usize, 11, 11, 16, 17, 40, 11].into_iter().enumerate() {
+            // a new series on every draw, also where the table of the order is kept
+            let c: Vec<f64> = (0..2 * n + 1).map(|i| ((i * 7919 + 13 * draw + 5) % 101) as f64 / 50.0 - 1.0).collect();
             let x = SeriesView::new(&c).unwrap();
-            for uniform in [false, true, false] {
+            for uniform in [false, false, true, true, false] {
                 let (level, cells) = (if uniform { 0.0 } else { 0.3 }, 2 * n + 2);
                 if uniform {
                     grid.prepare_uniform(n);

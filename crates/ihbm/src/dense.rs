@@ -413,7 +413,6 @@ mod tests {
         }
     }
 
-    /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
     /// The right-looking elimination one step at a time, as the reference.
     fn one_step_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
         for k in 0..n {
@@ -495,6 +494,7 @@ mod tests {
         assert!(out.iter().all(|v| v.to_bits() == want.to_bits()), "{out:?} vs {want:?}");
     }
 
+    /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
     #[test]
     fn solves_a_random_system_and_detects_singularity() {
         for n in [23, SMALL_ORDER, 80] {

@@ -601,7 +601,7 @@ fn solve_cmd(model: ModelArgs, omega: f64, json: bool) -> Result<u8, Fail> {
             "floquet_multipliers": [pair(r.floquet.multipliers[0]), pair(r.floquet.multipliers[1])],
             "regime": s.regime().as_str(), "iterations": s.report.iterations, "residual": s.report.final_residual,
         });
-        println!("{v}");
+        print_json(&v)?;
     } else {
         println!(
                 "Omega = {omega}: x_max = {:.10}, x_min = {:.10}, mean = {:.10}, half p-p = {:.10}\nregime {}, {}, stable {}, multipliers {:?}\n{} iterations, residual {:.2e}",
@@ -915,5 +915,23 @@ pub fn execute(cli: Cli) -> u8 {
             eprintln!("error: {m}");
             3
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `frc --json` of the typed rows is, byte for byte, the `serde_json` map
+    /// form it replaced (sorted keys, the same numbers), on a curve with events.
+    #[test]
+    fn frc_json_rows_print_the_map_form_byte_for_byte() {
+        let co = ihbm::CurveOptions { harmonics: 7, ..Default::default() };
+        let c = ihbm::frequency_response(&GearParams::baseline(), 0.6, 1.2, &co).expect("curve");
+        assert!(!c.events.is_empty() && c.points.len() > 20, "{} points, {} events", c.points.len(), c.events.len());
+        let pts: Vec<_> = c.points.iter().map(|q| serde_json::json!({"omega": q.omega, "x_max": q.x_max, "x_min": q.x_min, "a0": q.a0, "stable": q.stable, "regime": q.regime.as_str(), "floquet_multipliers": [pair(q.multipliers[0]), pair(q.multipliers[1])]})).collect();
+        let evs: Vec<_> = c.events.iter().map(|e| serde_json::json!({"kind": e.kind, "detail": e.detail, "omega": e.omega, "x_max": e.x_max, "x_min": e.x_min})).collect();
+        let maps = serde_json::json!({"points": pts, "events": evs, "stop": format!("{:?}", c.stop)}).to_string();
+        assert_eq!(serde_json::to_string(&FrcJson::of(&c)).expect("serialise"), maps);
     }
 }

@@ -89,7 +89,7 @@ pub(crate) fn solve(g: &GenericModel, o: &SolveOptions, omega: f64, json: bool) 
             "switching_refinement": refinement_json(&p),
             "elements": els, "coordinates": coords,
         });
-        println!("{v}");
+        crate::cli::print_json(&v)?;
     } else {
         println!(
             "Omega = {omega} ({} model): stable {}, spectral radius {:.6} (multipliers on the {})",
@@ -209,10 +209,9 @@ pub(crate) fn simulate(
         );
         let coords: Vec<Value> =
             (0..g.model.dof()).map(|i| json!({"index": i, "max": st.q_max[i], "min": st.q_min[i]})).collect();
-        println!(
-            "{}",
-            json!({"model": g.kind, "omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "elements": els, "coordinates": coords, "strobe": st.strobe})
-        );
+        crate::cli::print_json(
+            &json!({"model": g.kind, "omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "elements": els, "coordinates": coords, "strobe": st.strobe}),
+        )?;
     } else {
         println!("period-{} orbit after {} periods ({} model)", st.order, st.periods_integrated, g.kind);
         for ((n, (mx, mn)), r) in names.zip(st.u_max.iter().zip(&st.u_min)).zip(&regimes) {

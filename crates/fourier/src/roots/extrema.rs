@@ -82,12 +82,21 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
     // the root finder's problem for the level 0: its bounds, rounding slack and sign tests
     let b = Problem::new(x, 0.0, bound, 0.0);
     let cells = 2 * n + 2;
-    // the grid's values from this thread's table (those of eval_derivs, bit for bit)
-    let grid: Vec<(f64, [f64; 3])> = GRID.with(|g| {
+    // the grid's values from this thread's table (those of eval_derivs, bit for
+    // bit), or from eval_derivs itself while the thread's locals are torn down
+    let from_table = |g: &std::cell::RefCell<GridTable>| {
         let mut g = g.borrow_mut();
         g.prepare_uniform(n);
         g.evaluate(x, 0.0);
-        g.taus.iter().enumerate().map(|(j, &t)| (t, g.at(j))).collect()
+        g.taus.iter().enumerate().map(|(j, &t)| (t, g.at(j))).collect::<Vec<(f64, [f64; 3])>>()
+    };
+    let grid = GRID.try_with(from_table).unwrap_or_else(|_| {
+        (0..=cells)
+            .map(|k| {
+                let t = if k == cells { TWO_PI } else { TWO_PI * k as f64 / cells as f64 };
+                (t, x.eval_derivs(t))
+            })
+            .collect()
     });
     let budget = 4 * cells + 64;
     match (largest(x, &b, &grid, 1.0, budget), largest(x, &b, &grid, -1.0, budget)) {

@@ -853,10 +853,9 @@ fn simulate_cmd(model: ModelArgs, omega: f64, periods: usize, csv: Option<PathBu
             .map_err(|e| Fail::Compute(format!("{}: {e}", path.display())))?;
     }
     if json {
-        println!(
-            "{}",
-            serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe})
-        );
+        print_json(
+            &serde_json::json!({"omega": omega, "order": st.order, "periods_integrated": st.periods_integrated, "x_max": st.x_max, "x_min": st.x_min, "regime": regime.as_str(), "strobe": st.strobe}),
+        )?;
     } else {
         println!(
             "period-{} orbit after {} periods: x_max = {:.10}, x_min = {:.10}, regime {}",

@@ -116,17 +116,7 @@ impl TrigMoments {
     /// Add `weight * int_{t1}^{t2} (cos k tau, sin k tau)` for all `k`: `O(kmax)`
     /// with two `sin_cos` calls plus re-seeding.
     pub fn add_interval(&mut self, t1: f64, t2: f64, weight: f64) {
-        let (m, d) = (0.5 * (t1 + t2), 0.5 * (t2 - t1));
-        self.c[0] += weight * 2.0 * d;
-        let kmax = self.kmax();
-        let rot_m = HarmonicIter::new(m);
-        let rot_d = HarmonicIter::new(d);
-        for (k, ((cm, sm), (_, sd))) in rot_m.zip(rot_d).take(kmax).enumerate() {
-            let kk = (k + 1) as f64;
-            let f = weight * 2.0 * sd / kk;
-            self.c[k + 1] += f * cm;
-            self.s[k + 1] += f * sm;
-        }
+        add_interval_weighted([self], t1, t2, [weight]);
     }
 
     /// [`TrigMoments::add_interval`] of one interval into `self` with weight
@@ -134,22 +124,8 @@ impl TrigMoments {
     /// computed once (each set's moments bit for bit those of its own
     /// `add_interval`). Both sets must have the same `kmax`.
     pub fn add_interval_to_both(&mut self, other: &mut TrigMoments, t1: f64, t2: f64, weight: f64, other_weight: f64) {
-        let kmax = self.kmax();
-        assert_eq!(kmax, other.kmax(), "moment sets of different orders");
-        let (m, d) = (0.5 * (t1 + t2), 0.5 * (t2 - t1));
-        self.c[0] += weight * 2.0 * d;
-        other.c[0] += other_weight * 2.0 * d;
-        let rot_m = HarmonicIter::new(m);
-        let rot_d = HarmonicIter::new(d);
-        for (k, ((cm, sm), (_, sd))) in rot_m.zip(rot_d).take(kmax).enumerate() {
-            let kk = (k + 1) as f64;
-            let f = weight * 2.0 * sd / kk;
-            self.c[k + 1] += f * cm;
-            self.s[k + 1] += f * sm;
-            let g = other_weight * 2.0 * sd / kk;
-            other.c[k + 1] += g * cm;
-            other.s[k + 1] += g * sm;
-        }
+        assert_eq!(self.kmax(), other.kmax(), "moment sets of different orders");
+        add_interval_weighted([self, other], t1, t2, [weight, other_weight]);
     }
 
     /// `C_k` for any integer `k` within range (`C_{-k} = C_k`).
@@ -213,6 +189,27 @@ impl TrigMoments {
         let dim = 2 * harmonics + 1;
         self.weighted_into(eps, nu, dim, cw, sw);
         add_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
+    }
+}
+
+/// `weights[i] * int_{t1}^{t2} (cos k tau, sin k tau)` into `sets[i]` for
+/// all `k` up to the first set's `kmax`, the trigonometric values of the
+/// interval computed once for all sets (each set's arithmetic that of one).
+fn add_interval_weighted<const W: usize>(mut sets: [&mut TrigMoments; W], t1: f64, t2: f64, weights: [f64; W]) {
+    let (m, d) = (0.5 * (t1 + t2), 0.5 * (t2 - t1));
+    for (set, w) in sets.iter_mut().zip(weights) {
+        set.c[0] += w * 2.0 * d;
+    }
+    let kmax = sets[0].kmax();
+    let rot_m = HarmonicIter::new(m);
+    let rot_d = HarmonicIter::new(d);
+    for (k, ((cm, sm), (_, sd))) in rot_m.zip(rot_d).take(kmax).enumerate() {
+        let kk = (k + 1) as f64;
+        for (set, w) in sets.iter_mut().zip(weights) {
+            let f = w * 2.0 * sd / kk;
+            set.c[k + 1] += f * cm;
+            set.s[k + 1] += f * sm;
+        }
     }
 }
 

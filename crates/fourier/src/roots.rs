@@ -123,16 +123,10 @@ impl GridTable {
             return;
         }
         let cells = 2 * n + 2;
-        let h = TWO_PI / cells as f64;
-        let tau = |k: usize| match (k == cells, uniform) {
-            (true, _) => TWO_PI,
-            (false, true) => TWO_PI * k as f64 / cells as f64,
-            (false, false) => h * k as f64,
-        };
         self.harmonics = n;
         self.uniform = uniform;
         self.taus.clear();
-        self.taus.extend((0..=cells).map(tau));
+        self.taus.extend((0..=cells).map(|k| grid_tau(k, cells, uniform)));
         let points = self.taus.len();
         for table in [&mut self.cos, &mut self.sin] {
             table.clear();
@@ -176,6 +170,17 @@ impl GridTable {
 
     pub(crate) fn at(&self, j: usize) -> [f64; 3] {
         [self.values[0][j], self.values[1][j], self.values[2][j]]
+    }
+}
+
+/// Point `k` of a grid of `cells` cells over one period: the root finder's
+/// `h k` with `h = 2 pi / cells`, or the extrema's `2 pi k / cells`
+/// (`uniform`), the last one `2 pi` exactly either way.
+pub(crate) fn grid_tau(k: usize, cells: usize, uniform: bool) -> f64 {
+    match (k == cells, uniform) {
+        (true, _) => TWO_PI,
+        (false, true) => TWO_PI * k as f64 / cells as f64,
+        (false, false) => TWO_PI / cells as f64 * k as f64,
     }
 }
 

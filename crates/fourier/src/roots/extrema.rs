@@ -29,7 +29,7 @@
 //! at a fraction of the cost: only the cells near the two extrema are refined,
 //! and only their two critical points polished.
 
-use super::{derivative_bounds, polish, GridTable, Problem};
+use super::{derivative_bounds, grid_tau, polish, GridTable, Problem};
 use crate::series::{Extrema, SeriesView};
 use crate::TWO_PI;
 
@@ -90,14 +90,9 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
         g.evaluate(x, 0.0);
         g.taus.iter().enumerate().map(|(j, &t)| (t, g.at(j))).collect::<Vec<(f64, [f64; 3])>>()
     };
-    let grid = GRID.try_with(from_table).unwrap_or_else(|_| {
-        (0..=cells)
-            .map(|k| {
-                let t = if k == cells { TWO_PI } else { TWO_PI * k as f64 / cells as f64 };
-                (t, x.eval_derivs(t))
-            })
-            .collect()
-    });
+    let grid = GRID
+        .try_with(from_table)
+        .unwrap_or_else(|_| (0..=cells).map(|k| grid_tau(k, cells, true)).map(|t| (t, x.eval_derivs(t))).collect());
     let budget = 4 * cells + 64;
     match (largest(x, &b, &grid, 1.0, budget), largest(x, &b, &grid, -1.0, budget)) {
         (Some((max, tau_max, _)), Some((min, tau_min, _))) => Extrema { max, tau_max, min: -min, tau_min },

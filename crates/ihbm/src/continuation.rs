@@ -102,6 +102,15 @@ impl Default for ContinuationOptions {
 /// ([`ContinuationOptions::creep_points`]).
 pub const CREEP_STEPS: f64 = 16.0;
 
+/// A located test value above this fraction of the bracket's values marks a
+/// jump, not a zero: the bracket has shrunk to `event_tol` around it, and at a
+/// simple zero the value there is about `|f'| event_tol`.
+const JUMP_RTOL: f64 = 1e-6;
+
+/// How many times over the brackets left between an event's trials are
+/// searched for further sign changes ([`Continuation::locate`]).
+const SEARCH_DEPTH: usize = 3;
+
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
 const REJOIN_STEPS: f64 = 16.0;
@@ -147,6 +156,12 @@ pub struct LocatedEvent {
     pub point: BranchPoint,
     /// Index of the branch point just before the event.
     pub after_point: usize,
+    /// The test function jumps across zero here instead of passing through
+    /// it: the bracket shrank to `event_tol` around a value that does not
+    /// vanish (a test switching between two evaluations, e.g. refined and
+    /// series multipliers). Not a bifurcation ([`Continuation::locate`]).
+    #[serde(default)]
+    pub jump: bool,
 }
 
 /// Test functions watched along a branch (folds, bifurcations, grazing ...).
@@ -597,8 +612,8 @@ impl Continuation {
             // events between last and pt
             for k in 0..mon.count() {
                 if last.tests[k] * pt.tests[k] < 0.0 {
-                    if let Some(ev) = self.locate(sys, mon, &last, &pt, k) {
-                        events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1 });
+                    for (ev, jump) in self.locate(sys, mon, &last, &pt, k) {
+                        events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1, jump });
                     }
                 }
             }
@@ -712,7 +727,13 @@ impl Continuation {
 
     /// Illinois on `sigma in (0, h)` for a sign change of test `k` between
     /// `from` and `to`; every trial point is corrected onto the branch and
-    /// only its test `k` evaluated, the located point gets all tests.
+    /// only its test `k` evaluated, the located point gets all tests. Where
+    /// the bracket closes on a jump of the test instead of a zero, the jump is
+    /// returned as such (`jump = true`). Any further sign change between
+    /// neighbouring trials (a jump pairs with a zero, or three zeros share the
+    /// bracket) is searched in turn, so a jump cannot hide a zero that the
+    /// trials saw. The located points in arclength order; none from a bracket
+    /// whose trial point cannot be corrected.
     pub(crate) fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -720,21 +741,55 @@ impl Continuation {
         from: &BranchPoint,
         to: &BranchPoint,
         k: usize,
-    ) -> Option<BranchPoint> {
-        let n = self.n;
-        let tol = self.opts.event_tol;
-        let (sigma, (y, t, iters)) = fourier::roots::illinois(
+    ) -> Vec<(BranchPoint, bool)> {
+        let mut found = Vec::new();
+        let bracket = ((0.0, from.tests[k]), (to.s - from.s, to.tests[k]));
+        self.locate_in(sys, mon, (from, to, k), bracket, SEARCH_DEPTH, &mut found);
+        found.sort_by(|a, b| a.0.s.total_cmp(&b.0.s));
+        found
+    }
+
+    /// [`Continuation::locate`] on the sub-bracket `(lo, f_lo), (hi, f_hi)` of `(0, h)`.
+    fn locate_in<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        (from, to, k): (&BranchPoint, &BranchPoint, usize),
+        ((lo, f_lo), (hi, f_hi)): ((f64, f64), (f64, f64)),
+        depth: usize,
+        found: &mut Vec<(BranchPoint, bool)>,
+    ) {
+        let (n, tol) = (self.n, self.opts.event_tol);
+        let mut samples = vec![(lo, f_lo), (hi, f_hi)];
+        let Some((sigma, (y, t, iters))) = fourier::roots::illinois(
             |sig| {
                 let (y, t, iters) = self.trial_at(sys, from, to, sig)?;
-                Some((mon.test(k, &y[..n], y[n], &t), (y, t, iters)))
+                let v = mon.test(k, &y[..n], y[n], &t);
+                samples.push((sig, v));
+                Some((v, (y, t, iters)))
             },
-            0.0,
-            to.s - from.s,
-            from.tests[k],
-            to.tests[k],
+            lo,
+            hi,
+            f_lo,
+            f_hi,
             tol,
-        )?;
-        Some(self.make_point(mon, &y, t, from.s + sigma, iters))
+        ) else {
+            return;
+        };
+        let f = samples.last().map_or(0.0, |&(_, v)| v);
+        samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let jump = f.abs() > JUMP_RTOL * f_lo.abs().max(f_hi.abs());
+        found.push((self.make_point(mon, &y, t, from.s + sigma, iters), jump));
+        if depth == 0 {
+            return;
+        }
+        for pair in samples.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            let located = (a.0 - sigma).abs() <= tol && (b.0 - sigma).abs() <= tol;
+            if a.1 * b.1 < 0.0 && !located {
+                self.locate_in(sys, mon, (from, to, k), (a, b), depth - 1, found);
+            }
+        }
     }
 }
 

@@ -337,7 +337,9 @@ fn build_curve(
     let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
-    for ev in &branch.events {
+    // the spur pair's tests (closed-form multipliers, extrema) are continuous:
+    // a jump across zero is no event of the curve
+    for ev in branch.events.iter().filter(|ev| !ev.jump) {
         let bp = &ev.point;
         let cp = curve_point(params, parameter, omega, bp);
         if ev.index == TEST_FOLD {

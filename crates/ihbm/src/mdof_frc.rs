@@ -90,6 +90,23 @@ pub struct ModelCurve {
     pub points: Vec<ModelCurvePoint>,
     pub events: Vec<ModelCurveEvent>,
     pub stop: StopReason,
+    /// Where a test function jumps across zero instead of passing through it
+    /// (kind and element of the test; not events). For the multiplier tests
+    /// this is where the refined multipliers are not available and the
+    /// series' stand in, which differ most next to folds: the stability
+    /// reported there is uncertain.
+    #[serde(default)]
+    pub test_jumps: Vec<ModelTestJump>,
+}
+
+/// A jump of a test function across zero ([`ModelCurve::test_jumps`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelTestJump {
+    pub kind: ModelEventKind,
+    pub element: Option<String>,
+    pub omega: f64,
+    /// The continuation parameter's value there.
+    pub lambda: f64,
 }
 
 const TEST_FOLD: usize = 0;
@@ -142,10 +159,25 @@ impl ModelMonitor {
         // each point's regimes against its own gaps (the system holds the last evaluation's parameter)
         let mut at = self.sys.borrow().model().clone();
         let points = branch.points.iter().map(|bp| self.curve_point(bp, &mut at)).collect();
+        let (jumps, located): (Vec<_>, Vec<_>) = branch.events.iter().partition(|ev| ev.jump);
         let events =
-            branch.events.iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim, &mut at)).collect();
+            located.into_iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim, &mut at)).collect();
+        let test_jumps = jumps.into_iter().map(|ev| self.test_jump(ev, &mut at)).collect();
         let (nu, harmonics) = (self.sys.borrow().nu(), self.sys.borrow().harmonics());
-        ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop }
+        ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop, test_jumps }
+    }
+
+    fn test_jump(&self, ev: &crate::continuation::LocatedEvent, at: &mut Model) -> ModelTestJump {
+        let cp = self.curve_point(&ev.point, at);
+        let (kind, element) = match ev.index {
+            TEST_FOLD => (ModelEventKind::Fold, None),
+            TEST_PD => (ModelEventKind::PeriodDoubling, None),
+            TEST_NS => (ModelEventKind::NeimarkSacker, None),
+            k => {
+                (ModelEventKind::Grazing, Some(self.sys.borrow().model().elements[self.gaps[(k - 3) / 4]].name.clone()))
+            }
+        };
+        ModelTestJump { kind, element, omega: cp.omega, lambda: ev.point.lambda }
     }
 }
 

@@ -119,3 +119,49 @@ fn tangents_are_the_branch_tangents() {
         assert!(err < 1e-10, "lambda {}: tangent {:?} off by {err:e}", p.lambda, p.tangent);
     }
 }
+
+/// A test function that switches between two evaluations at `lambda = jump`:
+/// `lambda - below` before it, `lambda - above` after it, so with
+/// `below < jump < above` it passes through zero at `below`, jumps from
+/// positive to negative at `jump`, and passes through zero again at `above`.
+struct Switching {
+    below: f64,
+    jump: f64,
+    above: f64,
+}
+
+impl BranchMonitor for Switching {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        out[0] = lambda - if lambda < self.jump { self.below } else { self.above };
+    }
+}
+
+/// A bracket that closes on a jump of the test function reports it as a jump,
+/// not as an event, and the zeros around it are located all the same; a test
+/// that only jumps gives no event. (Zeros that share one step with the jump
+/// are found where the event trials separate them, which is not guaranteed:
+/// two sign changes within one step are invisible to any sign test.)
+#[test]
+fn a_jump_of_the_test_is_no_event_and_hides_no_zero() {
+    for (below, jump, above, ds_max) in [(0.9, 1.0, 1.3, 0.05), (0.5, 1.2, 1.5, 0.1), (1.0, 1.1, 1.25, 0.02)] {
+        let mut mon = Switching { below, jump, above };
+        let mut cont = Continuation::new(2, ContinuationOptions { ds_max, ..options() });
+        let branch = cont.run(&mut Cubic::default(), &mut mon, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+        let zeros: Vec<f64> = branch.events.iter().filter(|e| !e.jump).map(|e| e.point.lambda).collect();
+        let jumps: Vec<f64> = branch.events.iter().filter(|e| e.jump).map(|e| e.point.lambda).collect();
+        let case = format!("zeros {below} {above}, jump {jump}, ds_max {ds_max}: {zeros:?} {jumps:?}");
+        assert_eq!(zeros.len(), 2, "{case}");
+        assert!((zeros[0] - below).abs() < 1e-9 && (zeros[1] - above).abs() < 1e-9, "{case}");
+        assert_eq!(jumps.len(), 1, "{case}");
+        assert!((jumps[0] - jump).abs() < 1e-9, "{case}");
+    }
+    // a test that only jumps (its zeros outside the range)
+    let mut mon = Switching { below: -1.0, jump: 1.0, above: 5.0 };
+    let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut mon, &[0.0, 0.0], 0.0, 1.0);
+    let events = branch.expect("branch").events;
+    assert!(events.len() == 1 && events[0].jump && (events[0].point.lambda - 1.0).abs() < 1e-9, "{events:?}");
+}

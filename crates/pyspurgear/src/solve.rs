@@ -368,6 +368,16 @@ fn model_curve_dict<'py>(py: Python<'py>, c: &ModelCurve) -> PyResult<Bound<'py,
         events.append(ev)?;
     }
     d.set_item("events", events)?;
+    let jumps = pyo3::types::PyList::empty(py);
+    for j in &c.test_jumps {
+        let jd = PyDict::new(py);
+        jd.set_item("test", j.kind.as_str())?;
+        jd.set_item("element", j.element.clone())?;
+        jd.set_item("lambda", j.lambda)?;
+        jd.set_item("omega", j.omega)?;
+        jumps.append(jd)?;
+    }
+    d.set_item("test_jumps", jumps)?;
     d.set_item("stop", format!("{:?}", c.stop))?;
     Ok(d)
 }

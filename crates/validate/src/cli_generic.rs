@@ -159,14 +159,27 @@ pub(crate) fn frc(
             .iter()
             .map(|e| json!({"kind": e.kind.as_str(), "omega": e.point.omega, "element": e.element, "detail": e.detail}))
             .collect();
-        crate::cli::print_json(
-            &json!({"model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop)}),
-        )?;
+        let jumps: Vec<Value> = c
+            .test_jumps
+            .iter()
+            .map(|j| json!({"test": j.kind.as_str(), "omega": j.omega, "element": j.element}))
+            .collect();
+        crate::cli::print_json(&json!({
+            "model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop), "test_jumps": jumps
+        }))?;
     } else {
         println!("{} points, stop {:?}", c.points.len(), c.stop);
         for e in &c.events {
             let el = e.element.as_deref().map(|n| format!(" {n}")).unwrap_or_default();
             println!("{}{el} {} at Omega = {:.10}", e.kind.as_str(), e.detail, e.point.omega);
+        }
+        for j in &c.test_jumps {
+            let el = j.element.as_deref().map(|n| format!(" {n}")).unwrap_or_default();
+            println!(
+                "{}{el} test jumps across zero at Omega = {:.10} (not an event; stability uncertain there)",
+                j.kind.as_str(),
+                j.omega
+            );
         }
     }
     Ok(0)

@@ -132,6 +132,29 @@ fn md_events(md: &mut String, branches: &[ModelCurve], pname: &str) {
         }
     }
     md.push('\n');
+    md_test_jumps(md, branches, pname);
+}
+
+/// Where a test function jumped across zero (not an event): the stability
+/// next to these parameter values is uncertain.
+fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
+    let jumps: Vec<(usize, &ihbm::mdof_frc::ModelTestJump)> =
+        branches.iter().enumerate().flat_map(|(b, c)| c.test_jumps.iter().map(move |j| (b, j))).collect();
+    if jumps.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "{} test function(s) jumped across zero instead of passing through it; these are not events. For the multiplier \
+         tests this is where the refined multipliers could not be computed and the series' stand in, which differ most \
+         next to folds: the stability reported right there is uncertain.\n\n| branch | test | element | {pname} |\n|---|---|---|---|",
+        jumps.len()
+    );
+    for (b, j) in jumps {
+        let _ =
+            writeln!(md, "| {b} | {} | {} | {} |", j.kind.as_str(), j.element.as_deref().unwrap_or(""), f(j.lambda));
+    }
+    md.push('\n');
 }
 
 pub(super) fn curve_study(

@@ -337,9 +337,10 @@ fn build_curve(
     let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
-    // the spur pair's tests (closed-form multipliers, extrema) are continuous:
-    // a jump across zero is no event of the curve
-    for ev in branch.events.iter().filter(|ev| !ev.jump) {
+    // the spur pair's multipliers are closed form: a jump of a test is a real
+    // change at a corner of the branch (a change of the contact structure) and
+    // stays an event, as before jumps were told apart
+    for ev in &branch.events {
         let bp = &ev.point;
         let cp = curve_point(params, parameter, omega, bp);
         if ev.index == TEST_FOLD {

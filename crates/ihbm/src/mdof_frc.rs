@@ -90,11 +90,14 @@ pub struct ModelCurve {
     pub points: Vec<ModelCurvePoint>,
     pub events: Vec<ModelCurveEvent>,
     pub stop: StopReason,
-    /// Where a test function jumps across zero instead of passing through it
-    /// (kind and element of the test; not events). For the multiplier tests
-    /// this is where the refined multipliers are not available and the
-    /// series' stand in, which differ most next to folds: the stability
-    /// reported there is uncertain.
+    /// Where a multiplier test (period doubling, Neimark-Sacker) changes sign
+    /// by a jump instead of passing through zero: the stability changes there,
+    /// but not by a multiplier through -1 or the unit circle, so these are not
+    /// events. A jump comes from the switch between refined multipliers and
+    /// the series' where the refinement fails (they differ most next to
+    /// folds; the stability right there is uncertain) or from a change of the
+    /// contact structure at a corner of the branch. Jumps of the fold and
+    /// grazing tests stay events (a turning point or contact change at a corner).
     #[serde(default)]
     pub test_jumps: Vec<ModelTestJump>,
 }
@@ -102,7 +105,9 @@ pub struct ModelCurve {
 /// A jump of a test function across zero ([`ModelCurve::test_jumps`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelTestJump {
+    /// `PeriodDoubling` or `NeimarkSacker`: the test that jumps.
     pub kind: ModelEventKind,
+    /// Always `None` (kept for the shape of an event).
     pub element: Option<String>,
     pub omega: f64,
     /// The continuation parameter's value there.
@@ -159,7 +164,10 @@ impl ModelMonitor {
         // each point's regimes against its own gaps (the system holds the last evaluation's parameter)
         let mut at = self.sys.borrow().model().clone();
         let points = branch.points.iter().map(|bp| self.curve_point(bp, &mut at)).collect();
-        let (jumps, located): (Vec<_>, Vec<_>) = branch.events.iter().partition(|ev| ev.jump);
+        // a fold or grazing test that jumps across zero (at a corner of the
+        // branch) still marks a turning point or a contact change
+        let (jumps, located): (Vec<_>, Vec<_>) =
+            branch.events.iter().partition(|ev| ev.jump && matches!(ev.index, TEST_PD | TEST_NS));
         let events =
             located.into_iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim, &mut at)).collect();
         let test_jumps = jumps.into_iter().map(|ev| self.test_jump(ev, &mut at)).collect();
@@ -167,17 +175,11 @@ impl ModelMonitor {
         ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop, test_jumps }
     }
 
+    /// A multiplier test's jump (`TEST_PD` or `TEST_NS`).
     fn test_jump(&self, ev: &crate::continuation::LocatedEvent, at: &mut Model) -> ModelTestJump {
         let cp = self.curve_point(&ev.point, at);
-        let (kind, element) = match ev.index {
-            TEST_FOLD => (ModelEventKind::Fold, None),
-            TEST_PD => (ModelEventKind::PeriodDoubling, None),
-            TEST_NS => (ModelEventKind::NeimarkSacker, None),
-            k => {
-                (ModelEventKind::Grazing, Some(self.sys.borrow().model().elements[self.gaps[(k - 3) / 4]].name.clone()))
-            }
-        };
-        ModelTestJump { kind, element, omega: cp.omega, lambda: ev.point.lambda }
+        let kind = if ev.index == TEST_PD { ModelEventKind::PeriodDoubling } else { ModelEventKind::NeimarkSacker };
+        ModelTestJump { kind, element: None, omega: cp.omega, lambda: ev.point.lambda }
     }
 }
 

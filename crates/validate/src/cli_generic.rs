@@ -175,11 +175,7 @@ pub(crate) fn frc(
         }
         for j in &c.test_jumps {
             let el = j.element.as_deref().map(|n| format!(" {n}")).unwrap_or_default();
-            println!(
-                "{}{el} test jumps across zero at Omega = {:.10} (not an event; stability uncertain there)",
-                j.kind.as_str(),
-                j.omega
-            );
+            println!("{}{el} test jumps across zero at Omega = {:.10} (not an event)", j.kind.as_str(), j.omega);
         }
     }
     Ok(0)

@@ -135,8 +135,7 @@ fn md_events(md: &mut String, branches: &[ModelCurve], pname: &str) {
     md_test_jumps(md, branches, pname);
 }
 
-/// Where a test function jumped across zero (not an event): the stability
-/// next to these parameter values is uncertain.
+/// Where a multiplier test changed sign by a jump (not an event).
 fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
     let jumps: Vec<(usize, &ihbm::mdof_frc::ModelTestJump)> =
         branches.iter().enumerate().flat_map(|(b, c)| c.test_jumps.iter().map(move |j| (b, j))).collect();
@@ -145,14 +144,15 @@ fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
     }
     let _ = writeln!(
         md,
-        "{} test function(s) jumped across zero instead of passing through it; these are not events. For the multiplier \
-         tests this is where the refined multipliers could not be computed and the series' stand in, which differ most \
-         next to folds: the stability reported right there is uncertain.\n\n| branch | test | element | {pname} |\n|---|---|---|---|",
+        "At {} point(s) a multiplier test changed sign by a jump instead of passing through zero: the stability \
+         changes there, but not by a multiplier through -1 or the unit circle, so these are not events. A jump comes \
+         from the switch between refined and series multipliers where the refinement fails (they differ most next to \
+         folds: the stability right there is uncertain) or from a change of contact at a corner of the branch.\n\n\
+         | branch | test | {pname} |\n|---|---|---|",
         jumps.len()
     );
     for (b, j) in jumps {
-        let _ =
-            writeln!(md, "| {b} | {} | {} | {} |", j.kind.as_str(), j.element.as_deref().unwrap_or(""), f(j.lambda));
+        let _ = writeln!(md, "| {b} | {} | {} |", j.kind.as_str(), f(j.lambda));
     }
     md.push('\n');
 }

@@ -1,6 +1,8 @@
 //! Interrupted runs: `spurgear run` killed in the middle of a map, of a
-//! sweep and of a frequency-response continuation, then `--resume`d, ends with the same data files as an uninterrupted
-//! run; a checkpoint of another config is refused.
+//! sweep and of a frequency-response continuation (of the spur pair, and of
+//! a multi-DOF model after its first branch), then `--resume`d, ends with the
+//! same data files as an uninterrupted run; a checkpoint of another config is
+//! refused.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -78,6 +80,11 @@ fn run_and_kill(cfg: &Path, out: &Path, study: &str, min_units: usize) {
 }
 
 fn resume_case(tag: &str, text: &str, study: &str, min_units: usize) {
+    resume_case_against(tag, text, ("mu = 0.2", "mu = 0.25"), study, min_units);
+}
+
+/// [`resume_case`], the refused config made from `text` by the replacement `other`.
+fn resume_case_against(tag: &str, text: &str, other: (&str, &str), study: &str, min_units: usize) {
     let dir = tmpdir(tag);
     let cfg = dir.join("c.toml");
     std::fs::write(&cfg, text).unwrap();
@@ -91,10 +98,11 @@ fn resume_case(tag: &str, text: &str, study: &str, min_units: usize) {
     assert!(stored >= min_units);
 
     // a checkpoint of another config is refused, naming the checkpoint, and left intact
-    let other = dir.join("other.toml");
-    std::fs::write(&other, text.replace("mu = 0.2", "mu = 0.25")).unwrap();
+    let other_cfg = dir.join("other.toml");
+    assert!(text.contains(other.0));
+    std::fs::write(&other_cfg, text.replace(other.0, other.1)).unwrap();
     let st = bin()
-        .args(["run", other.to_str().unwrap(), "--out", cut.to_str().unwrap(), "--quiet", "--resume"])
+        .args(["run", other_cfg.to_str().unwrap(), "--out", cut.to_str().unwrap(), "--quiet", "--resume"])
         .output()
         .unwrap();
     assert_eq!(st.status.code(), Some(2), "{}", String::from_utf8_lossy(&st.stderr));
@@ -132,4 +140,13 @@ fn killed_sweep_resumes_to_identical_files() {
 fn killed_continuation_resumes_to_identical_files() {
     // the continuation stores its progress every 20 points: kill after the first
     resume_case("frc", &format!("{MODEL}{FRC}"), "c", 1);
+}
+
+/// The shipped idler config (two meshes): its frequency study stores each
+/// traced branch, the period-2 branches and each RK45 sweep direction as
+/// finished parts; killed after the first branch.
+#[test]
+fn killed_multi_dof_frequency_study_resumes_to_identical_files() {
+    let text = include_str!("../../../configs/idler.toml");
+    resume_case_against("generic", text, ("input_torque = 30.0", "input_torque = 31.0"), "idler_frc", 1);
 }

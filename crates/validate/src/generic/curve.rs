@@ -160,7 +160,7 @@ fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
 pub(super) fn curve_study(
     v: &Validated,
     g: &GenericModel,
-    name: &str,
+    (name, ck): (&str, Option<&Checkpoint>),
     parameter: ModelParam,
     omega: f64,
     range: (f64, f64),
@@ -199,7 +199,7 @@ pub(super) fn curve_study(
         trace_model(&g.model, parameter, omega, from, to, guess, &co)
             .map_err(|source| StudyError::Continuation { study: name.into(), source })
     };
-    let first = trace(range.0, range.1, guess.as_deref())?;
+    let first = cached_unit(ck, name, "branch0", || trace(range.0, range.1, guess.as_deref()))?;
     let mut branches = vec![first];
     // a branch that turns back at a fold and leaves through its start does not
     // cover the range: a second branch is traced from the other end
@@ -212,9 +212,8 @@ pub(super) fn curve_study(
             end.set(parameter, range.1);
             continued_guess(&end, omega, co.harmonics, co.nu)
         };
-        if let Ok(second) = trace(range.1, range.0, guess2.as_deref()) {
-            branches.push(second);
-        }
+        let second = cached_unit(ck, name, "branch1", || Ok(trace(range.1, range.0, guess2.as_deref()).ok()))?;
+        branches.extend(second);
     }
     let pname = parameter.name(&g.model);
     let counts: Vec<String> =
@@ -242,7 +241,11 @@ pub(super) fn curve_study(
     }
     md.push_str(&start_note);
     if parameter == ModelParam::Omega {
-        let period2 = period2_branches(&g.model, &branches, range, &co, &mut md);
+        let (period2, lines) = cached_unit(ck, name, "period2", || {
+            let mut lines = String::new();
+            Ok((period2_branches(&g.model, &branches, range, &co, &mut lines), lines))
+        })?;
+        md.push_str(&lines);
         branches.extend(period2);
     }
     md_contact_findings(&mut md, &g.model, &branches, &pname);
@@ -254,7 +257,7 @@ pub(super) fn curve_study(
     let sweep = if sweep_points > 0 && parameter == ModelParam::Omega {
         let up = linspace(range.0.min(range.1), range.0.max(range.1), sweep_points);
         let down: Vec<f64> = up.iter().rev().copied().collect();
-        let (su, sd) = rayon::join(|| sweep_model(&g.model, &up), || sweep_model(&g.model, &down));
+        let (su, sd) = super::sweep::sweeps_up_and_down(&g.model, (name, ck), &up, &down)?;
         files.push((format!("{name}_sweep.csv"), super::sweep::sweep_csv(&g.model, &su, &sd)));
         let _ = writeln!(md, "RK45 sweep up and down over {sweep_points} frequencies drawn over the curve.\n");
         Some((su, sd))

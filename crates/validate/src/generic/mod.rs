@@ -7,9 +7,10 @@
 //! helpers they share are here. Every finding stated in a report is computed
 //! from the study's own data.
 
+use crate::checkpoint::Checkpoint;
 use crate::config::{GenericModel, RefineSwitching, Study, Validated};
 use crate::output::{f, Csv};
-use crate::studies::{StudyError, StudyOutput};
+use crate::studies::{cached_unit, StudyError, StudyOutput};
 use gearmodel::{Model, ModelParam};
 use gearsim::model_periodic::{shoot_model, steady_state_model};
 use gearsim::{ShootingOptions, SimOptions, SteadyOptions};
@@ -151,20 +152,36 @@ pub(crate) fn output(name: &str, markdown: String, files: Vec<(String, Vec<u8>)>
     StudyOutput { name: name.into(), markdown, files, passed, checkpoint: None }
 }
 
-/// Run one study of a generic model.
-pub fn run_study(v: &Validated, g: &GenericModel, study: &Study) -> Result<StudyOutput, StudyError> {
+/// Run one study of a generic model; the finished parts of a frequency
+/// curve or a sweep (each traced branch, the period-2 branches, each sweep
+/// direction) go to `ck` and are taken from there when an interrupted run
+/// stored them.
+pub fn run_study(
+    v: &Validated,
+    g: &GenericModel,
+    study: &Study,
+    ck: Option<&Checkpoint>,
+) -> Result<StudyOutput, StudyError> {
     match study {
         Study::Point { name, omegas } => point::point_study(v, g, name, omegas),
-        Study::Frc { name, from, to, sweep_points, harmonics } => {
-            curve::curve_study(v, g, name, ModelParam::Omega, f64::NAN, (*from, *to), *harmonics, *sweep_points, false)
-        }
+        Study::Frc { name, from, to, sweep_points, harmonics } => curve::curve_study(
+            v,
+            g,
+            (name, ck),
+            ModelParam::Omega,
+            f64::NAN,
+            (*from, *to),
+            *harmonics,
+            *sweep_points,
+            false,
+        ),
         Study::Param { name, parameter, omega, from, to, start } => {
             let par = ModelParam::parse(parameter, &g.model)
                 .map_err(|e| StudyError::Map { study: name.clone(), message: e.to_string() })?;
             curve::curve_study(
                 v,
                 g,
-                name,
+                (name, None),
                 par,
                 *omega,
                 (*from, *to),
@@ -173,7 +190,7 @@ pub fn run_study(v: &Validated, g: &GenericModel, study: &Study) -> Result<Study
                 *start == crate::config::Start::WorstStable,
             )
         }
-        Study::Sweep { name, from, to, points } => sweep::sweep_study(g, name, *from, *to, *points),
+        Study::Sweep { name, from, to, points } => sweep::sweep_study(g, (name, ck), *from, *to, *points),
         Study::Validate { name, omegas, rel_error, harmonics, .. } => {
             validation::validate_study(v, g, name, omegas, *rel_error, *harmonics)
         }

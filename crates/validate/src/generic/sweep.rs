@@ -23,16 +23,32 @@ pub(super) fn sweep_csv(
     csv.into_bytes()
 }
 
+/// One RK45 sweep over `up` and one over `down`, side by side, each a
+/// finished part of the study's checkpoint `ck`.
+#[allow(clippy::type_complexity)]
+pub(super) fn sweeps_up_and_down(
+    model: &Model,
+    (name, ck): (&str, Option<&Checkpoint>),
+    up: &[f64],
+    down: &[f64],
+) -> Result<(Vec<(f64, Vec<f64>, Vec<f64>)>, Vec<(f64, Vec<f64>, Vec<f64>)>), StudyError> {
+    let (su, sd) = rayon::join(
+        || cached_unit(ck, name, "sweep_up", || Ok(sweep_model(model, up))),
+        || cached_unit(ck, name, "sweep_down", || Ok(sweep_model(model, down))),
+    );
+    Ok((su?, sd?))
+}
+
 pub(super) fn sweep_study(
     g: &GenericModel,
-    name: &str,
+    (name, ck): (&str, Option<&Checkpoint>),
     from: f64,
     to: f64,
     points: usize,
 ) -> Result<StudyOutput, StudyError> {
     let up = linspace(from.min(to), from.max(to), points);
     let down: Vec<f64> = up.iter().rev().copied().collect();
-    let (su, sd) = rayon::join(|| sweep_model(&g.model, &up), || sweep_model(&g.model, &down));
+    let (su, sd) = sweeps_up_and_down(&g.model, (name, ck), &up, &down)?;
     let differ = su
         .iter()
         .zip(sd.iter().rev())

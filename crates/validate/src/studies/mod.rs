@@ -122,14 +122,7 @@ impl Runner<'_> {
         unit: &str,
         f: impl FnOnce() -> Result<T, StudyError>,
     ) -> Result<T, StudyError> {
-        if let Some(v) = self.ck.and_then(|c| c.load(unit)) {
-            return Ok(v);
-        }
-        let v = f()?;
-        if let Some(c) = self.ck {
-            c.store(unit, &v).map_err(|source| self.checkpoint_error(source))?;
-        }
-        Ok(v)
+        cached_unit(self.ck, self.name, unit, f)
     }
 
     pub fn checkpoint_error(&self, source: crate::checkpoint::CheckpointError) -> StudyError {
@@ -182,6 +175,34 @@ pub fn run_study(v: &Validated, study: &Study) -> Result<StudyOutput, StudyError
     run_study_in(v, study, &RunContext::default())
 }
 
+/// `f()`, or its result stored as `unit` in `ck` by an interrupted run of
+/// `study`; a result computed here is stored there.
+pub(crate) fn cached_unit<T: Serialize + DeserializeOwned>(
+    ck: Option<&Checkpoint>,
+    study: &str,
+    unit: &str,
+    f: impl FnOnce() -> Result<T, StudyError>,
+) -> Result<T, StudyError> {
+    if let Some(v) = ck.and_then(|c| c.load(unit)) {
+        return Ok(v);
+    }
+    let v = f()?;
+    if let Some(c) = ck {
+        c.store(unit, &v).map_err(|source| StudyError::Checkpoint { study: study.into(), source })?;
+    }
+    Ok(v)
+}
+
+/// The report's note that a study reused `loaded` finished parts of an interrupted run.
+fn resumed_note(md: &mut String, ck: Option<&Checkpoint>, study: &str) {
+    if let Some(n) = ck.map(|c| c.loaded()).filter(|&n| n > 0) {
+        let _ = writeln!(
+            md,
+            "_Resumed: {n} finished parts of `{study}` loaded from the checkpoint of an interrupted run._\n"
+        );
+    }
+}
+
 /// The checkpoint directory name of a study: per shard, so the tasks of a job
 /// array sharing one output directory never touch one another's checkpoints.
 fn checkpoint_name(study: &str, shard: (usize, usize)) -> String {
@@ -210,7 +231,11 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
         if matches!(study, Study::Map { .. }) {
             return crate::generic::map::resumable_map_study(v, g, study, open_checkpoint(v, study, ctx)?);
         }
-        return crate::generic::run_study(v, g, study);
+        let checkpoint = open_checkpoint(v, study, ctx)?;
+        let mut out = crate::generic::run_study(v, g, study, checkpoint.as_ref())?;
+        resumed_note(&mut out.markdown, checkpoint.as_ref(), study.name());
+        out.checkpoint = checkpoint;
+        return Ok(out);
     }
     let checkpoint = open_checkpoint(v, study, ctx)?;
     let r = Runner { v, name: study.name(), ck: checkpoint.as_ref(), ctx };
@@ -231,13 +256,7 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
             return crate::beyond::run_study(&v.params.to_model(), v.solve.harmonics, study);
         }
     };
-    if let Some(n) = r.ck.map(|c| c.loaded()).filter(|&n| n > 0) {
-        let _ = writeln!(
-            section.markdown,
-            "_Resumed: {n} finished parts of `{}` loaded from the checkpoint of an interrupted run._\n",
-            r.name
-        );
-    }
+    resumed_note(&mut section.markdown, r.ck, r.name);
     let Section { markdown, files, passed } = section;
     Ok(StudyOutput { name: study.name().into(), markdown, files, passed, checkpoint })
 }

@@ -552,17 +552,19 @@ impl Continuation {
         progress: BranchProgress,
         on_point: impl FnMut(&BranchProgress),
     ) -> Result<Branch, ContinuationError> {
-        self.resume_point(sys, &progress)?;
+        self.resume_point(sys, &progress, mon.count() + mon.payload())?;
         self.advance(sys, mon, progress, on_point)
     }
 
-    /// Check that `progress` belongs to this run's system and let the system
+    /// Check that `progress` belongs to this run's system and to a monitor
+    /// with `tests_len` test and payload values per point, and let the system
     /// accept its last point (a system fresh from its constructor takes its
     /// per-point state from it).
     pub(crate) fn resume_point<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
         progress: &BranchProgress,
+        tests_len: usize,
     ) -> Result<(), ContinuationError> {
         self.stale();
         let n = self.n;
@@ -570,6 +572,14 @@ impl Continuation {
         let Some(last) = progress.points.last().filter(|_| progress.points.iter().all(valid)) else {
             return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
         };
+        let tested = progress.points.iter().chain(progress.events.iter().map(|e| &e.point));
+        if let Some(p) = tested.into_iter().find(|p| p.tests.len() != tests_len) {
+            return Err(ContinuationError::Options(format!(
+                "progress does not belong to this monitor: a point at lambda = {} has {} test values, the monitor gives {tests_len}",
+                p.lambda,
+                p.tests.len()
+            )));
+        }
         sys.accept(&last.a, last.lambda);
         Ok(())
     }

@@ -168,7 +168,11 @@ impl Continuation {
         M2: BranchMonitor,
         F: Fn() -> (S2, M2) + Sync,
     {
-        self.resume_point(sys, &progress)?;
+        let tests_len = {
+            let (_, mon) = monitor();
+            mon.count() + mon.payload()
+        };
+        self.resume_point(sys, &progress, tests_len)?;
         self.pipeline(sys, &monitor, threads, Seed { progress, last_tested: true }, on_point)
     }
 

@@ -8,6 +8,7 @@
 mod common;
 
 use common::Silent;
+use ihbm::continuation::ContinuationError;
 use ihbm::continuation::{BranchMonitor, Continuation};
 use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
 
@@ -164,4 +165,23 @@ fn a_jump_of_the_test_is_no_event_and_hides_no_zero() {
     let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut mon, &[0.0, 0.0], 0.0, 1.0);
     let events = branch.expect("branch").events;
     assert!(events.len() == 1 && events[0].jump && (events[0].point.lambda - 1.0).abs() < 1e-9, "{events:?}");
+}
+
+/// A progress resumed with a monitor of another layout of test values is
+/// refused with an error naming it, not indexed out of bounds.
+#[test]
+fn a_progress_of_another_monitor_is_refused() {
+    let mut last = None;
+    let mut cont = Continuation::new(2, options());
+    cont.run_observed(&mut Cubic::default(), &mut Crossing, &[0.0, 0.0], 0.0, 1.0, |p| last = Some(p.clone()))
+        .expect("branch");
+    let progress = last.expect("progress");
+    let mut other = Switching { below: 0.5, jump: 1.0, above: 2.0 };
+    let resumed = Continuation::new(2, options()).resume(&mut Cubic::default(), &mut other, progress.clone(), |_| {});
+    assert!(resumed.is_ok(), "same layout: {resumed:?}");
+    let refused = Continuation::new(2, options()).resume(&mut Cubic::default(), &mut Silent, progress, |_| {});
+    match refused {
+        Err(ContinuationError::Options(m)) => assert!(m.contains("monitor"), "{m}"),
+        other => panic!("{other:?}"),
+    }
 }

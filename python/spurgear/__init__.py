@@ -71,6 +71,7 @@ __all__ = [
     "Solution",
     "Curve",
     "Event",
+    "TestJump",
     "Simulation",
     "SteadyState",
     "Orbit",
@@ -236,6 +237,21 @@ def _event(d: Dict[str, Any]) -> Event:
 
 
 @dataclass(frozen=True)
+class TestJump:
+    """Where a multiplier test (``test``: ``period_doubling`` or ``neimark_sacker``)
+    changed sign by a jump instead of passing through zero (general models):
+    the stability changes there, but not by a multiplier through -1 or the unit
+    circle, so it is no event. It comes from the switch between refined and
+    series multipliers where the refinement fails (next to folds: the stability
+    right there is uncertain) or from a change of contact at a corner of the branch."""
+
+    __test__ = False  # not a pytest class
+    test: str
+    lam: float
+    omega: float
+
+
+@dataclass(frozen=True)
 class Curve:
     """A curve traced by pseudo-arclength continuation (``frc``, ``param``); ``k`` points.
 
@@ -249,7 +265,8 @@ class Curve:
         u_max, u_min: float64 ``(k, n_elements)`` per element;
         element_regimes: str ``(k, n_elements)``.
     Also: ``events`` (list of ``Event``), ``element_names``, ``parameter``,
-    ``harmonics``, ``nu``, ``stop`` (why the continuation ended).
+    ``harmonics``, ``nu``, ``stop`` (why the continuation ended), and
+    ``test_jumps`` (list of ``TestJump``; general models, empty for the spur pair).
     """
 
     parameter: str
@@ -270,6 +287,7 @@ class Curve:
     element_regimes: np.ndarray
     events: List[Event]
     stop: str
+    test_jumps: List[TestJump] = field(default_factory=list)
 
     def __len__(self) -> int:
         return len(self.lam)
@@ -292,9 +310,10 @@ def _curve(d: Dict[str, Any]) -> Curve:
     k = len(d["lambda"])
     er = np.array(d["element_regimes"], dtype=str).reshape(k, len(d["element_names"]))
     a0 = d["coeffs"][:, 0] if k else np.zeros(0)
+    jumps = [TestJump(j["test"], j["lambda"], j["omega"]) for j in d.get("test_jumps", [])]
     return Curve(**common, x_max=d["u_max"][:, 0], x_min=d["u_min"][:, 0], a0=a0,
                  regime=er[:, 0], element_names=d["element_names"], u_max=d["u_max"], u_min=d["u_min"],
-                 element_regimes=er)
+                 element_regimes=er, test_jumps=jumps)
 
 
 def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, nu: int = 1,

@@ -158,3 +158,17 @@ def test_run_config_child_errors_keep_their_type_and_field(tmp_path):
 def _run_and_read(cfg, out):
     assert spurgear.run_config(cfg, out) is True
     return (out / "one.csv").read_text()
+
+
+def test_general_curve_reports_multiplier_test_jumps(root):
+    # the idler config's fold cluster at Omega = 0.3405: the refined multipliers fail at
+    # some points and the series' stand in, so the multiplier tests jump there; those
+    # jumps are listed apart and none of them is reported as a period doubling
+    g = spurgear.load_config(root / "configs" / "idler.toml")
+    c = spurgear.frc(g.model, 0.2, 2.5)  # the cluster lies where the branch comes back from 0.53
+    near = [j for j in c.test_jumps if abs(j.omega - 0.3405) < 1e-3]
+    assert near and {j.test for j in near} <= {"period_doubling", "neimark_sacker"}
+    assert all(isinstance(j.lam, float) for j in near)
+    for j in near:
+        assert not any(e.kind == "period_doubling" and abs(e.omega - j.omega) < 1e-9 for e in c.events)
+    assert spurgear.frc(spurgear.SpurPair(), 0.8, 1.0).test_jumps == []

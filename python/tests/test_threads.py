@@ -78,7 +78,8 @@ def _check_interrupt(call, stop_within):
     "call",
     [
         lambda m: spurgear.frc(m, 0.2, 2.5, harmonics=64),
-        lambda m: spurgear.param(m, "mesh2.phase1", 0.8, 0.0, 6.0, harmonics=128),
+        # N = 256: about 2 s uninterrupted on a quiet machine (N = 128 had become 0.4 s, inside the 0.5 s)
+        lambda m: spurgear.param(m, "mesh2.phase1", 0.8, 0.0, 6.0, harmonics=256),
         lambda m: spurgear.simulate(m, 0.8, periods=100_000, samples_per_period=1),
         lambda m: spurgear.steady_state(m, 0.7, periods=100_000),
         lambda m: spurgear.shoot(m, 0.7),

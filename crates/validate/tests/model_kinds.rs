@@ -220,6 +220,11 @@ fn solve_and_frc_json_contract_for_a_model_with_elements() {
         assert_eq!(kind == "grazing", !e["element"].is_null(), "element named for grazing only");
         assert!(e["omega"].as_f64().is_some() && e["detail"].is_string());
     }
+    // multiplier-test jumps: a list (often empty), each with its test and Omega
+    for j in v["test_jumps"].as_array().expect("test_jumps") {
+        assert!(["period_doubling", "neimark_sacker"].contains(&j["test"].as_str().unwrap()), "{j}");
+        assert!(j["omega"].as_f64().is_some() && j["element"].is_null());
+    }
     // spur-pair flags are refused for a general model
     let out =
         bin().args(["solve", "--config", cfg.to_str().unwrap(), "--omega", "0.5", "--mu", "0.1"]).output().unwrap();

@@ -239,11 +239,10 @@ def _event(d: Dict[str, Any]) -> Event:
 @dataclass(frozen=True)
 class TestJump:
     """Where a multiplier test (``test``: ``period_doubling`` or ``neimark_sacker``)
-    changed sign by a jump instead of passing through zero (general models):
-    the stability changes there, but not by a multiplier through -1 or the unit
-    circle, so it is no event. It comes from the switch between refined and
-    series multipliers where the refinement fails (next to folds: the stability
-    right there is uncertain) or from a change of contact at a corner of the branch."""
+    changed sign by a jump instead of passing through zero (general models): no
+    multiplier passes -1 or the unit circle there, so it is no event. Such jumps
+    arise where the refined multipliers give way to the series' (next to folds)
+    and at corners of the branch; the stability right at them is uncertain."""
 
     __test__ = False  # not a pytest class
     test: str

@@ -169,6 +169,6 @@ def test_general_curve_reports_multiplier_test_jumps(root):
     near = [j for j in c.test_jumps if abs(j.omega - 0.3405) < 1e-3]
     assert near and {j.test for j in near} <= {"period_doubling", "neimark_sacker"}
     assert all(isinstance(j.lam, float) for j in near)
-    for j in near:
-        assert not any(e.kind == "period_doubling" and abs(e.omega - j.omega) < 1e-9 for e in c.events)
+    # the period doubling the cluster had before jumps were told apart (0.34048..) is gone
+    assert not any(e.kind == "period_doubling" and abs(e.omega - 0.3405) < 1e-3 for e in c.events)
     assert spurgear.frc(spurgear.SpurPair(), 0.8, 1.0).test_jumps == []

@@ -102,14 +102,10 @@ impl Default for ContinuationOptions {
 /// ([`ContinuationOptions::creep_points`]).
 pub const CREEP_STEPS: f64 = 16.0;
 
-/// A located test value above this fraction of the bracket's values marks a
-/// jump, not a zero: the bracket has shrunk to `event_tol` around it, and at a
-/// simple zero the value there is about `|f'| event_tol`.
-const JUMP_RTOL: f64 = 1e-6;
-
-/// How many times over the brackets left between an event's trials are
-/// searched for further sign changes ([`Continuation::locate`]).
-const SEARCH_DEPTH: usize = 3;
+/// The values on both sides of an event's final bracket above this fraction
+/// of the bracket's end values mark a jump of the test, not a zero
+/// ([`is_jump`]).
+const JUMP_RTOL: f64 = 1e-3;
 
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
@@ -157,9 +153,9 @@ pub struct LocatedEvent {
     /// Index of the branch point just before the event.
     pub after_point: usize,
     /// The test function jumps across zero here instead of passing through
-    /// it: the bracket shrank to `event_tol` around a value that does not
-    /// vanish (a test switching between two evaluations, e.g. refined and
-    /// series multipliers). Not a bifurcation ([`Continuation::locate`]).
+    /// it: the bracket shrank to `event_tol` with values on both sides that
+    /// do not vanish (a test switching between two evaluations, e.g. refined
+    /// and series multipliers, or at a corner of the branch).
     #[serde(default)]
     pub jump: bool,
 }
@@ -572,8 +568,8 @@ impl Continuation {
         let Some(last) = progress.points.last().filter(|_| progress.points.iter().all(valid)) else {
             return Err(ContinuationError::Options(format!("progress does not belong to a system of dimension {n}")));
         };
-        let tested = progress.points.iter().chain(progress.events.iter().map(|e| &e.point));
-        if let Some(p) = tested.into_iter().find(|p| p.tests.len() != tests_len) {
+        let mut tested = progress.points.iter().chain(progress.events.iter().map(|e| &e.point));
+        if let Some(p) = tested.find(|p| p.tests.len() != tests_len) {
             return Err(ContinuationError::Options(format!(
                 "progress does not belong to this monitor: a point at lambda = {} has {} test values, the monitor gives {tests_len}",
                 p.lambda,
@@ -622,7 +618,7 @@ impl Continuation {
             // events between last and pt
             for k in 0..mon.count() {
                 if last.tests[k] * pt.tests[k] < 0.0 {
-                    for (ev, jump) in self.locate(sys, mon, &last, &pt, k) {
+                    if let Some((ev, jump)) = self.locate(sys, mon, &last, &pt, k) {
                         events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1, jump });
                     }
                 }
@@ -737,13 +733,10 @@ impl Continuation {
 
     /// Illinois on `sigma in (0, h)` for a sign change of test `k` between
     /// `from` and `to`; every trial point is corrected onto the branch and
-    /// only its test `k` evaluated, the located point gets all tests. Where
-    /// the bracket closes on a jump of the test instead of a zero, the jump is
-    /// returned as such (`jump = true`). Any further sign change between
-    /// neighbouring trials (a jump pairs with a zero, or three zeros share the
-    /// bracket) is searched in turn, so a jump cannot hide a zero that the
-    /// trials saw. The located points in arclength order; none from a bracket
-    /// whose trial point cannot be corrected.
+    /// only its test `k` evaluated, the located point gets all tests.
+    /// `(point, jump)`: `jump` where the bracket closed on a jump of the test
+    /// instead of a zero ([`is_jump`]). `None` when a trial point cannot be
+    /// corrected or its test is not finite.
     pub(crate) fn locate<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -751,56 +744,38 @@ impl Continuation {
         from: &BranchPoint,
         to: &BranchPoint,
         k: usize,
-    ) -> Vec<(BranchPoint, bool)> {
-        let mut found = Vec::new();
-        let bracket = ((0.0, from.tests[k]), (to.s - from.s, to.tests[k]));
-        self.locate_in(sys, mon, (from, to, k), bracket, SEARCH_DEPTH, &mut found);
-        found.sort_by(|a, b| a.0.s.total_cmp(&b.0.s));
-        found
-    }
-
-    /// [`Continuation::locate`] on the sub-bracket `(lo, f_lo), (hi, f_hi)` of `(0, h)`.
-    fn locate_in<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
-        &mut self,
-        sys: &mut S,
-        mon: &mut M,
-        (from, to, k): (&BranchPoint, &BranchPoint, usize),
-        ((lo, f_lo), (hi, f_hi)): ((f64, f64), (f64, f64)),
-        depth: usize,
-        found: &mut Vec<(BranchPoint, bool)>,
-    ) {
+    ) -> Option<(BranchPoint, bool)> {
         let (n, tol) = (self.n, self.opts.event_tol);
-        let mut samples = vec![(lo, f_lo), (hi, f_hi)];
-        let Some((sigma, (y, t, iters))) = fourier::roots::illinois(
+        let ends = [(0.0, from.tests[k]), (to.s - from.s, to.tests[k])];
+        let mut samples = ends.to_vec();
+        let (sigma, (y, t, iters)) = fourier::roots::illinois(
             |sig| {
                 let (y, t, iters) = self.trial_at(sys, from, to, sig)?;
                 let v = mon.test(k, &y[..n], y[n], &t);
                 samples.push((sig, v));
-                Some((v, (y, t, iters)))
+                v.is_finite().then_some((v, (y, t, iters)))
             },
-            lo,
-            hi,
-            f_lo,
-            f_hi,
+            ends[0].0,
+            ends[1].0,
+            ends[0].1,
+            ends[1].1,
             tol,
-        ) else {
-            return;
-        };
-        let f = samples.last().map_or(0.0, |&(_, v)| v);
-        samples.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let jump = f.abs() > JUMP_RTOL * f_lo.abs().max(f_hi.abs());
-        found.push((self.make_point(mon, &y, t, from.s + sigma, iters), jump));
-        if depth == 0 {
-            return;
-        }
-        for pair in samples.windows(2) {
-            let (a, b) = (pair[0], pair[1]);
-            let located = (a.0 - sigma).abs() <= tol && (b.0 - sigma).abs() <= tol;
-            if a.1 * b.1 < 0.0 && !located {
-                self.locate_in(sys, mon, (from, to, k), (a, b), depth - 1, found);
-            }
-        }
+        )?;
+        let jump = is_jump(&mut samples, ends);
+        Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump))
     }
+}
+
+/// Whether an Illinois run on the bracket `ends` closed on a jump: the test's
+/// values on the two sides of the final bracket (the one pair of
+/// neighbouring `samples` of opposite sign: each trial keeps the sign
+/// change on one side of it) both stay above [`JUMP_RTOL`] of the larger
+/// value at the ends. At a zero they are of the order of `|f'| event_tol`
+/// plus the test's noise (the corrector's tolerance), far below.
+fn is_jump(samples: &mut [(f64, f64)], ends: [(f64, f64); 2]) -> bool {
+    samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let scale = JUMP_RTOL * ends[0].1.abs().max(ends[1].1.abs());
+    samples.windows(2).any(|p| p[0].1 * p[1].1 < 0.0 && p[0].1.abs().min(p[1].1.abs()) > scale)
 }
 
 /// Why a run ends at the point just accepted: it lies on the range's bound,

@@ -17,7 +17,7 @@
 //! with product one); a located zero is kept as Neimark-Sacker only when a
 //! complex pair lies on the unit circle there.
 
-use crate::continuation::{BranchMonitor, BranchPoint, Continuation, ContinuationError, StopReason};
+use crate::continuation::{BranchMonitor, BranchPoint, Continuation, ContinuationError, LocatedEvent, StopReason};
 use crate::frc::CurveOptions;
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, floquet_multipliers};
@@ -91,13 +91,12 @@ pub struct ModelCurve {
     pub events: Vec<ModelCurveEvent>,
     pub stop: StopReason,
     /// Where a multiplier test (period doubling, Neimark-Sacker) changes sign
-    /// by a jump instead of passing through zero: the stability changes there,
-    /// but not by a multiplier through -1 or the unit circle, so these are not
-    /// events. A jump comes from the switch between refined multipliers and
-    /// the series' where the refinement fails (they differ most next to
-    /// folds; the stability right there is uncertain) or from a change of the
-    /// contact structure at a corner of the branch. Jumps of the fold and
-    /// grazing tests stay events (a turning point or contact change at a corner).
+    /// by a jump instead of passing through zero (docs/theory.md 4.1.4): no
+    /// multiplier passes -1 or the unit circle there, so these are not events.
+    /// Such jumps arise where the refined multipliers give way to the series'
+    /// (the refinement fails; the two differ most next to folds) and at
+    /// corners of the branch. Jumps of the fold and grazing tests stay events
+    /// (a turning point or a contact change at a corner).
     #[serde(default)]
     pub test_jumps: Vec<ModelTestJump>,
 }
@@ -107,8 +106,6 @@ pub struct ModelCurve {
 pub struct ModelTestJump {
     /// `PeriodDoubling` or `NeimarkSacker`: the test that jumps.
     pub kind: ModelEventKind,
-    /// Always `None` (kept for the shape of an event).
-    pub element: Option<String>,
     pub omega: f64,
     /// The continuation parameter's value there.
     pub lambda: f64,
@@ -176,10 +173,10 @@ impl ModelMonitor {
     }
 
     /// A multiplier test's jump (`TEST_PD` or `TEST_NS`).
-    fn test_jump(&self, ev: &crate::continuation::LocatedEvent, at: &mut Model) -> ModelTestJump {
+    fn test_jump(&self, ev: &LocatedEvent, at: &mut Model) -> ModelTestJump {
         let cp = self.curve_point(&ev.point, at);
         let kind = if ev.index == TEST_PD { ModelEventKind::PeriodDoubling } else { ModelEventKind::NeimarkSacker };
-        ModelTestJump { kind, element: None, omega: cp.omega, lambda: ev.point.lambda }
+        ModelTestJump { kind, omega: cp.omega, lambda: ev.point.lambda }
     }
 }
 
@@ -396,7 +393,7 @@ pub fn trace_model_observed(
 fn classify_event(
     mon: &ModelMonitor,
     points: &[BranchPoint],
-    ev: &crate::continuation::LocatedEvent,
+    ev: &LocatedEvent,
     dim: usize,
     at: &mut Model,
 ) -> Option<ModelCurveEvent> {

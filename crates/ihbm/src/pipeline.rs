@@ -383,7 +383,7 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
         if let Some(p) = prev.as_ref() {
             for k in 0..mon.count() {
                 if p.tests[k] * point.tests[k] < 0.0 {
-                    for (ev, jump) in ws.locate(&mut sys, &mut mon, p, &point, k) {
+                    if let Some((ev, jump)) = ws.locate(&mut sys, &mut mon, p, &point, k) {
                         events.push(LocatedEvent { index: k, point: ev, after_point: index - 1, jump });
                     }
                 }

@@ -141,13 +141,11 @@ impl BranchMonitor for Switching {
     }
 }
 
-/// A bracket that closes on a jump of the test function reports it as a jump,
-/// not as an event, and the zeros around it are located all the same; a test
-/// that only jumps gives no event. (Zeros that share one step with the jump
-/// are found where the event trials separate them, which is not guaranteed:
-/// two sign changes within one step are invisible to any sign test.)
+/// A bracket that closes on a jump of the test function reports it as a
+/// jump, at the jump, not as an event; the zeros in the steps around it are
+/// events as before, and a test that only jumps gives no event.
 #[test]
-fn a_jump_of_the_test_is_no_event_and_hides_no_zero() {
+fn a_jump_of_the_test_is_no_event() {
     for (below, jump, above, ds_max) in [(0.9, 1.0, 1.3, 0.05), (0.5, 1.2, 1.5, 0.1), (1.0, 1.1, 1.25, 0.02)] {
         let mut mon = Switching { below, jump, above };
         let mut cont = Continuation::new(2, ContinuationOptions { ds_max, ..options() });
@@ -167,8 +165,52 @@ fn a_jump_of_the_test_is_no_event_and_hides_no_zero() {
     assert!(events.len() == 1 && events[0].jump && (events[0].point.lambda - 1.0).abs() < 1e-9, "{events:?}");
 }
 
-/// A progress resumed with a monitor of another layout of test values is
-/// refused with an error naming it, not indexed out of bounds.
+/// `lambda - zero` plus a deterministic jitter of `1e-10` (the noise of a
+/// test computed on corrected points, e.g. refined multipliers).
+struct Noisy {
+    zero: f64,
+}
+
+impl BranchMonitor for Noisy {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        // from the last bits of lambda: different at every ulp, no zero to converge on
+        let jitter = (lambda.to_bits().wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        out[0] = lambda - self.zero + 1e-10 * jitter;
+    }
+}
+
+/// A zero of a noisy test in short steps is an event, not a jump: the values
+/// on both sides of the final bracket are the noise, far below the step's.
+#[test]
+fn a_noisy_zero_in_short_steps_is_no_jump() {
+    let o = ContinuationOptions { lambda_max: 4e-4, ds_initial: 2e-6, ds_max: 2e-6, ..options() };
+    let branch = Continuation::new(2, o).run(&mut Cubic::default(), &mut Noisy { zero: 1e-4 }, &[0.0, 0.0], 0.0, 1.0);
+    let branch = branch.expect("branch");
+    assert!(branch.points.len() > 100, "{} points", branch.points.len());
+    let e = &branch.events;
+    assert!(e.len() == 1 && !e[0].jump && (e[0].point.lambda - 1e-4).abs() < 1e-9, "{e:?}");
+}
+
+/// Two test functions: one more than [`Crossing`].
+struct TwoTests;
+
+impl BranchMonitor for TwoTests {
+    fn count(&self) -> usize {
+        2
+    }
+
+    fn tests(&mut self, a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        out[0] = a[0] - 0.5;
+        out[1] = lambda - 1.0;
+    }
+}
+
+/// A progress resumed with a monitor of another layout of test values (fewer
+/// or more) is refused with an error naming it, not indexed out of bounds.
 #[test]
 fn a_progress_of_another_monitor_is_refused() {
     let mut last = None;
@@ -179,9 +221,13 @@ fn a_progress_of_another_monitor_is_refused() {
     let mut other = Switching { below: 0.5, jump: 1.0, above: 2.0 };
     let resumed = Continuation::new(2, options()).resume(&mut Cubic::default(), &mut other, progress.clone(), |_| {});
     assert!(resumed.is_ok(), "same layout: {resumed:?}");
-    let refused = Continuation::new(2, options()).resume(&mut Cubic::default(), &mut Silent, progress, |_| {});
-    match refused {
-        Err(ContinuationError::Options(m)) => assert!(m.contains("monitor"), "{m}"),
-        other => panic!("{other:?}"),
+    for refused in [
+        Continuation::new(2, options()).resume(&mut Cubic::default(), &mut Silent, progress.clone(), |_| {}),
+        Continuation::new(2, options()).resume(&mut Cubic::default(), &mut TwoTests, progress, |_| {}),
+    ] {
+        match refused {
+            Err(ContinuationError::Options(m)) => assert!(m.contains("monitor"), "{m}"),
+            other => panic!("{other:?}"),
+        }
     }
 }

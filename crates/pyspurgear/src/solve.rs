@@ -372,7 +372,6 @@ fn model_curve_dict<'py>(py: Python<'py>, c: &ModelCurve) -> PyResult<Bound<'py,
     for j in &c.test_jumps {
         let jd = PyDict::new(py);
         jd.set_item("test", j.kind.as_str())?;
-        jd.set_item("element", j.element.clone())?;
         jd.set_item("lambda", j.lambda)?;
         jd.set_item("omega", j.omega)?;
         jumps.append(jd)?;

@@ -159,11 +159,8 @@ pub(crate) fn frc(
             .iter()
             .map(|e| json!({"kind": e.kind.as_str(), "omega": e.point.omega, "element": e.element, "detail": e.detail}))
             .collect();
-        let jumps: Vec<Value> = c
-            .test_jumps
-            .iter()
-            .map(|j| json!({"test": j.kind.as_str(), "omega": j.omega, "element": j.element}))
-            .collect();
+        let jumps: Vec<Value> =
+            c.test_jumps.iter().map(|j| json!({"test": j.kind.as_str(), "omega": j.omega})).collect();
         crate::cli::print_json(&json!({
             "model": g.kind, "points": pts, "events": evs, "stop": format!("{:?}", c.stop), "test_jumps": jumps
         }))?;
@@ -174,8 +171,7 @@ pub(crate) fn frc(
             println!("{}{el} {} at Omega = {:.10}", e.kind.as_str(), e.detail, e.point.omega);
         }
         for j in &c.test_jumps {
-            let el = j.element.as_deref().map(|n| format!(" {n}")).unwrap_or_default();
-            println!("{}{el} test jumps across zero at Omega = {:.10} (not an event)", j.kind.as_str(), j.omega);
+            println!("{} test jumps across zero at Omega = {:.10} (not an event)", j.kind.as_str(), j.omega);
         }
     }
     Ok(0)

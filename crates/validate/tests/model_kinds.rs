@@ -223,7 +223,7 @@ fn solve_and_frc_json_contract_for_a_model_with_elements() {
     // multiplier-test jumps: a list (often empty), each with its test and Omega
     for j in v["test_jumps"].as_array().expect("test_jumps") {
         assert!(["period_doubling", "neimark_sacker"].contains(&j["test"].as_str().unwrap()), "{j}");
-        assert!(j["omega"].as_f64().is_some() && j["element"].is_null());
+        assert!(j["omega"].as_f64().is_some());
     }
     // spur-pair flags are refused for a general model
     let out =

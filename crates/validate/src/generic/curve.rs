@@ -144,11 +144,10 @@ fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
     }
     let _ = writeln!(
         md,
-        "At {} point(s) a multiplier test changed sign by a jump instead of passing through zero: the stability \
-         changes there, but not by a multiplier through -1 or the unit circle, so these are not events. A jump comes \
-         from the switch between refined and series multipliers where the refinement fails (they differ most next to \
-         folds: the stability right there is uncertain) or from a change of contact at a corner of the branch.\n\n\
-         | branch | test | {pname} |\n|---|---|---|",
+        "At {} point(s) a multiplier test changed sign by a jump instead of passing through zero: no multiplier \
+         passes -1 or the unit circle there, so these are not events. Such jumps arise where the refined multipliers \
+         give way to the series' (they differ most next to folds) and at corners of the branch; the stability right \
+         at them is uncertain.\n\n| branch | test | {pname} |\n|---|---|---|",
         jumps.len()
     );
     for (b, j) in jumps {

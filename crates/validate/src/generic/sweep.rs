@@ -23,15 +23,17 @@ pub(super) fn sweep_csv(
     csv.into_bytes()
 }
 
+/// One RK45 sweep: `(omega, u_max, u_min)` per frequency ([`sweep_model`]).
+type Sweep = Vec<(f64, Vec<f64>, Vec<f64>)>;
+
 /// One RK45 sweep over `up` and one over `down`, side by side, each a
 /// finished part of the study's checkpoint `ck`.
-#[allow(clippy::type_complexity)]
 pub(super) fn sweeps_up_and_down(
     model: &Model,
     (name, ck): (&str, Option<&Checkpoint>),
     up: &[f64],
     down: &[f64],
-) -> Result<(Vec<(f64, Vec<f64>, Vec<f64>)>, Vec<(f64, Vec<f64>, Vec<f64>)>), StudyError> {
+) -> Result<(Sweep, Sweep), StudyError> {
     let (su, sd) = rayon::join(
         || cached_unit(ck, name, "sweep_up", || Ok(sweep_model(model, up))),
         || cached_unit(ck, name, "sweep_down", || Ok(sweep_model(model, down))),

@@ -337,9 +337,9 @@ fn build_curve(
     let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
-    // the spur pair's multipliers are closed form: a jump of a test is a real
-    // change at a corner of the branch (a change of the contact structure) and
-    // stays an event, as before jumps were told apart
+    // the spur pair's multipliers are closed form, so a jump of one of its
+    // tests is a real change at a corner of the branch (a change of the
+    // contact structure): it stays an event
     for ev in &branch.events {
         let bp = &ev.point;
         let cp = curve_point(params, parameter, omega, bp);

@@ -153,14 +153,7 @@ impl GearHb {
         let dim = 2 * n + 1;
         let x = SeriesView::new(a).map_err(|e| SystemError::NonFinite(e.to_string()))?;
         self.finder.find_into(x, b, &mut self.intervals).map_err(|e| SystemError::InvalidParameter(e.to_string()))?;
-        self.m_all.clear();
-        self.m_sign.clear();
-        for iv in &self.intervals {
-            let s = iv.state.sign();
-            if s != 0.0 {
-                self.m_all.add_interval_to_both(&mut self.m_sign, iv.start, iv.end, 1.0, s);
-            }
-        }
+        contact_moments(&self.intervals, &mut self.m_all, &mut self.m_sign);
         self.gram.iter_mut().for_each(|v| *v = 0.0);
         self.proj.iter_mut().for_each(|v| *v = 0.0);
         self.m_all.add_weighted_gram(eps, self.nu, n, 1.0, &mut self.gram, dim, &mut self.cw, &mut self.sw);
@@ -207,6 +200,20 @@ impl GearHb {
                     *c += f * p;
                 }
             }
+        }
+    }
+}
+
+/// The moments `int (cos k tau, sin k tau)` over the contact intervals into
+/// `all` (weight 1) and `sign` (weight `+1` in drive, `-1` in back contact),
+/// both cleared first.
+pub(crate) fn contact_moments(intervals: &[ContactInterval], all: &mut TrigMoments, sign: &mut TrigMoments) {
+    all.clear();
+    sign.clear();
+    for iv in intervals {
+        let s = iv.state.sign();
+        if s != 0.0 {
+            all.add_interval_to_both(sign, iv.start, iv.end, 1.0, s);
         }
     }
 }

@@ -522,8 +522,6 @@ fn closed_form(
     sw: &mut [f64],
 ) -> Result<(), SystemError> {
     let d1 = 2 * nh + 1;
-    st.m_all.clear();
-    st.m_sign.clear();
     if e.has_gap() {
         let u = SeriesView::new(&st.deflection).map_err(|err| SystemError::NonFinite(err.to_string()))?;
         let before = st.finder.stats();
@@ -533,16 +531,12 @@ fn closed_form(
         let after = st.finder.stats();
         ROOTS_TRACKED.fetch_add(after.tracked - before.tracked, Ordering::Relaxed);
         ROOTS_CERTIFIED.fetch_add(after.certified - before.certified, Ordering::Relaxed);
-        for iv in &st.intervals {
-            let s = iv.state.sign();
-            if s != 0.0 {
-                st.m_all.add_interval_to_both(&mut st.m_sign, iv.start, iv.end, 1.0, s);
-            }
-        }
+        crate::gear::contact_moments(&st.intervals, &mut st.m_all, &mut st.m_sign);
     } else {
         st.intervals.clear();
         st.intervals.push(ContactInterval { start: 0.0, end: TWO_PI, state: ContactState::Drive });
         st.m_all.set_full_period();
+        st.m_sign.clear();
     }
     st.gram.iter_mut().for_each(|v| *v = 0.0);
     st.proj.iter_mut().for_each(|v| *v = 0.0);

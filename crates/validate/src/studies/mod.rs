@@ -193,7 +193,7 @@ pub(crate) fn cached_unit<T: Serialize + DeserializeOwned>(
     Ok(v)
 }
 
-/// The report's note that a study reused `loaded` finished parts of an interrupted run.
+/// The report's note of how many finished parts of an interrupted run `ck` gave the study.
 fn resumed_note(md: &mut String, ck: Option<&Checkpoint>, study: &str) {
     if let Some(n) = ck.map(|c| c.loaded()).filter(|&n| n > 0) {
         let _ = writeln!(
@@ -227,17 +227,16 @@ fn open_checkpoint(v: &Validated, study: &Study, ctx: &RunContext) -> Result<Opt
 
 /// Run one study with checkpoints and progress bars from `ctx`.
 pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<StudyOutput, StudyError> {
+    let checkpoint = open_checkpoint(v, study, ctx)?;
     if let Some(g) = &v.generic {
         if matches!(study, Study::Map { .. }) {
-            return crate::generic::map::resumable_map_study(v, g, study, open_checkpoint(v, study, ctx)?);
+            return crate::generic::map::resumable_map_study(v, g, study, checkpoint);
         }
-        let checkpoint = open_checkpoint(v, study, ctx)?;
         let mut out = crate::generic::run_study(v, g, study, checkpoint.as_ref())?;
         resumed_note(&mut out.markdown, checkpoint.as_ref(), study.name());
         out.checkpoint = checkpoint;
         return Ok(out);
     }
-    let checkpoint = open_checkpoint(v, study, ctx)?;
     let r = Runner { v, name: study.name(), ck: checkpoint.as_ref(), ctx };
     let mut section = match study {
         Study::Point { omegas, .. } => point::run(&r, omegas)?,

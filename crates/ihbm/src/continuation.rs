@@ -8,7 +8,10 @@
 //! tangent by more than a set angle are retried shorter (no silent jumps
 //! between branches). Test functions from a [`BranchMonitor`] are evaluated at
 //! every point; a sign change is an event, located by the Illinois method on
-//! the arclength with every trial point corrected onto the branch.
+//! the arclength with every trial point corrected onto the branch. Where a
+//! test keeps its sign over a step, the parabola through its last three
+//! values tells whether it may cross zero and back inside the step; trial
+//! points probe there for the other sign (docs/theory.md 4.1.4).
 //!
 //! Two economies keep the work per point near the linear algebra it needs:
 //!
@@ -106,6 +109,13 @@ pub const CREEP_STEPS: f64 = 16.0;
 /// of the bracket's end values mark a jump of the test, not a zero
 /// ([`is_jump`]).
 const JUMP_RTOL: f64 = 1e-3;
+
+/// Trial points [`Continuation::probe_pair`] may take in one step for one test.
+const PAIR_PROBES: usize = 3;
+
+/// A parabola through a test's samples whose vertex value is below this
+/// fraction of the smallest sample is probed ([`nearest_dip`]).
+const DIP_RATIO: f64 = 0.25;
 
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
@@ -615,14 +625,8 @@ impl Continuation {
                     pt = self.make_point(mon, &yb, tb, sb, 0);
                 }
             }
-            // events between last and pt
-            for k in 0..mon.count() {
-                if last.tests[k] * pt.tests[k] < 0.0 {
-                    if let Some((ev, jump)) = self.locate(sys, mon, &last, &pt, k) {
-                        events.push(LocatedEvent { index: k, point: ev, after_point: points.len() - 1, jump });
-                    }
-                }
-            }
+            let before = points.len().checked_sub(2).map(|i| (points[i].s, points[i].tests.as_slice()));
+            events.extend(self.events_in_step(sys, mon, before, &last, &pt, points.len() - 1));
             let too_large = max_abs(&pt.a) > o.max_norm;
             let stalled = creep.step(pt.s - last.s);
             sys.accept(&pt.a, pt.lambda);
@@ -731,6 +735,81 @@ impl Continuation {
         Some((y, t, iters))
     }
 
+    /// The events in the step from point `after_point` (`from`) to `to`: at
+    /// every sign change of a test, and, where a test keeps its sign, at a
+    /// pair of zeros that the parabola through its values at `before` (the
+    /// `(s, tests)` of the point before `from`), `from` and `to` predicts
+    /// inside the step ([`Continuation::probe_pair`]).
+    pub(crate) fn events_in_step<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        before: Option<(f64, &[f64])>,
+        from: &BranchPoint,
+        to: &BranchPoint,
+        after_point: usize,
+    ) -> Vec<LocatedEvent> {
+        let mut events = Vec::new();
+        for k in 0..mon.count() {
+            let located = if from.tests[k] * to.tests[k] < 0.0 {
+                self.locate(sys, mon, from, to, k).into_iter().collect()
+            } else if let Some((s, tests)) = before {
+                self.probe_pair(sys, mon, (s - from.s, tests[k]), from, to, k)
+            } else {
+                Vec::new()
+            };
+            events.extend(located.into_iter().map(|(point, jump)| LocatedEvent { index: k, point, after_point, jump }));
+        }
+        events
+    }
+
+    /// A pair of zeros of test `k` inside the step `from -> to`, where the
+    /// test has one sign at both ends (and at `before`, `(sigma, value)` of
+    /// the point before `from`): two zeros closer than the step leave no
+    /// sign change to see. The parabola through the three samples nearest
+    /// the smallest `|value|` ([`nearest_dip`]) predicts where the test turns back;
+    /// a trial point there (corrected onto the branch) is probed, up to
+    /// [`PAIR_PROBES`] times, until one has the other sign. Both zeros are
+    /// then located as sign changes on either side of it. Empty when no
+    /// parabola comes near zero inside the step or no probe finds the other sign.
+    fn probe_pair<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        before: (f64, f64),
+        from: &BranchPoint,
+        to: &BranchPoint,
+        k: usize,
+    ) -> Vec<(BranchPoint, bool)> {
+        let (n, h, f0) = (self.n, to.s - from.s, from.tests[k]);
+        let mut samples = vec![before, (0.0, f0), (h, to.tests[k])];
+        if samples.iter().any(|&(_, f)| !(f * f0 > 0.0)) {
+            return Vec::new();
+        }
+        for _ in 0..PAIR_PROBES {
+            let Some(sigma) = nearest_dip(&samples).filter(|&v| v > 0.0 && v < h) else { return Vec::new() };
+            if samples.iter().any(|&(s, _)| (s - sigma).abs() <= self.opts.event_tol) {
+                return Vec::new();
+            }
+            let Some((y, t, iters)) = self.trial_at(sys, from, to, sigma) else { return Vec::new() };
+            let value = mon.test(k, &y[..n], y[n], &t);
+            if !value.is_finite() {
+                return Vec::new();
+            }
+            if value * f0 < 0.0 {
+                let mut probe = untested(&y, t, from.s + sigma, iters);
+                probe.tests = vec![f64::NAN; from.tests.len()];
+                probe.tests[k] = value;
+                let first = self.locate(sys, mon, from, &probe, k);
+                let second = self.locate(sys, mon, &probe, to, k);
+                return first.into_iter().chain(second).collect();
+            }
+            let at = samples.partition_point(|&(s, _)| s < sigma);
+            samples.insert(at, (sigma, value));
+        }
+        Vec::new()
+    }
+
     /// Illinois on `sigma in (0, h)` for a sign change of test `k` between
     /// `from` and `to`; every trial point is corrected onto the branch and
     /// only its test `k` evaluated, the located point gets all tests.
@@ -776,6 +855,36 @@ fn is_jump(samples: &mut [(f64, f64)], ends: [(f64, f64); 2]) -> bool {
     samples.sort_by(|a, b| a.0.total_cmp(&b.0));
     let scale = JUMP_RTOL * ends[0].1.abs().max(ends[1].1.abs());
     samples.windows(2).any(|p| p[0].1 * p[1].1 < 0.0 && p[0].1.abs().min(p[1].1.abs()) > scale)
+}
+
+/// Where the test may turn back across zero between `samples` (sorted by
+/// `sigma`, all of one sign): the vertex of the parabola through the sample
+/// with the smallest `|f|` and its two neighbours, when the parabola turns
+/// back there (curvature of the samples' sign) below [`DIP_RATIO`] of that
+/// smallest `|f|`. A parabola that dips to the other sign predicts a pair of
+/// zeros; one that only comes close is probed too, since the test's higher
+/// derivatives over the samples' span (two steps) can lift a narrow dip's
+/// parabola above zero.
+fn nearest_dip(samples: &[(f64, f64)]) -> Option<f64> {
+    let smallest = (0..samples.len()).min_by(|&i, &j| samples[i].1.abs().total_cmp(&samples[j].1.abs()))?;
+    let first = smallest.saturating_sub(1).min(samples.len().checked_sub(3)?);
+    let (vertex, value) = parabola_vertex(&samples[first..first + 3])?;
+    let least = samples[smallest].1;
+    (value / least < DIP_RATIO).then_some(vertex)
+}
+
+/// The vertex `(sigma, q)` of the parabola `q` through three samples
+/// `(sigma, f)` of one sign, when it turns back towards that sign there.
+/// Newton's form: `q = f0 + d01 (s - s0) + c (s - s0)(s - s1)`, vertex where `q' = 0`.
+fn parabola_vertex(p: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let [(s0, f0), (s1, f1), (s2, f2)] = [p[0], p[1], p[2]];
+    let (d01, d12) = ((f1 - f0) / (s1 - s0), (f2 - f1) / (s2 - s1));
+    let c = (d12 - d01) / (s2 - s0);
+    if !(c * f1 > 0.0) {
+        return None;
+    }
+    let vertex = 0.5 * (s0 + s1) - d01 / (2.0 * c);
+    Some((vertex, f0 + d01 * (vertex - s0) + c * (vertex - s0) * (vertex - s1)))
 }
 
 /// Why a run ends at the point just accepted: it lies on the range's bound,

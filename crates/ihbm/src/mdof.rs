@@ -947,6 +947,11 @@ mod curve_regression {
         (Fold, None, "jump_down", 0.5829495547875252),
         (Grazing, Some("bearing_g"), "u_min = b", 0.661172752411924),
         (Grazing, Some("bearing_p"), "u_max = -b", 0.7013900266259367),
+        // a period-doubling window 0.0059 wide inside one step, found by the
+        // pair probe (docs/theory.md 4.1.4); sign changes alone find the same
+        // two at ds_max <= 0.004
+        (PeriodDoubling, None, "multiplier -1", 0.8925665876826637),
+        (PeriodDoubling, None, "multiplier -1", 0.8984292253397723),
         (Grazing, Some("mesh"), "u_min = b", 1.3906194843264006),
         (Fold, None, "jump_up", 1.39289582175199),
         (Grazing, Some("bearing_p"), "u_max = -b", 1.2682630995774289),

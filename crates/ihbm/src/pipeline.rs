@@ -8,9 +8,10 @@
 //! monitor that never ends a branch, [`BranchMonitor::ends_branch`]). So the
 //! corrector runs ahead on the calling thread while `W` monitor threads
 //! evaluate the monitor at the points already accepted: point `k` goes to
-//! thread `k mod W`, which tests it, passes the tested point on to thread
-//! `(k + 1) mod W` and, with the tested point `k - 1` from thread
-//! `(k - 1) mod W`, locates the events between the two on a system and a
+//! thread `k mod W`, which tests it, receives the tested point `k - 1` (with
+//! the arclength and tests of point `k - 2`) from thread `(k - 1) mod W`,
+//! passes point `k` (with those of `k - 1`) on to thread `(k + 1) mod W` and
+//! locates the events between `k - 1` and `k` on a system and a
 //! continuation workspace of its own (every event trial corrected onto the
 //! branch, as in the sequential run). The calling thread puts the tested
 //! points and their events back in order.
@@ -66,6 +67,14 @@ struct Work {
     point: BranchPoint,
     index: usize,
     keep: bool,
+}
+
+/// A tested point for the thread that locates the events after it, with the
+/// arclength and tests of the point before it (for pairs of zeros within a
+/// step, [`Continuation::events_in_step`]).
+struct Baton {
+    point: BranchPoint,
+    before: Option<(f64, Vec<f64>)>,
 }
 
 /// A tested point and the events located between it and the point before.
@@ -205,13 +214,14 @@ impl Continuation {
             let mut receivers = Vec::new();
             for _ in 0..threads {
                 let (w, wr) = channel::<Work>();
-                let (b, br) = channel::<BranchPoint>();
+                let (b, br) = channel::<Baton>();
                 work.push(w);
                 batons.push(b);
                 receivers.push((wr, br));
             }
             if last_tested {
-                let _ = batons[count % threads].send(last.clone());
+                let before = points.len().checked_sub(2).map(|i| (points[i].s, points[i].tests.clone()));
+                let _ = batons[count % threads].send(Baton { point: last.clone(), before });
             }
             let mut workers = Vec::new();
             let first = start.is_some().then_some(0);
@@ -348,8 +358,8 @@ impl<F: FnMut(&BranchProgress)> Collector<F> {
 /// after it, the results.
 struct Lane {
     work: Receiver<Work>,
-    baton: Receiver<BranchPoint>,
-    next: Sender<BranchPoint>,
+    baton: Receiver<Baton>,
+    next: Sender<Baton>,
     done: Sender<Tested>,
 }
 
@@ -371,24 +381,22 @@ fn monitor_thread<S2: HbSystem, M2: BranchMonitor>(
         if !keep {
             continue;
         }
-        // the next thread's event trials need this point's tests, not its events
-        let _ = lane.next.send(point.clone());
         let prev = if first == Some(index) {
             None
         } else {
             let Some(prev) = poll(&lane.baton) else { return };
             Some(prev)
         };
-        let mut events = Vec::new();
-        if let Some(p) = prev.as_ref() {
-            for k in 0..mon.count() {
-                if p.tests[k] * point.tests[k] < 0.0 {
-                    if let Some((ev, jump)) = ws.locate(&mut sys, &mut mon, p, &point, k) {
-                        events.push(LocatedEvent { index: k, point: ev, after_point: index - 1, jump });
-                    }
-                }
+        // the next thread's event trials need this point's tests and its predecessor's, not its events
+        let before = prev.as_ref().map(|p| (p.point.s, p.point.tests.clone()));
+        let _ = lane.next.send(Baton { point: point.clone(), before });
+        let events = match prev.as_ref() {
+            Some(Baton { point: p, before }) => {
+                let before = before.as_ref().map(|(s, tests)| (*s, tests.as_slice()));
+                ws.events_in_step(&mut sys, &mut mon, before, p, &point, index - 1)
             }
-        }
+            None => Vec::new(),
+        };
         sys.accept(&point.a, point.lambda);
         if lane.done.send(Tested { index, point, events }).is_err() {
             return;

@@ -10,6 +10,7 @@ mod common;
 use common::Silent;
 use ihbm::continuation::ContinuationError;
 use ihbm::continuation::{BranchMonitor, Continuation};
+use ihbm::pipeline::RunStart;
 use ihbm::{ContinuationOptions, HbSystem, StopReason, SystemError};
 
 #[derive(Default)]
@@ -230,4 +231,61 @@ fn a_progress_of_another_monitor_is_refused() {
             other => panic!("{other:?}"),
         }
     }
+}
+
+/// `((lambda - centre)^2 - half^2) exp(skew (lambda - centre))`: two zeros
+/// `2 half` apart at `centre -+ half` (none for `half^2 < 0`, written as a
+/// negative `half`: a dip that stays positive), and the counted test calls.
+struct Pair {
+    centre: f64,
+    half: f64,
+    skew: f64,
+    calls: usize,
+}
+
+impl BranchMonitor for Pair {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        self.calls += 1;
+        let (d, w2) = (lambda - self.centre, self.half * self.half.abs());
+        out[0] = (d * d - w2) * (self.skew * d).exp();
+    }
+}
+
+/// Two zeros of a test closer than the continuation step leave both step
+/// ends with one sign: they are found by the parabola through the last three
+/// points' values and located, at several placements of the pair in its step
+/// and on skewed tests, sequentially and with the monitor on one and two
+/// threads of its own. A dip that stays on one sign gives no event and costs
+/// at most three probes.
+#[test]
+fn a_pair_of_zeros_within_one_step_is_located() {
+    // the placement does not depend on the monitor: each pair inside one step of it
+    let placed = Continuation::new(2, options()).run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0);
+    let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
+    for (step, at, skew) in [(10, 0.5, 0.0), (20, 0.3, 3.0), (25, 0.75, -3.0), (30, 0.6, 0.0)] {
+        let (lo, width) = (lambdas[step], lambdas[step + 1] - lambdas[step]);
+        let (centre, half) = (lo + at * width, 0.5 * width * at.min(1.0 - at));
+        let case = format!("pair at {centre} -+ {half} in ({lo}, {}), skew {skew}", lo + width);
+        for threads in [0, 1, 2] {
+            let monitor = || (Cubic::default(), Pair { centre, half, skew, calls: 0 });
+            let start = RunStart::At { a0: &[0.0, 0.0], lambda0: 0.0, direction: 1.0 };
+            let branch =
+                Continuation::new(2, options()).run_monitored(&mut Cubic::default(), &monitor, threads, start, |_| {});
+            let branch = branch.expect("branch");
+            let zeros: Vec<f64> = branch.events.iter().map(|e| e.point.lambda).collect();
+            assert_eq!(zeros.len(), 2, "{case}, {threads} threads: {zeros:?}");
+            assert!(branch.events.iter().all(|e| !e.jump && e.after_point == step), "{case}: {:?}", branch.events);
+            assert!((zeros[0] - (centre - half)).abs() < 1e-10, "{case}: {zeros:?}");
+            assert!((zeros[1] - (centre + half)).abs() < 1e-10, "{case}: {zeros:?}");
+        }
+    }
+    let mut dip = Pair { centre: 1.0, half: -0.004, skew: 0.0, calls: 0 };
+    let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut dip, &[0.0, 0.0], 0.0, 1.0);
+    let branch = branch.expect("branch");
+    assert!(branch.events.is_empty(), "{:?}", branch.events);
+    assert!(dip.calls <= branch.points.len() + 3, "{} test calls for {} points", dip.calls, branch.points.len());
 }

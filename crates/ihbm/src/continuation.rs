@@ -11,7 +11,9 @@
 //! the arclength with every trial point corrected onto the branch. Where a
 //! test keeps its sign over a step, the parabola through its last three
 //! values tells whether it may cross zero and back inside the step; trial
-//! points probe there for the other sign (docs/theory.md 4.1.4).
+//! points probe there for the other sign. A located zero of a test the
+//! monitor can evaluate more precisely (multiplier tests on a finer
+//! monodromy) is polished by secant steps on that precise test (docs/theory.md 4.1.4).
 //!
 //! Two economies keep the work per point near the linear algebra it needs:
 //!
@@ -110,6 +112,18 @@ pub const CREEP_STEPS: f64 = 16.0;
 /// ([`is_jump`]).
 const JUMP_RTOL: f64 = 1e-3;
 
+/// A trial point: `y = (a, lambda)`, its tangent, the corrector's iterations.
+type Trial = (Vec<f64>, Vec<f64>, usize);
+
+/// Secant steps [`Continuation::polish`] may take.
+const POLISH_STEPS: usize = 6;
+
+/// A polishing secant step below this (in arclength) has converged: the
+/// test's noise on corrected points (the corrector's tolerance) moves its
+/// zero by ~1e-12 .. 1e-11 where its slope is small, so `event_tol` itself
+/// may never be reached.
+const POLISH_TOL: f64 = 1e-10;
+
 /// Trial points [`Continuation::probe_pair`] may take in one step for one test.
 const PAIR_PROBES: usize = 3;
 
@@ -188,6 +202,13 @@ pub trait BranchMonitor {
         let mut out = vec![0.0; self.count() + self.payload()];
         self.tests(a, lambda, tangent, &mut out);
         out[k]
+    }
+    /// Test `k` evaluated more accurately than [`BranchMonitor::test`] (a
+    /// multiplier test on a finer monodromy integration), for the polish of a
+    /// located zero ([`Continuation::locate`]). `None` (the default): `test`
+    /// is as accurate as the test gets.
+    fn precise_test(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64]) -> Option<f64> {
+        None
     }
     /// Whether the branch ends at this accepted point (after `previous`); the
     /// run then stops with [`StopReason::Rejoined`]. Default: never.
@@ -841,7 +862,47 @@ impl Continuation {
             tol,
         )?;
         let jump = is_jump(&mut samples, ends);
+        let (sigma, (y, t, iters)) =
+            if jump { (sigma, (y, t, iters)) } else { self.polish(sys, mon, from, to, k, (sigma, (y, t, iters))) };
         Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump))
+    }
+
+    /// The zero `located` of test `k` between `from` and `to` moved onto the
+    /// zero of the monitor's precise test ([`BranchMonitor::precise_test`]):
+    /// secant steps from it (the first on the slope across the step), every
+    /// one a trial point corrected onto the branch, until a step is below
+    /// [`POLISH_TOL`]. `located` itself where the monitor has no precise test,
+    /// where the precise zero is within [`POLISH_TOL`] of it, or where the
+    /// secant fails, leaves the step or does not settle in [`POLISH_STEPS`].
+    fn polish<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mon: &mut M,
+        from: &BranchPoint,
+        to: &BranchPoint,
+        k: usize,
+        located: (f64, Trial),
+    ) -> (f64, Trial) {
+        let (n, h, tol) = (self.n, to.s - from.s, self.opts.event_tol.max(POLISH_TOL));
+        let precise = |mon: &mut M, (y, t, _): &Trial| mon.precise_test(k, &y[..n], y[n], t).filter(|f| f.is_finite());
+        let Some(mut f0) = precise(mon, &located.1) else { return located };
+        let (mut s0, mut slope) = (located.0, (to.tests[k] - from.tests[k]) / h);
+        let mut last = None;
+        for _ in 0..POLISH_STEPS {
+            let s1 = s0 - f0 / slope;
+            if !(s1 > 0.0 && s1 < h) {
+                return located;
+            }
+            if (s1 - s0).abs() <= tol {
+                return last.unwrap_or(located);
+            }
+            let Some(trial) = self.trial_at(sys, from, to, s1) else { return located };
+            let Some(f1) = precise(mon, &trial) else { return located };
+            slope = (f1 - f0) / (s1 - s0);
+            (s0, f0) = (s1, f1);
+            last = Some((s1, trial));
+        }
+        located
     }
 }
 

@@ -104,6 +104,22 @@ impl Default for MonodromyOptions {
     }
 }
 
+/// The located events of multiplier tests are polished on a monodromy with
+/// steps this many times shorter ([`MonodromyOptions::precise`]).
+pub const PRECISE_STEP_DIVISOR: f64 = 8.0;
+
+impl MonodromyOptions {
+    /// The options for a located multiplier event: steps
+    /// [`PRECISE_STEP_DIVISOR`] times shorter, so the fourth-order Magnus
+    /// error is 4096 times smaller. Where a multiplier only grazes -1 or the
+    /// unit circle (the tip of an instability tongue) its slope along the
+    /// branch is small, and the default step's error of ~1e-9 in the
+    /// multiplier moves the event by up to ~1e-6 in the parameter.
+    pub fn precise(self) -> MonodromyOptions {
+        MonodromyOptions { max_step: self.max_step / PRECISE_STEP_DIVISOR }
+    }
+}
+
 /// Floquet multipliers and the checks that come with them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FloquetResult {

@@ -232,6 +232,18 @@ impl BranchMonitor for GearMonitor {
         }
         grazing_tests(x.extrema(), p.backlash)[k - 2]
     }
+
+    /// The period-doubling test on the finer monodromy of located events
+    /// ([`crate::floquet::MonodromyOptions::precise`]).
+    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
+        (k == TEST_PD).then(|| {
+            let precise = self.mono.precise();
+            let coarse = std::mem::replace(&mut self.mono, precise);
+            let value = self.test(k, a, lambda, tangent);
+            self.mono = coarse;
+            value
+        })
+    }
 }
 
 /// `det M + tr M + 1 = (1 + mu_1)(1 + mu_2)`: zero where a multiplier passes -1.

@@ -924,7 +924,11 @@ pub fn finish_model(
 mod curve_regression {
     //! The benchmarked curves of the generic path keep their located events:
     //! count, kind, element, detail and frequency to 1e-9 against the values
-    //! recorded before the issue 19 speedups (commit 31dae29).
+    //! recorded before the issue 19 speedups (commit 31dae29), except where
+    //! event location itself got more accurate since: the period-doubling
+    //! pair found inside one step (pair probes) and the multiplier events
+    //! polished on the precise monodromy (moved by up to 5.7e-9; their
+    //! values no longer depend on the Magnus step, see the test below).
     use crate::frc::CurveOptions;
     use crate::mdof_frc::trace_model;
     use crate::mdof_frc::ModelEventKind::{self as K, Fold, Grazing, NeimarkSacker, PeriodDoubling};
@@ -955,20 +959,20 @@ mod curve_regression {
         (Grazing, Some("mesh"), "u_min = b", 1.3906194843264006),
         (Fold, None, "jump_up", 1.39289582175199),
         (Grazing, Some("bearing_p"), "u_max = -b", 1.2682630995774289),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.438405", 1.0154859758612187),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.438405", 1.015485976848295),
         (Grazing, Some("bearing_g"), "u_min = b", 0.9858147027993268),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.430423", 0.9834568336955309),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.430423", 0.983456833588323),
         (Fold, None, "jump_down", 0.9730230284952188),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.385812", 0.9957798892323149),
         (Grazing, Some("bearing_g"), "u_min = b", 0.995966888039815),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 2.382186", 1.0016170644106492),
         (PeriodDoubling, None, "multiplier -1", 1.1670283594427635),
-        (PeriodDoubling, None, "multiplier -1", 1.304227812117456),
-        (PeriodDoubling, None, "multiplier -1", 1.3326501053008304),
+        (PeriodDoubling, None, "multiplier -1", 1.3042278116195802),
+        (PeriodDoubling, None, "multiplier -1", 1.3326501051760815),
         (Grazing, Some("bearing_p"), "u_max = -b", 1.337607463789327),
-        (PeriodDoubling, None, "multiplier -1", 1.3776624814394463),
+        (PeriodDoubling, None, "multiplier -1", 1.3776624816047374),
         (Grazing, Some("mesh"), "u_min = b", 1.6444063811112348),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 1.451584", 1.9305017914453924),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 1.451584", 1.9305017884345355),
     ];
 
     const IDLER: &[(K, Option<&str>, &str, f64)] = &[
@@ -977,40 +981,40 @@ mod curve_regression {
         (Grazing, Some("mesh2"), "u_min = b", 0.8210911909551154),
         (Fold, None, "jump_down", 0.7845094218822705),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.332373", 0.7846431794001996),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.430653", 0.8926048464816856),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.430653", 0.8926048466300651),
         (Fold, None, "jump_up", 0.8944432128486427),
-        (PeriodDoubling, None, "multiplier -1", 0.8827133053579599),
+        (PeriodDoubling, None, "multiplier -1", 0.8827133051893413),
         (Grazing, Some("mesh1"), "u_min = -b", 0.6843170165181218),
         (PeriodDoubling, None, "multiplier -1", 0.6838132546559018),
         (Fold, None, "jump_down", 0.6836017039113291),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.470184", 0.6837978050389423),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.541443", 0.6843005852767761),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.470183", 0.6837978049122657),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.541443", 0.6843005855573489),
         (Fold, None, "jump_up", 0.6854756495208911),
         (Fold, None, "jump_down", 0.6786217934945356),
         (Grazing, Some("mesh2"), "u_min = -b", 0.678694667092309),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.473455", 0.679150604400909),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.728049", 0.7232209057183305),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.728049", 0.7232209061425485),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.406833", 0.8337555559120926),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.361176", 0.856754396889786),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.361176", 0.8567543971842501),
         (Fold, None, "jump_up", 0.8833235779230338),
-        (PeriodDoubling, None, "multiplier -1", 0.7288806164561843),
+        (PeriodDoubling, None, "multiplier -1", 0.7288806166533329),
         (Fold, None, "jump_down", 0.7183320791233117),
         (Grazing, Some("mesh2"), "u_min = -b", 0.7186927075562288),
         (PeriodDoubling, None, "multiplier -1", 0.7382789557708376),
         (Grazing, Some("mesh1"), "u_min = -b", 0.7415154616311256),
-        (PeriodDoubling, None, "multiplier -1", 0.8554910781711337),
+        (PeriodDoubling, None, "multiplier -1", 0.8554910838247752),
         (PeriodDoubling, None, "multiplier -1", 1.0832635673265048),
         (Grazing, Some("mesh2"), "u_min = b", 1.084745719878781),
         (Grazing, Some("mesh1"), "u_min = b", 1.088450682759249),
         (Grazing, Some("mesh1"), "u_min = b", 1.6483344516411458),
         (Fold, None, "jump_up", 1.6500141465523301),
         (Grazing, Some("mesh2"), "u_min = b", 1.647849841835498),
-        (PeriodDoubling, None, "multiplier -1", 1.606650587005457),
+        (PeriodDoubling, None, "multiplier -1", 1.6066505898875874),
         (Fold, None, "jump_down", 1.2713707408622774),
-        (PeriodDoubling, None, "multiplier -1", 1.7996477352683873),
+        (PeriodDoubling, None, "multiplier -1", 1.7996477361818064),
         (Grazing, Some("mesh2"), "u_min = b", 1.8008535587119785),
         (Grazing, Some("mesh1"), "u_min = b", 1.8128579772636557),
-        (PeriodDoubling, None, "multiplier -1", 1.9121151419203701),
+        (PeriodDoubling, None, "multiplier -1", 1.912115137084316),
     ];
 
     fn check(model: &Model, harmonics: usize, want: &[(K, Option<&str>, &str, f64)]) {
@@ -1020,6 +1024,28 @@ mod curve_regression {
         for (e, (kind, element, detail, omega)) in c.events.iter().zip(want) {
             assert_eq!((e.kind, e.element.as_deref(), e.detail.as_str()), (*kind, *element, *detail));
             assert!((e.point.omega - omega).abs() < 1e-9, "{detail} at {} vs {omega}", e.point.omega);
+        }
+    }
+
+    /// The multiplier events (period doubling, Neimark-Sacker) do not depend
+    /// on the monodromy's Magnus step: polished on the precise monodromy, the
+    /// idler curve's events at the default step and at a quarter of it agree
+    /// to 1e-9 (unpolished they move by up to 5.7e-9).
+    #[test]
+    fn multiplier_events_do_not_depend_on_the_magnus_step() {
+        let trace = |max_step: f64| {
+            let monodromy = crate::MonodromyOptions { max_step };
+            let co = CurveOptions { harmonics: 11, monodromy, ..Default::default() };
+            trace_model(&idler(), ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &co).expect("curve").events
+        };
+        let (coarse, fine) = (trace(0.04), trace(0.01));
+        assert_eq!(coarse.len(), fine.len());
+        let multiplier = |e: &&crate::mdof_frc::ModelCurveEvent| matches!(e.kind, PeriodDoubling | NeimarkSacker);
+        assert!(coarse.iter().filter(multiplier).count() >= 10);
+        for (c, f) in coarse.iter().zip(&fine).filter(|(c, _)| multiplier(c)) {
+            assert_eq!(c.kind, f.kind);
+            let d = (c.point.omega - f.point.omega).abs();
+            assert!(d < 1e-9, "{:?} at {}: {d:e} apart", c.kind, c.point.omega);
         }
     }
 

@@ -274,6 +274,18 @@ impl BranchMonitor for ModelMonitor {
         let (mx, mn) = element_extrema(&sys, e);
         [mn - b, mn + b, mx - b, mx + b][side]
     }
+
+    /// The multiplier tests on the finer monodromy of located events
+    /// ([`crate::floquet::MonodromyOptions::precise`]).
+    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
+        (k == TEST_PD || k == TEST_NS).then(|| {
+            let precise = self.mono.precise();
+            let coarse = std::mem::replace(&mut self.mono, precise);
+            let value = self.test(k, a, lambda, tangent);
+            self.mono = coarse;
+            value
+        })
+    }
 }
 
 /// `(u_max, u_min)` of element `e` at the last evaluation of `sys`.

@@ -207,6 +207,14 @@ impl BranchMonitor for RejoinWatch<'_> {
         self.inner.tests(a, lambda, tangent, out)
     }
 
+    fn test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> f64 {
+        self.inner.test(k, a, lambda, tangent)
+    }
+
+    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
+        self.inner.precise_test(k, a, lambda, tangent)
+    }
+
     fn may_end_branch(&self) -> bool {
         true
     }

@@ -40,6 +40,7 @@ use crate::dense::{DenseError, DenseLu};
 use crate::newton::{max_abs, NewtonOptions, NewtonSolver};
 use crate::system::{HbSystem, SystemError};
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicU64, Ordering};
 use thiserror::Error;
 
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -117,6 +118,16 @@ type Trial = (Vec<f64>, Vec<f64>, usize);
 
 /// Secant steps [`Continuation::polish`] may take.
 const POLISH_STEPS: usize = 6;
+
+/// The precise test at a polished event must be below this fraction of its
+/// value at the located zero ([`Continuation::polish`]).
+const POLISH_RESIDUAL: f64 = 1e-2;
+
+/// Evaluations of precise tests polishing located events (module docs; for the benchmarks).
+pub static POLISH_EVALUATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// Trial points probing steps for pairs of zeros (module docs; for the benchmarks).
+pub static PAIR_PROBES_TAKEN: AtomicU64 = AtomicU64::new(0);
 
 /// A polishing secant step below this (in arclength) has converged: the
 /// test's noise on corrected points (the corrector's tolerance) moves its
@@ -205,10 +216,16 @@ pub trait BranchMonitor {
     }
     /// Test `k` evaluated more accurately than [`BranchMonitor::test`] (a
     /// multiplier test on a finer monodromy integration), for the polish of a
-    /// located zero ([`Continuation::locate`]). `None` (the default): `test`
-    /// is as accurate as the test gets.
+    /// located zero (module docs). `None` (the default): `test` is as
+    /// accurate as the test gets.
     fn precise_test(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64]) -> Option<f64> {
         None
+    }
+    /// The size below which values of test `k` are rounding noise (the fold
+    /// test on a branch with `d lambda / ds = 0` identically): steps whose
+    /// values all stay below it are not probed for pairs of zeros. Default 0.
+    fn resolution(&self, _k: usize) -> f64 {
+        0.0
     }
     /// Whether the branch ends at this accepted point (after `previous`); the
     /// run then stops with [`StopReason::Rejoined`]. Default: never.
@@ -674,7 +691,7 @@ impl Continuation {
         sys: &mut S,
         last: &BranchPoint,
         ds: &mut f64,
-    ) -> Option<(Vec<f64>, Vec<f64>, usize)> {
+    ) -> Option<Trial> {
         let o = self.opts;
         let yl = point_y(last);
         while *ds >= o.ds_min {
@@ -742,7 +759,7 @@ impl Continuation {
         from: &BranchPoint,
         to: &BranchPoint,
         sigma: f64,
-    ) -> Option<(Vec<f64>, Vec<f64>, usize)> {
+    ) -> Option<Trial> {
         let h = to.s - from.s;
         let th = sigma / h;
         let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));
@@ -804,7 +821,8 @@ impl Continuation {
     ) -> Vec<(BranchPoint, bool)> {
         let (n, h, f0) = (self.n, to.s - from.s, from.tests[k]);
         let mut samples = vec![before, (0.0, f0), (h, to.tests[k])];
-        if samples.iter().any(|&(_, f)| !(f * f0 > 0.0)) {
+        let resolution = mon.resolution(k);
+        if samples.iter().any(|&(_, f)| !(f * f0 > 0.0)) || samples.iter().all(|&(_, f)| f.abs() <= resolution) {
             return Vec::new();
         }
         for _ in 0..PAIR_PROBES {
@@ -813,8 +831,10 @@ impl Continuation {
                 return Vec::new();
             }
             let Some((y, t, iters)) = self.trial_at(sys, from, to, sigma) else { return Vec::new() };
+            PAIR_PROBES_TAKEN.fetch_add(1, Ordering::Relaxed);
             let value = mon.test(k, &y[..n], y[n], &t);
-            if !value.is_finite() {
+            // a test that only touches zero changes no sign: no event
+            if !value.is_finite() || value == 0.0 {
                 return Vec::new();
             }
             if value * f0 < 0.0 {
@@ -862,31 +882,42 @@ impl Continuation {
             tol,
         )?;
         let jump = is_jump(&mut samples, ends);
-        let (sigma, (y, t, iters)) =
-            if jump { (sigma, (y, t, iters)) } else { self.polish(sys, mon, from, to, k, (sigma, (y, t, iters))) };
+        let found = (sigma, (y, t, iters));
+        let (sigma, (y, t, iters)) = if jump {
+            found
+        } else {
+            let slope = slope_near(&samples, sigma, ends[1].0);
+            self.polish(sys, mon, (from, to, k), found, slope)
+        };
         Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump))
     }
 
     /// The zero `located` of test `k` between `from` and `to` moved onto the
     /// zero of the monitor's precise test ([`BranchMonitor::precise_test`]):
-    /// secant steps from it (the first on the slope across the step), every
-    /// one a trial point corrected onto the branch, until a step is below
-    /// [`POLISH_TOL`]. `located` itself where the monitor has no precise test,
-    /// where the precise zero is within [`POLISH_TOL`] of it, or where the
-    /// secant fails, leaves the step or does not settle in [`POLISH_STEPS`].
+    /// secant steps from it (the first on `slope`, the test's slope there),
+    /// every one a trial point corrected onto the branch, until a step is
+    /// below [`POLISH_TOL`] and the precise test has fallen below
+    /// [`POLISH_RESIDUAL`] of its value at `located` (a jump of the precise
+    /// test shrinks the steps too, but not the value). `located` itself where
+    /// the monitor has no precise test, where the precise zero is within
+    /// [`POLISH_TOL`] of it, or where the secant fails, leaves the step or does
+    /// not settle in [`POLISH_STEPS`].
     fn polish<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
         mon: &mut M,
-        from: &BranchPoint,
-        to: &BranchPoint,
-        k: usize,
+        (from, to, k): (&BranchPoint, &BranchPoint, usize),
         located: (f64, Trial),
+        mut slope: f64,
     ) -> (f64, Trial) {
         let (n, h, tol) = (self.n, to.s - from.s, self.opts.event_tol.max(POLISH_TOL));
-        let precise = |mon: &mut M, (y, t, _): &Trial| mon.precise_test(k, &y[..n], y[n], t).filter(|f| f.is_finite());
-        let Some(mut f0) = precise(mon, &located.1) else { return located };
-        let (mut s0, mut slope) = (located.0, (to.tests[k] - from.tests[k]) / h);
+        let precise = |mon: &mut M, (y, t, _): &Trial| {
+            let value = mon.precise_test(k, &y[..n], y[n], t)?;
+            POLISH_EVALUATIONS.fetch_add(1, Ordering::Relaxed);
+            value.is_finite().then_some(value)
+        };
+        let Some(first) = precise(mon, &located.1) else { return located };
+        let (mut s0, mut f0) = (located.0, first);
         let mut last = None;
         for _ in 0..POLISH_STEPS {
             let s1 = s0 - f0 / slope;
@@ -894,7 +925,8 @@ impl Continuation {
                 return located;
             }
             if (s1 - s0).abs() <= tol {
-                return last.unwrap_or(located);
+                let settled = last.is_none() || f0.abs() <= POLISH_RESIDUAL * first.abs();
+                return if settled { last.unwrap_or(located) } else { located };
             }
             let Some(trial) = self.trial_at(sys, from, to, s1) else { return located };
             let Some(f1) = precise(mon, &trial) else { return located };
@@ -904,6 +936,17 @@ impl Continuation {
         }
         located
     }
+}
+
+/// The slope of a test at `sigma` from the Illinois `samples` (sorted by
+/// `sigma`): the chord between the nearest samples on either side that are
+/// at least `1e-6 h` away (closer ones are within the test's noise of each
+/// other), the ends of the step `(0, h)` where there are none.
+fn slope_near(samples: &[(f64, f64)], sigma: f64, h: f64) -> f64 {
+    let gap = 1e-6 * h;
+    let left = samples.iter().rev().find(|p| p.0 < sigma - gap).copied().unwrap_or(samples[0]);
+    let right = samples.iter().find(|p| p.0 > sigma + gap).copied().unwrap_or(samples[samples.len() - 1]);
+    (right.1 - left.1) / (right.0 - left.0)
 }
 
 /// Whether an Illinois run on the bracket `ends` closed on a jump: the test's
@@ -946,6 +989,22 @@ fn parabola_vertex(p: &[(f64, f64)]) -> Option<(f64, f64)> {
     }
     let vertex = 0.5 * (s0 + s1) - d01 / (2.0 * c);
     Some((vertex, f0 + d01 * (vertex - s0) + c * (vertex - s0) * (vertex - s1)))
+}
+
+/// The sign of test `ev.index` just before the event `ev` among `events`:
+/// its sign at the step's first point, flipped by every earlier event of the
+/// same test in that step (the first zero of a pair found within one step).
+pub(crate) fn sign_before(points: &[BranchPoint], events: &[LocatedEvent], ev: &LocatedEvent) -> f64 {
+    let earlier = events
+        .iter()
+        .filter(|e| e.index == ev.index && e.after_point == ev.after_point && e.point.s < ev.point.s)
+        .count();
+    let sign = points[ev.after_point].tests[ev.index].signum();
+    if earlier % 2 == 0 {
+        sign
+    } else {
+        -sign
+    }
 }
 
 /// Why a run ends at the point just accepted: it lies on the range's bound,
@@ -1017,6 +1076,31 @@ fn point_y(p: &BranchPoint) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two zeros of one test in one step (a fold pair): the second is
+    /// approached from the other sign; a zero in another step, or of another
+    /// test, does not count.
+    #[test]
+    fn the_sign_before_a_zero_flips_after_a_zero_in_the_same_step() {
+        let point = |s: f64, tests: Vec<f64>| BranchPoint {
+            a: vec![],
+            lambda: s,
+            tangent: vec![],
+            s,
+            tests,
+            corrector_iterations: 0,
+        };
+        let points = [point(0.0, vec![0.5, -1.0]), point(1.0, vec![0.4, 1.0]), point(2.0, vec![-0.3, 1.0])];
+        let event = |index: usize, after_point: usize, s: f64| LocatedEvent {
+            index,
+            point: point(s, vec![0.0, 0.0]),
+            after_point,
+            jump: false,
+        };
+        let events = [event(0, 0, 0.3), event(1, 0, 0.5), event(0, 0, 0.7), event(0, 1, 1.5)];
+        let signs: Vec<f64> = events.iter().map(|e| sign_before(&points, &events, e)).collect();
+        assert_eq!(signs, [1.0, -1.0, -1.0, 1.0]);
+    }
 
     /// `big x = e_n` refined on the factors of a nearby bordered matrix equals
     /// the factorised solve to rounding; factors far from `big` are refused.

@@ -11,8 +11,8 @@
 //! | `x_min - b`, `x_min + b`, `x_max - b` | grazing: impact-regime boundaries |
 
 use crate::continuation::{
-    Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError, ContinuationOptions,
-    StopReason,
+    sign_before, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
+    ContinuationOptions, StopReason,
 };
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
@@ -162,6 +162,12 @@ struct GearMonitor {
 
 const TEST_FOLD: usize = 0;
 const TEST_PD: usize = 1;
+
+/// A fold test (`d lambda / ds`) below this at both ends of a step is the
+/// rounding noise of a branch that is vertical identically (the linear family
+/// leaving a period doubling before contact is lost): its sign flips there
+/// are no folds, and no pairs of zeros are probed there.
+pub(crate) const VERTICAL_TANGENT: f64 = 1e-6;
 const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
 impl GearMonitor {
@@ -231,6 +237,14 @@ impl BranchMonitor for GearMonitor {
             );
         }
         grazing_tests(x.extrema(), p.backlash)[k - 2]
+    }
+
+    fn resolution(&self, k: usize) -> f64 {
+        if k == TEST_FOLD {
+            VERTICAL_TANGENT
+        } else {
+            0.0
+        }
     }
 
     /// The period-doubling test on the finer monodromy of located events
@@ -360,14 +374,14 @@ fn build_curve(
             // contact is lost, d lambda/ds vanishes identically: sign flips of
             // rounding noise there are not folds.
             let around = [ev.after_point, (ev.after_point + 1).min(branch.points.len() - 1)];
-            if around.iter().all(|&i| branch.points[i].tangent[dim].abs() < 1e-6) {
+            if around.iter().all(|&i| branch.points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
                 continue;
             }
         }
         let (kind, detail) = match ev.index {
             TEST_FOLD => {
                 // the sign of d lambda/ds before the fold tells which end of the hysteresis it is
-                let before = branch.points[ev.after_point].tangent[dim];
+                let before = sign_before(&branch.points, &branch.events, ev);
                 (EventKind::Fold, if before > 0.0 { "jump_up" } else { "jump_down" }.to_string())
             }
             TEST_PD => (EventKind::PeriodDoubling, "multiplier -1".to_string()),

@@ -17,8 +17,10 @@
 //! with product one); a located zero is kept as Neimark-Sacker only when a
 //! complex pair lies on the unit circle there.
 
-use crate::continuation::{BranchMonitor, BranchPoint, Continuation, ContinuationError, LocatedEvent, StopReason};
-use crate::frc::CurveOptions;
+use crate::continuation::{
+    sign_before, Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, LocatedEvent, StopReason,
+};
+use crate::frc::{CurveOptions, VERTICAL_TANGENT};
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, floquet_multipliers};
 use crate::pipeline::RunStart;
@@ -126,8 +128,9 @@ pub(crate) struct ModelMonitor {
     r: Vec<f64>,
     /// Multipliers on refined switching times (`mdof_refine`) where the refinement succeeds.
     refine: bool,
-    /// The last successful refinement's correction (an accepted point's or an
-    /// event trial's): the next one starts from it, so the refined multipliers
+    /// The last successful refinement's correction (an accepted point's, an
+    /// event trial's or a pair probe's, or a polishing step's on the precise
+    /// monodromy): the next one starts from it, so the refined multipliers
     /// depend on the order of the refinements to Newton's tolerance (module
     /// docs of `mdof_refine`).
     warm: Option<crate::mdof_refine::Correction>,
@@ -165,8 +168,7 @@ impl ModelMonitor {
         // branch) still marks a turning point or a contact change
         let (jumps, located): (Vec<_>, Vec<_>) =
             branch.events.iter().partition(|ev| ev.jump && matches!(ev.index, TEST_PD | TEST_NS));
-        let events =
-            located.into_iter().filter_map(|ev| classify_event(self, &branch.points, ev, dim, &mut at)).collect();
+        let events = located.iter().filter_map(|ev| classify_event(self, branch, ev, dim, &mut at)).collect();
         let test_jumps = jumps.into_iter().map(|ev| self.test_jump(ev, &mut at)).collect();
         let (nu, harmonics) = (self.sys.borrow().nu(), self.sys.borrow().harmonics());
         ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop, test_jumps }
@@ -273,6 +275,14 @@ impl BranchMonitor for ModelMonitor {
         let b = sys.model().elements[e].gap;
         let (mx, mn) = element_extrema(&sys, e);
         [mn - b, mn + b, mx - b, mx + b][side]
+    }
+
+    fn resolution(&self, k: usize) -> f64 {
+        if k == TEST_FOLD {
+            VERTICAL_TANGENT
+        } else {
+            0.0
+        }
     }
 
     /// The multiplier tests on the finer monodromy of located events
@@ -404,7 +414,7 @@ pub fn trace_model_observed(
 
 fn classify_event(
     mon: &ModelMonitor,
-    points: &[BranchPoint],
+    branch: &Branch,
     ev: &LocatedEvent,
     dim: usize,
     at: &mut Model,
@@ -412,11 +422,12 @@ fn classify_event(
     let cp = mon.curve_point(&ev.point, at);
     let (kind, element, detail) = match ev.index {
         TEST_FOLD => {
+            let points = &branch.points;
             let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
-            if around.iter().all(|&i| points[i].tangent[dim].abs() < 1e-6) {
+            if around.iter().all(|&i| points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
                 return None;
             }
-            let before = points[ev.after_point].tangent[dim];
+            let before = sign_before(points, &branch.events, ev);
             (ModelEventKind::Fold, None, if before > 0.0 { "jump_up" } else { "jump_down" }.to_string())
         }
         TEST_PD => (ModelEventKind::PeriodDoubling, None, "multiplier -1".to_string()),

@@ -215,6 +215,10 @@ impl BranchMonitor for RejoinWatch<'_> {
         self.inner.precise_test(k, a, lambda, tangent)
     }
 
+    fn resolution(&self, k: usize) -> f64 {
+        self.inner.resolution(k)
+    }
+
     fn may_end_branch(&self) -> bool {
         true
     }

@@ -283,9 +283,92 @@ fn a_pair_of_zeros_within_one_step_is_located() {
             assert!((zeros[1] - (centre + half)).abs() < 1e-10, "{case}: {zeros:?}");
         }
     }
-    let mut dip = Pair { centre: 1.0, half: -0.004, skew: 0.0, calls: 0 };
-    let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut dip, &[0.0, 0.0], 0.0, 1.0);
+}
+
+/// `(lambda - centre)^4 + 1e-12`: a flat dip that every parabola through
+/// its samples predicts deeper than it is.
+struct Quartic {
+    centre: f64,
+    /// `lambda` of every call
+    seen: Vec<f64>,
+}
+
+impl BranchMonitor for Quartic {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        self.seen.push(lambda);
+        out[0] = (lambda - self.centre).powi(4) + 1e-12;
+    }
+}
+
+/// Test calls beyond one per accepted point (the probes, the trial beyond
+/// the range end that the bound point replaces) and the events of `mon`.
+fn extra_calls(mut mon: Pair) -> (usize, usize) {
+    let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut mon, &[0.0, 0.0], 0.0, 1.0);
     let branch = branch.expect("branch");
-    assert!(branch.events.is_empty(), "{:?}", branch.events);
-    assert!(dip.calls <= branch.points.len() + 3, "{} test calls for {} points", dip.calls, branch.points.len());
+    (mon.calls - branch.points.len(), branch.events.len())
+}
+
+/// A dip that comes near zero and stays positive is probed and gives no
+/// event: one probe where the test is the parabola itself (the second
+/// parabola's vertex is the probe), up to three where it is skewed, exactly
+/// three (the cap) at a flat dip that every parabola predicts deeper than it is;
+/// a test with no dip is not probed at all.
+#[test]
+fn a_dip_that_stays_on_one_sign_costs_at_most_three_probes() {
+    let placed = Continuation::new(2, options()).run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0);
+    let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
+    let none = extra_calls(Pair { centre: 10.0, half: 0.5, skew: 0.0, calls: 0 });
+    assert_eq!(none.1, 0);
+    for (skew, probes) in [(0.0, 1..=1), (3.0, 1..=3), (-3.0, 1..=3)] {
+        let centre = 0.5 * (lambdas[20] + lambdas[21]);
+        let dip = extra_calls(Pair { centre, half: -1e-4, skew, calls: 0 });
+        assert_eq!(dip.1, 0, "skew {skew}");
+        let taken = dip.0 - none.0;
+        assert!(probes.contains(&taken), "skew {skew}: {taken} probes");
+    }
+    // a flat dip: the probes close in on it and stop at the cap
+    let mut flat = Quartic { centre: lambdas[20] + 0.3 * (lambdas[21] - lambdas[20]), seen: Vec::new() };
+    let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut flat, &[0.0, 0.0], 0.0, 1.0);
+    assert!(branch.expect("branch").events.is_empty());
+    let inside = |k: usize| flat.seen.iter().filter(|&&l| l > lambdas[k] && l < lambdas[k + 1]).count();
+    assert_eq!(inside(20), 3, "probes in the dip's step");
+    assert!(inside(21) <= 3, "{} probes in the step after", inside(21));
+}
+
+/// A run resumed from the progress that ends at the first point of the
+/// pair's step finds the pair as the uninterrupted run does: the point
+/// before that one comes from the progress (sequentially and on a monitor
+/// thread).
+#[test]
+fn a_resumed_run_finds_the_pair_in_its_first_step() {
+    let placed = Continuation::new(2, options()).run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0);
+    let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
+    let step = 20;
+    let (centre, half) = (0.5 * (lambdas[step] + lambdas[step + 1]), 0.2 * (lambdas[step + 1] - lambdas[step]));
+    let monitor = || (Cubic::default(), Pair { centre, half, skew: 3.0, calls: 0 });
+    let mut saved = None;
+    let start = RunStart::At { a0: &[0.0, 0.0], lambda0: 0.0, direction: 1.0 };
+    let whole = Continuation::new(2, options()).run_monitored(&mut Cubic::default(), &monitor, 0, start, |p| {
+        if p.points.len() == step + 1 {
+            saved = Some(p.clone());
+        }
+    });
+    let whole = whole.expect("branch");
+    assert_eq!(whole.events.len(), 2, "{:?}", whole.events);
+    let saved = saved.expect("progress at the pair's step");
+    for threads in [0, 1] {
+        let resumed = Continuation::new(2, options()).run_monitored(
+            &mut Cubic::default(),
+            &monitor,
+            threads,
+            RunStart::Resume(saved.clone()),
+            |_| {},
+        );
+        let resumed = resumed.expect("branch");
+        assert_eq!(resumed.events, whole.events, "{threads} threads");
+    }
 }

@@ -5,6 +5,7 @@
 use gearmodel::Model;
 use gearsim::sweep::sweep;
 use gearsim::SteadyOptions;
+use ihbm::continuation::{PAIR_PROBES_TAKEN, POLISH_EVALUATIONS};
 use ihbm::dense::FACTORIZATIONS;
 use ihbm::mdof::{JACOBIAN_EVALUATIONS, ROOTS_CERTIFIED, ROOTS_TRACKED};
 use ihbm::mdof_frc::{trace_model, ModelCurve};
@@ -113,6 +114,11 @@ pub struct GenericReport {
     /// The idler curve traced sequentially (`monitor_threads = 0`; by default
     /// two monitor threads test the refined points), in the same run.
     pub idler_refined_sequential_s: f64,
+    /// Trial points probing for pairs of zeros within a step, and precise
+    /// test evaluations polishing the multiplier events: baseline curve
+    /// (generic path), idler curve (refined).
+    pub pair_probes: [u64; 2],
+    pub polish_evaluations: [u64; 2],
 }
 
 fn residual_and_jac(sys: &mut GearHb, a: &[f64], omega: f64, r: &mut [f64], j: &mut [f64]) {
@@ -185,7 +191,9 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let spur = GearParams::baseline().to_model();
     let load = |c: &std::sync::atomic::AtomicU64| c.load(std::sync::atomic::Ordering::Relaxed);
     let before = [load(&JACOBIAN_EVALUATIONS), load(&ROOTS_TRACKED), load(&ROOTS_CERTIFIED), load(&FACTORIZATIONS)];
+    let located = [load(&PAIR_PROBES_TAKEN), load(&POLISH_EVALUATIONS)];
     let c = curve(&spur, 0.2, 2.0, 11, None);
+    let spur_located = [load(&PAIR_PROBES_TAKEN) - located[0], load(&POLISH_EVALUATIONS) - located[1]];
     let solves = load(&JACOBIAN_EVALUATIONS) - before[0];
     let factorizations = (load(&FACTORIZATIONS) - before[3]) as f64;
     let tracked = (load(&ROOTS_TRACKED) - before[1]) as f64;
@@ -217,8 +225,10 @@ pub fn run_generic(quick: bool) -> GenericReport {
     let trace_refined =
         |threads| trace_model(&idler, ModelParam::Omega, f64::NAN, 0.5, 2.0, None, &refined(threads)).expect("refined");
     let passes_before = load(&NEWTON_PASSES);
+    let located = [load(&PAIR_PROBES_TAKEN), load(&POLISH_EVALUATIONS)];
     let ci = trace_refined(None);
     let passes = (load(&NEWTON_PASSES) - passes_before) as f64;
+    let idler_located = [load(&PAIR_PROBES_TAKEN) - located[0], load(&POLISH_EVALUATIONS) - located[1]];
     let idler_s = time(
         || {
             trace_refined(None);
@@ -253,6 +263,8 @@ pub fn run_generic(quick: bool) -> GenericReport {
         idler_refined_events: ci.events.len(),
         refine_passes_per_point: passes / ci.points.len() as f64,
         idler_refined_sequential_s: idler_sequential_s,
+        pair_probes: [spur_located[0], idler_located[0]],
+        polish_evaluations: [spur_located[1], idler_located[1]],
     }
 }
 
@@ -443,6 +455,10 @@ pub fn table(r: &BenchReport) -> String {
     s.push_str(&format!(
         "   root-finder calls answered by tracking: {:.1} % (the rest by the certified finder)\n",
         100.0 * g.roots_tracked_share
+    ));
+    s.push_str(&format!(
+        "   event location: {} pair probes, {} precise multiplier tests (the idler curve below: {}, {})\n",
+        g.pair_probes[0], g.polish_evaluations[0], g.pair_probes[1], g.polish_evaluations[1]
     ));
     s.push_str(&format!(
         "6. 3-DOF model (two bearings with clearance, a mesh), N = 32, Omega 0.5 .. 2.0: {:.3} s, {} points, {} events\n",

@@ -29,7 +29,9 @@ fn state_at_zero(coeffs: &[f64], omega: f64, nu: usize) -> [f64; 2] {
 /// by shooting from the state `y0`, plus one.
 fn shot_pd_test(p: &GearParams, omega: f64, y0: [f64; 2]) -> f64 {
     let s = shoot(p, omega, 1, y0, &ShootingOptions::default()).expect("shooting");
-    s.multipliers.iter().filter(|m| m.1 == 0.0).map(|m| m.0).fold(f64::INFINITY, f64::min) + 1.0
+    let real = s.multipliers.iter().filter(|m| m.1 == 0.0).map(|m| m.0).fold(f64::INFINITY, f64::min);
+    assert!(real.is_finite(), "no real multiplier at Omega {omega}: {:?}", s.multipliers);
+    real + 1.0
 }
 
 /// The zero of the shot test between `lo` and `hi`, by bisection.

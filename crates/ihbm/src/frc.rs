@@ -240,24 +240,36 @@ impl BranchMonitor for GearMonitor {
     }
 
     fn resolution(&self, k: usize) -> f64 {
-        if k == TEST_FOLD {
-            VERTICAL_TANGENT
-        } else {
-            0.0
-        }
+        fold_resolution(k, TEST_FOLD)
     }
 
-    /// The period-doubling test on the finer monodromy of located events
-    /// ([`crate::floquet::MonodromyOptions::precise`]).
+    /// The period-doubling test on the finer monodromy of located events.
     fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
-        (k == TEST_PD).then(|| {
-            let precise = self.mono.precise();
-            let coarse = std::mem::replace(&mut self.mono, precise);
-            let value = self.test(k, a, lambda, tangent);
-            self.mono = coarse;
-            value
-        })
+        (k == TEST_PD).then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
     }
+}
+
+/// [`BranchMonitor::resolution`] of a monitor whose fold test is `fold`.
+pub(crate) fn fold_resolution(k: usize, fold: usize) -> f64 {
+    if k == fold {
+        VERTICAL_TANGENT
+    } else {
+        0.0
+    }
+}
+
+/// `test` of monitor `m` with its monodromy options (`mono`) set to
+/// [`MonodromyOptions::precise`] for the call.
+pub(crate) fn on_precise_monodromy<M>(
+    m: &mut M,
+    mono: impl Fn(&mut M) -> &mut MonodromyOptions,
+    test: impl FnOnce(&mut M) -> f64,
+) -> f64 {
+    let coarse = *mono(m);
+    *mono(m) = coarse.precise();
+    let value = test(m);
+    *mono(m) = coarse;
+    value
 }
 
 /// `det M + tr M + 1 = (1 + mu_1)(1 + mu_2)`: zero where a multiplier passes -1.

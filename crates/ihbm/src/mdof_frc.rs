@@ -20,7 +20,7 @@
 use crate::continuation::{
     sign_before, Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, LocatedEvent, StopReason,
 };
-use crate::frc::{CurveOptions, VERTICAL_TANGENT};
+use crate::frc::{fold_resolution, on_precise_monodromy, CurveOptions, VERTICAL_TANGENT};
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, floquet_multipliers};
 use crate::pipeline::RunStart;
@@ -278,23 +278,13 @@ impl BranchMonitor for ModelMonitor {
     }
 
     fn resolution(&self, k: usize) -> f64 {
-        if k == TEST_FOLD {
-            VERTICAL_TANGENT
-        } else {
-            0.0
-        }
+        fold_resolution(k, TEST_FOLD)
     }
 
-    /// The multiplier tests on the finer monodromy of located events
-    /// ([`crate::floquet::MonodromyOptions::precise`]).
+    /// The multiplier tests on the finer monodromy of located events.
     fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
-        (k == TEST_PD || k == TEST_NS).then(|| {
-            let precise = self.mono.precise();
-            let coarse = std::mem::replace(&mut self.mono, precise);
-            let value = self.test(k, a, lambda, tangent);
-            self.mono = coarse;
-            value
-        })
+        let multiplier = k == TEST_PD || k == TEST_NS;
+        multiplier.then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
     }
 }
 

@@ -123,6 +123,11 @@ const POLISH_STEPS: usize = 6;
 /// value at the located zero ([`Continuation::polish`]).
 const POLISH_RESIDUAL: f64 = 1e-2;
 
+/// A precise test at the located zero above this fraction of the test's
+/// larger value at the step's ends disagrees with the test itself: no polish
+/// ([`Continuation::polish`]).
+const POLISH_DISAGREEMENT: f64 = 1e-3;
+
 /// Evaluations of precise tests polishing located events (module docs; for the benchmarks).
 pub static POLISH_EVALUATIONS: AtomicU64 = AtomicU64::new(0);
 
@@ -220,6 +225,13 @@ pub trait BranchMonitor {
     /// accurate as the test gets.
     fn precise_test(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64]) -> Option<f64> {
         None
+    }
+    /// All tests and the payload as [`BranchMonitor::tests`] gives them, on
+    /// the evaluation of [`BranchMonitor::precise_test`], for the point of a
+    /// polished event (so that its multipliers agree with the zero it sits
+    /// on). `false` (the default): not available, `out` untouched.
+    fn precise_tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) -> bool {
+        false
     }
     /// The size below which values of test `k` are rounding noise (the fold
     /// test on a branch with `d lambda / ds = 0` identically): steps whose
@@ -822,7 +834,7 @@ impl Continuation {
         let (n, h, f0) = (self.n, to.s - from.s, from.tests[k]);
         let mut samples = vec![before, (0.0, f0), (h, to.tests[k])];
         let resolution = mon.resolution(k);
-        if samples.iter().any(|&(_, f)| !(f * f0 > 0.0)) || samples.iter().all(|&(_, f)| f.abs() <= resolution) {
+        if samples.iter().any(|&(_, f)| !(f * f0 > 0.0) || f.abs() <= resolution) {
             return Vec::new();
         }
         for _ in 0..PAIR_PROBES {
@@ -883,13 +895,23 @@ impl Continuation {
         )?;
         let jump = is_jump(&mut samples, ends);
         let found = (sigma, (y, t, iters));
-        let (sigma, (y, t, iters)) = if jump {
-            found
-        } else {
-            let slope = slope_near(&samples, sigma, ends[1].0);
-            self.polish(sys, mon, (from, to, k), found, slope)
+        if jump {
+            let (sigma, (y, t, iters)) = found;
+            return Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump));
+        }
+        let slope = slope_near(&samples, sigma, ends[1].0);
+        let (polished, (sigma, (y, t, iters))) = match self.polish(sys, mon, (from, to, k), found, slope) {
+            Ok(p) => (true, p),
+            Err(p) => (false, p),
         };
-        Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump))
+        let mut point = untested(&y, t, from.s + sigma, iters);
+        let mut tests = vec![0.0; mon.count() + mon.payload()];
+        if polished && mon.precise_tests(&point.a, point.lambda, &point.tangent, &mut tests) {
+            point.tests = tests;
+        } else {
+            fill_tests(mon, &mut point);
+        }
+        Some((point, jump))
     }
 
     /// The zero `located` of test `k` between `from` and `to` moved onto the
@@ -899,9 +921,13 @@ impl Continuation {
     /// below [`POLISH_TOL`] and the precise test has fallen below
     /// [`POLISH_RESIDUAL`] of its value at `located` (a jump of the precise
     /// test shrinks the steps too, but not the value). `located` itself where
-    /// the monitor has no precise test, where the precise zero is within
+    /// the monitor has no precise test, where the precise test at `located`
+    /// exceeds [`POLISH_DISAGREEMENT`] of the step's end values (it is then
+    /// another evaluation, refined against series multipliers, not the same
+    /// test more precisely), where the precise zero is within
     /// [`POLISH_TOL`] of it, or where the secant fails, leaves the step or does
-    /// not settle in [`POLISH_STEPS`].
+    /// not settle in [`POLISH_STEPS`]: `Ok` with the polished zero, `Err`
+    /// with `located`.
     fn polish<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -909,32 +935,39 @@ impl Continuation {
         (from, to, k): (&BranchPoint, &BranchPoint, usize),
         located: (f64, Trial),
         mut slope: f64,
-    ) -> (f64, Trial) {
+    ) -> Result<(f64, Trial), (f64, Trial)> {
         let (n, h, tol) = (self.n, to.s - from.s, self.opts.event_tol.max(POLISH_TOL));
         let precise = |mon: &mut M, (y, t, _): &Trial| {
             let value = mon.precise_test(k, &y[..n], y[n], t)?;
             POLISH_EVALUATIONS.fetch_add(1, Ordering::Relaxed);
             value.is_finite().then_some(value)
         };
-        let Some(first) = precise(mon, &located.1) else { return located };
+        let Some(first) = precise(mon, &located.1) else { return Err(located) };
+        // more than a finer monodromy can account for: another evaluation
+        // (refined against series multipliers), not the same test sharper
+        if first.abs() > POLISH_DISAGREEMENT * from.tests[k].abs().max(to.tests[k].abs()) {
+            return Err(located);
+        }
         let (mut s0, mut f0) = (located.0, first);
         let mut last = None;
         for _ in 0..POLISH_STEPS {
             let s1 = s0 - f0 / slope;
             if !(s1 > 0.0 && s1 < h) {
-                return located;
+                return Err(located);
             }
             if (s1 - s0).abs() <= tol {
-                let settled = last.is_none() || f0.abs() <= POLISH_RESIDUAL * first.abs();
-                return if settled { last.unwrap_or(located) } else { located };
+                return match last {
+                    Some(p) if f0.abs() <= POLISH_RESIDUAL * first.abs() => Ok(p),
+                    _ => Err(located),
+                };
             }
-            let Some(trial) = self.trial_at(sys, from, to, s1) else { return located };
-            let Some(f1) = precise(mon, &trial) else { return located };
+            let Some(trial) = self.trial_at(sys, from, to, s1) else { return Err(located) };
+            let Some(f1) = precise(mon, &trial) else { return Err(located) };
             slope = (f1 - f0) / (s1 - s0);
             (s0, f0) = (s1, f1);
             last = Some((s1, trial));
         }
-        located
+        Err(located)
     }
 }
 

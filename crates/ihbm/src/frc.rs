@@ -163,10 +163,10 @@ struct GearMonitor {
 const TEST_FOLD: usize = 0;
 const TEST_PD: usize = 1;
 
-/// A fold test (`d lambda / ds`) below this at both ends of a step is the
-/// rounding noise of a branch that is vertical identically (the linear family
-/// leaving a period doubling before contact is lost): its sign flips there
-/// are no folds, and no pairs of zeros are probed there.
+/// A fold test (`d lambda / ds`) below this is the rounding noise of a
+/// branch that is vertical identically (the linear family leaving a period
+/// doubling before contact is lost): a sign flip with such a value at either
+/// end of its step is no fold, and no pairs of zeros are probed there.
 pub(crate) const VERTICAL_TANGENT: f64 = 1e-6;
 const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
@@ -247,6 +247,11 @@ impl BranchMonitor for GearMonitor {
     fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
         (k == TEST_PD).then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
     }
+
+    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
+        on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
+        true
+    }
 }
 
 /// [`BranchMonitor::resolution`] of a monitor whose fold test is `fold`.
@@ -260,11 +265,11 @@ pub(crate) fn fold_resolution(k: usize, fold: usize) -> f64 {
 
 /// `test` of monitor `m` with its monodromy options (`mono`) set to
 /// [`MonodromyOptions::precise`] for the call.
-pub(crate) fn on_precise_monodromy<M>(
+pub(crate) fn on_precise_monodromy<M, T>(
     m: &mut M,
     mono: impl Fn(&mut M) -> &mut MonodromyOptions,
-    test: impl FnOnce(&mut M) -> f64,
-) -> f64 {
+    test: impl FnOnce(&mut M) -> T,
+) -> T {
     let coarse = *mono(m);
     *mono(m) = coarse.precise();
     let value = test(m);
@@ -383,10 +388,11 @@ fn build_curve(
         let cp = curve_point(params, parameter, omega, bp);
         if ev.index == TEST_FOLD {
             // On the vertical linear family that leaves a period doubling before
-            // contact is lost, d lambda/ds vanishes identically: sign flips of
-            // rounding noise there are not folds.
+            // contact is lost, d lambda/ds vanishes identically: a sign flip with
+            // rounding noise on either side (where the family ends, the branch
+            // bends one way from a noise of either sign) is not a fold.
             let around = [ev.after_point, (ev.after_point + 1).min(branch.points.len() - 1)];
-            if around.iter().all(|&i| branch.points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
+            if around.iter().any(|&i| branch.points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
                 continue;
             }
         }

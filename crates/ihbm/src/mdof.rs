@@ -987,7 +987,7 @@ mod curve_regression {
         (Grazing, Some("mesh1"), "u_min = -b", 0.6843170165181218),
         (PeriodDoubling, None, "multiplier -1", 0.6838132546559018),
         (Fold, None, "jump_down", 0.6836017039113291),
-        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.470183", 0.6837978049122657),
+        (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.470184", 0.6837978049122657),
         (NeimarkSacker, None, "complex pair |mu| = 1 at angle 0.541443", 0.6843005855573489),
         (Fold, None, "jump_up", 0.6854756495208911),
         (Fold, None, "jump_down", 0.6786217934945356),

@@ -286,6 +286,11 @@ impl BranchMonitor for ModelMonitor {
         let multiplier = k == TEST_PD || k == TEST_NS;
         multiplier.then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
     }
+
+    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
+        on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
+        true
+    }
 }
 
 /// `(u_max, u_min)` of element `e` at the last evaluation of `sys`.
@@ -414,7 +419,7 @@ fn classify_event(
         TEST_FOLD => {
             let points = &branch.points;
             let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
-            if around.iter().all(|&i| points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
+            if around.iter().any(|&i| points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
                 return None;
             }
             let before = sign_before(points, &branch.events, ev);

@@ -219,6 +219,10 @@ impl BranchMonitor for RejoinWatch<'_> {
         self.inner.resolution(k)
     }
 
+    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
+        self.inner.precise_tests(a, lambda, tangent, out)
+    }
+
     fn may_end_branch(&self) -> bool {
         true
     }

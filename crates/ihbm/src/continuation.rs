@@ -219,18 +219,13 @@ pub trait BranchMonitor {
         self.tests(a, lambda, tangent, &mut out);
         out[k]
     }
-    /// Test `k` evaluated more accurately than [`BranchMonitor::test`] (a
-    /// multiplier test on a finer monodromy integration), for the polish of a
-    /// located zero (module docs). `None` (the default): `test` is as
-    /// accurate as the test gets.
-    fn precise_test(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64]) -> Option<f64> {
-        None
-    }
-    /// All tests and the payload as [`BranchMonitor::tests`] gives them, on
-    /// the evaluation of [`BranchMonitor::precise_test`], for the point of a
-    /// polished event (so that its multipliers agree with the zero it sits
-    /// on). `false` (the default): not available, `out` untouched.
-    fn precise_tests(&mut self, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) -> bool {
+    /// All tests and the payload, as [`BranchMonitor::tests`] gives them,
+    /// on a more accurate evaluation where test `k` has one (a multiplier
+    /// test on a finer monodromy integration), for the polish of a located
+    /// zero of test `k` (module docs); the polished point keeps them, so its
+    /// multipliers agree with the zero it sits on. `false` (the default):
+    /// test `k` is as accurate as it gets, `out` untouched.
+    fn precise_tests(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) -> bool {
         false
     }
     /// The size below which values of test `k` are rounding noise (the fold
@@ -894,80 +889,72 @@ impl Continuation {
             tol,
         )?;
         let jump = is_jump(&mut samples, ends);
-        let found = (sigma, (y, t, iters));
-        if jump {
-            let (sigma, (y, t, iters)) = found;
-            return Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump));
+        if !jump {
+            let slope = slope_near(&samples, sigma, ends[1].0);
+            if let Some((sigma, (y, t, iters), tests)) = self.polish(sys, mon, (from, to, k), (sigma, &y, &t), slope) {
+                let point = BranchPoint { tests, ..untested(&y, t, from.s + sigma, iters) };
+                return Some((point, jump));
+            }
         }
-        let slope = slope_near(&samples, sigma, ends[1].0);
-        let (polished, (sigma, (y, t, iters))) = match self.polish(sys, mon, (from, to, k), found, slope) {
-            Ok(p) => (true, p),
-            Err(p) => (false, p),
-        };
-        let mut point = untested(&y, t, from.s + sigma, iters);
-        let mut tests = vec![0.0; mon.count() + mon.payload()];
-        if polished && mon.precise_tests(&point.a, point.lambda, &point.tangent, &mut tests) {
-            point.tests = tests;
-        } else {
-            fill_tests(mon, &mut point);
-        }
-        Some((point, jump))
+        Some((self.make_point(mon, &y, t, from.s + sigma, iters), jump))
     }
 
-    /// The zero `located` of test `k` between `from` and `to` moved onto the
-    /// zero of the monitor's precise test ([`BranchMonitor::precise_test`]):
-    /// secant steps from it (the first on `slope`, the test's slope there),
-    /// every one a trial point corrected onto the branch, until a step is
-    /// below [`POLISH_TOL`] and the precise test has fallen below
-    /// [`POLISH_RESIDUAL`] of its value at `located` (a jump of the precise
-    /// test shrinks the steps too, but not the value). `located` itself where
-    /// the monitor has no precise test, where the precise test at `located`
-    /// exceeds [`POLISH_DISAGREEMENT`] of the step's end values (it is then
-    /// another evaluation, refined against series multipliers, not the same
-    /// test more precisely), where the precise zero is within
-    /// [`POLISH_TOL`] of it, or where the secant fails, leaves the step or does
-    /// not settle in [`POLISH_STEPS`]: `Ok` with the polished zero, `Err`
-    /// with `located`.
+    /// The zero `located` (`sigma`, point, tangent) of test `k` between
+    /// `from` and `to` moved onto the zero of the monitor's precise test
+    /// ([`BranchMonitor::precise_tests`]): secant steps from it (the first on
+    /// `slope`, the test's slope there), every one a trial point corrected
+    /// onto the branch, until a step is below [`POLISH_TOL`] and the precise
+    /// test has fallen below [`POLISH_RESIDUAL`] of its value at `located` (a
+    /// jump of the precise test shrinks the steps too, but not the value).
+    /// The polished trial with its precise tests; `None` (keep `located`)
+    /// where the monitor has no precise test, where the precise test at
+    /// `located` exceeds [`POLISH_DISAGREEMENT`] of the step's end values (it
+    /// is then another evaluation, refined against series multipliers, not
+    /// the same test more precisely), where the precise zero is within
+    /// [`POLISH_TOL`] of it, or where the secant fails, leaves the step or
+    /// does not settle in [`POLISH_STEPS`].
     fn polish<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
         mon: &mut M,
         (from, to, k): (&BranchPoint, &BranchPoint, usize),
-        located: (f64, Trial),
+        (sigma, y, t): (f64, &[f64], &[f64]),
         mut slope: f64,
-    ) -> Result<(f64, Trial), (f64, Trial)> {
+    ) -> Option<(f64, Trial, Vec<f64>)> {
         let (n, h, tol) = (self.n, to.s - from.s, self.opts.event_tol.max(POLISH_TOL));
-        let precise = |mon: &mut M, (y, t, _): &Trial| {
-            let value = mon.precise_test(k, &y[..n], y[n], t)?;
+        let width = mon.count() + mon.payload();
+        let precise = |mon: &mut M, y: &[f64], t: &[f64]| {
+            let mut tests = vec![0.0; width];
+            if !mon.precise_tests(k, &y[..n], y[n], t, &mut tests) {
+                return None;
+            }
             POLISH_EVALUATIONS.fetch_add(1, Ordering::Relaxed);
-            value.is_finite().then_some(value)
+            tests[k].is_finite().then_some(tests)
         };
-        let Some(first) = precise(mon, &located.1) else { return Err(located) };
+        let first = precise(mon, y, t)?[k];
         // more than a finer monodromy can account for: another evaluation
         // (refined against series multipliers), not the same test sharper
         if first.abs() > POLISH_DISAGREEMENT * from.tests[k].abs().max(to.tests[k].abs()) {
-            return Err(located);
+            return None;
         }
-        let (mut s0, mut f0) = (located.0, first);
+        let (mut s0, mut f0) = (sigma, first);
         let mut last = None;
         for _ in 0..POLISH_STEPS {
             let s1 = s0 - f0 / slope;
             if !(s1 > 0.0 && s1 < h) {
-                return Err(located);
+                return None;
             }
             if (s1 - s0).abs() <= tol {
-                return match last {
-                    Some(p) if f0.abs() <= POLISH_RESIDUAL * first.abs() => Ok(p),
-                    _ => Err(located),
-                };
+                return last.filter(|_| f0.abs() <= POLISH_RESIDUAL * first.abs());
             }
-            let Some(trial) = self.trial_at(sys, from, to, s1) else { return Err(located) };
-            let Some(f1) = precise(mon, &trial) else { return Err(located) };
+            let trial = self.trial_at(sys, from, to, s1)?;
+            let tests = precise(mon, &trial.0, &trial.1)?;
+            let f1 = tests[k];
             slope = (f1 - f0) / (s1 - s0);
             (s0, f0) = (s1, f1);
-            last = Some((s1, trial));
+            last = Some((s1, trial, tests));
         }
-        Err(located)
+        None
     }
 }
 

@@ -243,14 +243,13 @@ impl BranchMonitor for GearMonitor {
         fold_resolution(k, TEST_FOLD)
     }
 
-    /// The period-doubling test on the finer monodromy of located events.
-    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
-        (k == TEST_PD).then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
-    }
-
-    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
-        on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
-        true
+    /// All tests on the finer monodromy where `k` is the period-doubling test.
+    fn precise_tests(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
+        let multiplier = k == TEST_PD;
+        if multiplier {
+            on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
+        }
+        multiplier
     }
 }
 

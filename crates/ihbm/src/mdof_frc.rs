@@ -281,15 +281,13 @@ impl BranchMonitor for ModelMonitor {
         fold_resolution(k, TEST_FOLD)
     }
 
-    /// The multiplier tests on the finer monodromy of located events.
-    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
+    /// All tests on the finer monodromy where `k` is a multiplier test.
+    fn precise_tests(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
         let multiplier = k == TEST_PD || k == TEST_NS;
-        multiplier.then(|| on_precise_monodromy(self, |m| &mut m.mono, |m| m.test(k, a, lambda, tangent)))
-    }
-
-    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
-        on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
-        true
+        if multiplier {
+            on_precise_monodromy(self, |m| &mut m.mono, |m| m.tests(a, lambda, tangent, out));
+        }
+        multiplier
     }
 }
 

@@ -211,16 +211,12 @@ impl BranchMonitor for RejoinWatch<'_> {
         self.inner.test(k, a, lambda, tangent)
     }
 
-    fn precise_test(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64]) -> Option<f64> {
-        self.inner.precise_test(k, a, lambda, tangent)
-    }
-
     fn resolution(&self, k: usize) -> f64 {
         self.inner.resolution(k)
     }
 
-    fn precise_tests(&mut self, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
-        self.inner.precise_tests(a, lambda, tangent, out)
+    fn precise_tests(&mut self, k: usize, a: &[f64], lambda: f64, tangent: &[f64], out: &mut [f64]) -> bool {
+        self.inner.precise_tests(k, a, lambda, tangent, out)
     }
 
     fn may_end_branch(&self) -> bool {

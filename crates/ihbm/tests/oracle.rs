@@ -141,23 +141,50 @@ fn random_crossing_state(seed: &[f64], n: usize) -> Vec<f64> {
     a
 }
 
-fn check_jacobian(sys: &mut GearHb, a: &[f64], lambda: f64, tol: f64) -> Result<(), TestCaseError> {
+/// How a column of the Jacobian is checked against differences of the residual.
+#[derive(Clone, Copy, PartialEq)]
+enum Residual {
+    /// The closed-form residual is smooth in the coefficients: central differences.
+    Smooth,
+    /// The AFT residual is piecewise linear in the coefficients, with a kink wherever
+    /// a sample crosses a switching surface. A central difference that straddles such
+    /// a kink averages the two slopes; the Jacobian is then the exact slope on one
+    /// side, so the column must equal one of the two one-sided differences instead.
+    PiecewiseLinear,
+}
+
+fn check_jacobian(sys: &mut GearHb, a: &[f64], lambda: f64, tol: f64, residual: Residual) -> Result<(), TestCaseError> {
     let dim = sys.dim();
     let (mut r, mut jac, mut dl) = (vec![0.0; dim], vec![0.0; dim * dim], vec![0.0; dim]);
     sys.evaluate(a, lambda, &mut r, Some(&mut jac), Some(&mut dl)).unwrap();
     let h = 1e-6;
     let (mut rp, mut rm) = (vec![0.0; dim], vec![0.0; dim]);
     let scale = 1.0 + jac.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let close = |x: f64, y: f64| (x - y).abs() < tol * scale;
     for j in 0..dim {
         let (mut ap, mut am) = (a.to_vec(), a.to_vec());
         ap[j] += h;
         am[j] -= h;
         sys.evaluate(&ap, lambda, &mut rp, None, None).unwrap();
         sys.evaluate(&am, lambda, &mut rm, None, None).unwrap();
-        for i in 0..dim {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            prop_assert!((fd - jac[j * dim + i]).abs() < tol * scale, "J[{i},{j}] = {} vs fd {fd}", jac[j * dim + i]);
+        let col = &jac[j * dim..(j + 1) * dim];
+        let central = (0..dim).all(|i| close(col[i], (rp[i] - rm[i]) / (2.0 * h)));
+        if central {
+            continue;
         }
+        let forward = (0..dim).all(|i| close(col[i], (rp[i] - r[i]) / h));
+        let backward = (0..dim).all(|i| close(col[i], (r[i] - rm[i]) / h));
+        let kink = (0..dim).any(|i| !close((rp[i] - r[i]) / h, (r[i] - rm[i]) / h));
+        let one_sided = residual == Residual::PiecewiseLinear && kink && (forward || backward);
+        let worst = (0..dim)
+            .map(|i| (i, (rp[i] - rm[i]) / (2.0 * h)))
+            .max_by(|x, y| (x.1 - col[x.0]).abs().total_cmp(&(y.1 - col[y.0]).abs()));
+        let (i, fd) = worst.unwrap_or((0, f64::NAN));
+        prop_assert!(
+            one_sided,
+            "J[{i},{j}] = {} vs central difference {fd} (one-sided: forward {forward}, backward {backward})",
+            col[i]
+        );
     }
     sys.evaluate(a, lambda + h, &mut rp, None, None).unwrap();
     sys.evaluate(a, lambda - h, &mut rm, None, None).unwrap();
@@ -180,16 +207,17 @@ proptest! {
         let p = [Parameter::Omega, Parameter::Mu, Parameter::F0, Parameter::Eps, Parameter::Backlash, Parameter::Ste(2)][which];
         let lambda = if p == Parameter::Omega { omega } else { GearParams::baseline().get(p) };
         sys.set_parameter(p, omega);
-        check_jacobian(&mut sys, &a, lambda, 1e-7)?;
+        check_jacobian(&mut sys, &a, lambda, 1e-7, Residual::Smooth)?;
     }
 
-    /// The AFT Jacobian is the exact derivative of the AFT residual only between
-    /// sample crossings; away from them it matches central differences too.
+    /// The AFT Jacobian is the exact slope of the piecewise-linear AFT residual: it
+    /// matches central differences, or a one-sided one where a sample crosses a
+    /// switching surface within the difference step.
     #[test]
     fn aft_jacobian_matches_finite_differences(seed in prop::collection::vec(-1.0f64..1.0, 8), n in 1usize..8, omega in 0.2f64..2.0) {
         let a = random_crossing_state(&seed, n);
         let mut sys = GearHb::new(GearParams::baseline(), n, 1).unwrap().with_assembly(Assembly::Aft { samples: 257 });
-        check_jacobian(&mut sys, &a, omega, 1e-7)?;
+        check_jacobian(&mut sys, &a, omega, 1e-7, Residual::PiecewiseLinear)?;
     }
 }
 
@@ -334,4 +362,29 @@ fn last_intervals_and_contact_fractions_match_the_sampled_orbit() {
         }
         assert_eq!(f[1] > 0.0, separates, "Omega {omega}: {f:?}");
     }
+}
+
+/// A state drawn by the property test above where a sample lies within 1e-6 of a
+/// switching surface: the central difference in a_0 straddles the kink and misses the
+/// Jacobian by 9e-3, while the forward difference, which stays on the Jacobian's side,
+/// matches it. The check must accept this state and only through the one-sided branch.
+#[test]
+fn the_aft_jacobian_at_a_sample_crossing_is_the_one_sided_slope() {
+    let seed = [
+        -0.34331864518751637,
+        -0.4587734275098753,
+        -0.8884747749056903,
+        -0.47787910902611114,
+        0.015542136513787008,
+        0.5662268508493309,
+        -0.7017315568865872,
+        -0.4236099978500254,
+    ];
+    let a = random_crossing_state(&seed, 6);
+    let mut sys = GearHb::new(GearParams::baseline(), 6, 1).unwrap().with_assembly(Assembly::Aft { samples: 257 });
+    assert!(
+        check_jacobian(&mut sys, &a, 0.2, 1e-7, Residual::Smooth).is_err(),
+        "the central difference straddles no kink here"
+    );
+    check_jacobian(&mut sys, &a, 0.2, 1e-7, Residual::PiecewiseLinear).unwrap();
 }

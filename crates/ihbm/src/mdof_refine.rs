@@ -25,7 +25,8 @@
 //! flow of a piece is that of the augmented linear system of `(y, 1)` in
 //! Magnus-4 steps (the steps of the monodromy), so the refined switching times
 //! are those of the piecewise-linear orbit to the accuracy of those steps, and
-//! the monodromy on them gives its multipliers. The orbit's mode sequence is
+//! the monodromy on them gives its multipliers (along a curve, the monodromy
+//! from `t0` that Newton's last Jacobian holds). The orbit's mode sequence is
 //! kept: where the refined times would reorder (a contact interval vanishing
 //! at grazing) the refinement reports it instead of guessing. Along a curve,
 //! Newton starts from the series' start moved by the last refinement's
@@ -80,7 +81,8 @@ pub enum RefineError {
 /// The refined orbit's switching times and the multipliers on them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SwitchingRefinement {
-    /// Floquet multipliers of the monodromy `Phi(T, 0)` on the refined switching times.
+    /// Floquet multipliers of the monodromy `Phi(t_s + T, t_s)` on the refined
+    /// switching times, `t_s` the time of [`SwitchingRefinement::monodromy_start`].
     pub floquet: ModelFloquet,
     /// Refined switching times of every element in slow time `tau_s = (Omega / nu) t`, ascending in `[0, 2 pi)`.
     pub switching_times: Vec<Vec<f64>>,
@@ -97,6 +99,12 @@ pub struct SwitchingRefinement {
     /// `(u_max, u_min)` of every element over the refined orbit (empty from
     /// [`refine_orbit`] unless asked: the curves do not need them).
     pub extrema: Vec<(f64, f64)>,
+    /// Slow time `(Omega / nu) t_s` where the monodromy starts: 0 from
+    /// [`refine_switching_times`] and [`refine_orbit`], the refinement's start
+    /// `t0` from [`refine_orbit_from`]. Monodromies of one orbit from different
+    /// starts are similar matrices: the multipliers are the same.
+    #[serde(default)]
+    pub monodromy_start: f64,
 }
 
 /// One switching time: the element, `sigma_k b_e`, and the time of the series' orbit.
@@ -145,7 +153,7 @@ pub fn refine_switching_times(
 ) -> Result<SwitchingRefinement, RefineError> {
     let ivs: Vec<&[ContactInterval]> = point.elements.iter().map(|e| e.intervals.as_slice()).collect();
     let orbit = Orbit { omega: point.omega, nu: point.nu, harmonics: point.harmonics, coeffs: &point.coeffs };
-    refine(model, &orbit, &ivs, Some(&point.floquet.multipliers), opts, true, None).map(|(r, _)| r)
+    refine(model, &orbit, &ivs, Some(&point.floquet.multipliers), opts, Refinement::FULL, None).map(|(r, _)| r)
 }
 
 /// Refine the switching times of `orbit`, whose elements have the contact
@@ -158,7 +166,8 @@ pub fn refine_orbit(
     series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
 ) -> Result<SwitchingRefinement, RefineError> {
-    refine(model, orbit, ivs, series, opts, false, None).map(|(r, _)| r)
+    let what = Refinement { extrema: false, ..Refinement::FULL };
+    refine(model, orbit, ivs, series, opts, what, None).map(|(r, _)| r)
 }
 
 /// What a refinement moved, from the series' start to the refined orbit: a
@@ -215,7 +224,9 @@ impl Correction {
 
 /// [`refine_orbit`] started from `warm`, the correction of a nearby orbit
 /// (the series' start when it does not fit, or when Newton fails from it);
-/// returns this orbit's correction as well.
+/// returns this orbit's correction as well. For the multipliers along a
+/// curve: the monodromy is `Phi(t0 + T, t0)` from Newton's last Jacobian
+/// (see [`SwitchingRefinement::monodromy_start`]).
 pub fn refine_orbit_from(
     model: &Model,
     orbit: &Orbit,
@@ -223,7 +234,21 @@ pub fn refine_orbit_from(
     opts: MonodromyOptions,
     warm: Option<&Correction>,
 ) -> Result<(SwitchingRefinement, Correction), RefineError> {
-    refine(model, orbit, ivs, None, opts, false, warm)
+    refine(model, orbit, ivs, None, opts, Refinement { extrema: false, monodromy_at_zero: false }, warm)
+}
+
+/// What a refinement computes beyond the switching times.
+#[derive(Debug, Clone, Copy)]
+struct Refinement {
+    /// The elements' extrema over the refined orbit.
+    extrema: bool,
+    /// The monodromy `Phi(T, 0)` by a flow of its own; else `Phi(t0 + T, t0)`
+    /// from the Jacobian of Newton's last pass ([`monodromy_from_jacobian`]).
+    monodromy_at_zero: bool,
+}
+
+impl Refinement {
+    const FULL: Refinement = Refinement { extrema: true, monodromy_at_zero: true };
 }
 
 fn refine(
@@ -232,7 +257,7 @@ fn refine(
     ivs: &[&[ContactInterval]],
     series: Option<&[(f64, f64)]>,
     opts: MonodromyOptions,
-    with_extrema: bool,
+    what: Refinement,
     warm: Option<&Correction>,
 ) -> Result<(SwitchingRefinement, Correction), RefineError> {
     let w = orbit.omega / orbit.nu as f64;
@@ -244,11 +269,22 @@ fn refine(
     let cold: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
     let mut solve = |start: &[f64]| -> Result<_, RefineError> {
         let mut x = start.to_vec();
-        let (iterations, residual) = newton(&mut flow, &plan, &mut x)?;
-        let phi = flow.monodromy(&plan, &x)?;
+        let mut jac = Vec::new();
+        let end = newton(&mut flow, &plan, &mut x, &mut jac)?;
+        let phi = if what.monodromy_at_zero {
+            flow.monodromy(&plan, &x)?
+        } else {
+            if end.last_step > STEP_TOL {
+                // the last pass was too far from the accepted x: one more at x
+                let mut r = vec![0.0; x.len()];
+                flow.pass(&plan, &x, &mut r, &mut jac)?;
+                NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            monodromy_from_jacobian(&jac, x.len(), d)
+        };
         let floquet = floquet_from_monodromy(model, orbit.omega, orbit.nu, phi)?;
-        let extrema = if with_extrema { flow.extrema(&plan, &x) } else { Vec::new() };
-        Ok((x, iterations, residual, floquet, extrema))
+        let extrema = if what.extrema { flow.extrema(&plan, &x) } else { Vec::new() };
+        Ok((x, end.iterations, end.residual, floquet, extrema))
     };
     // from a neighbour's correction where it fits, the series' start where not or when that fails
     let warm_solved = warm.and_then(|c| c.start(&plan, w, &cold)).and_then(|start| solve(&start).ok());
@@ -277,6 +313,7 @@ fn refine(
         iterations,
         residual,
         extrema,
+        monodromy_start: if what.monodromy_at_zero { 0.0 } else { (w * plan.t0).rem_euclid(fourier::TWO_PI) },
     };
     Ok((refinement, correction))
 }
@@ -371,18 +408,30 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
 /// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
 /// returns the iterations and the residual of the last pass (whose step was below
 /// tolerance, or rounding noise at a residual at rounding level).
-fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f64), RefineError> {
+/// How Newton ended: the iterations, the residual at the last pass, and the
+/// scaled size of the last step, i.e. how far the accepted `x` lies from the
+/// point of the last pass (whose Jacobian [`newton`] leaves behind).
+struct NewtonEnd {
+    iterations: usize,
+    residual: f64,
+    last_step: f64,
+}
+
+/// Newton on the pass's residual from `x`; `jac` holds the last pass's Jacobian.
+fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64], jac: &mut Vec<f64>) -> Result<NewtonEnd, RefineError> {
     let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));
     let (q_scale, v_scale) = (scale(x, 0, n), scale(x, n, d));
     let mut lu = DenseLu::new(dim);
-    let (mut jac, mut r) = (vec![0.0; dim * dim], vec![0.0; dim]);
+    jac.clear();
+    jac.resize(dim * dim, 0.0);
+    let mut r = vec![0.0; dim];
     let (mut residual, mut last_step) = (f64::INFINITY, f64::INFINITY);
     for it in 1..=MAX_ITERATIONS {
-        flow.pass(plan, x, &mut r, &mut jac)?;
+        flow.pass(plan, x, &mut r, jac)?;
         NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        lu.factor(&jac, 1e-14)?;
+        lu.factor(jac, 1e-14)?;
         let mut step: Vec<f64> = r.iter().map(|v| -v).collect();
         lu.solve_factored(&mut step, false)?;
         x.iter_mut().zip(&step).for_each(|(x, dx)| *x += dx);
@@ -400,7 +449,7 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64]) -> Result<(usize, f
             && step_size < ROUNDING_STEP
             && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
         if step_size < STEP_TOL || left < STEP_TOL || stagnant {
-            return Ok((it, residual));
+            return Ok(NewtonEnd { iterations: it, residual, last_step: step_size });
         }
         last_step = step_size;
     }
@@ -706,6 +755,28 @@ impl<'a> AffineFlow<'a> {
         let prod = matmul_new(&p1, &p2, big);
         Ok((0..d * d).map(|k| prod[(k / d) * big + k % d]).collect())
     }
+}
+
+/// `Phi(t0 + T, t0)` (row-major `d x d`) from the Jacobian `jac` (column-major,
+/// order `dim`) of a pass on the refined orbit.
+///
+/// The pass's unknowns are `(y(t0), s_1 .. s_m)` and its residual starts with
+/// `y(t0 + T) - y(t0)`; eliminating the switching times through the switching
+/// conditions gives the derivative of the return map
+/// `Phi = I + J_yy - J_ys J_ss^-1 J_sy`. `J_ys` is the vector field's jump at
+/// each switch carried to the end, and the field is continuous at a switch of
+/// the refined orbit: the contact force `g_e (u_e - sigma b_e)` vanishes there
+/// and every element's damping acts in all contact states. So `J_ys` is of the
+/// size of the residual (the last pass's distance from the orbit) and
+/// `Phi = I + J_yy`, the product of the pieces' flows, as the separate
+/// [`AffineFlow::monodromy`] computes it from `t = 0`.
+fn monodromy_from_jacobian(jac: &[f64], dim: usize, d: usize) -> Vec<f64> {
+    (0..d * d)
+        .map(|k| {
+            let (i, j) = (k / d, k % d);
+            jac[j * dim + i] + f64::from(u8::from(i == j))
+        })
+        .collect()
 }
 
 fn identity(n: usize) -> Vec<f64> {

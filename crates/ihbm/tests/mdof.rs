@@ -434,6 +434,49 @@ fn refinement_from_a_neighbour_finds_the_same_orbit_sooner() {
     }
 }
 
+/// Along a curve the refinement takes the monodromy `Phi(t0 + T, t0)` from
+/// Newton's last Jacobian instead of flowing `Phi(T, 0)` once more: another
+/// matrix (another start), the same multipliers, to the Magnus steps'
+/// accuracy; with steps 8x shorter both agree to rounding.
+#[test]
+fn the_monodromy_from_newtons_jacobian_has_the_multipliers_of_the_flowed_one() {
+    use ihbm::mdof_refine::{refine_orbit, refine_orbit_from, Orbit};
+    let spur = GearParams::baseline().to_model();
+    for (model, omega) in [(&spur, 1.0), (&three_dof_gaps(), 0.3)] {
+        let p = solve_model(model, omega, None, &mopts(11)).unwrap();
+        let ivs: Vec<&[backlash::ContactInterval]> = p.elements.iter().map(|e| e.intervals.as_slice()).collect();
+        let orbit = Orbit { omega: p.omega, nu: p.nu, harmonics: p.harmonics, coeffs: &p.coeffs };
+        let mut gaps = Vec::new();
+        for mono in [ihbm::MonodromyOptions::default(), ihbm::MonodromyOptions::default().precise()] {
+            let flowed = refine_orbit(model, &orbit, &ivs, None, mono).expect("refined");
+            let (newton, _) = refine_orbit_from(model, &orbit, &ivs, mono, None).expect("refined");
+            assert_eq!(flowed.monodromy_start, 0.0);
+            assert!(newton.monodromy_start > 0.0, "omega {omega}: the start t0 is inside the period");
+            let matrix_gap = flowed
+                .floquet
+                .monodromy
+                .iter()
+                .zip(&newton.floquet.monodromy)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(
+                matrix_gap > 1e-3,
+                "omega {omega}: the monodromies from 0 and t0 are other matrices ({matrix_gap:e})"
+            );
+            assert!(
+                newton.floquet.liouville_error < 1e-9,
+                "omega {omega}: Liouville {:e}",
+                newton.floquet.liouville_error
+            );
+            gaps.push(multiplier_gap(&flowed.floquet.multipliers, &newton.floquet.multipliers));
+        }
+        eprintln!(
+            "omega {omega}: multipliers from 0 and from t0 differ by {:.1e} (steps 0.04), {:.1e} (0.005)",
+            gaps[0], gaps[1]
+        );
+        assert!(gaps[0] < 1e-10 && gaps[1] < 1e-12, "omega {omega}: {gaps:?}");
+    }
+}
+
 /// Largest distance of the series' switching times (ends of the contact
 /// intervals where the state changes) from the refined ones.
 fn series_switching_error(p: &ihbm::mdof::ModelPoint, r: &ihbm::mdof_refine::SwitchingRefinement) -> f64 {

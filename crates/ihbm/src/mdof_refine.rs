@@ -405,9 +405,6 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
     intervals.iter().find(|iv| iv.start <= tau && tau < iv.end).map_or(ContactState::Drive, |iv| iv.state)
 }
 
-/// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`];
-/// returns the iterations and the residual of the last pass (whose step was below
-/// tolerance, or rounding noise at a residual at rounding level).
 /// How Newton ended: the iterations, the residual at the last pass, and the
 /// scaled size of the last step, i.e. how far the accepted `x` lies from the
 /// point of the last pass (whose Jacobian [`newton`] leaves behind).
@@ -417,7 +414,9 @@ struct NewtonEnd {
     last_step: f64,
 }
 
-/// Newton on the pass's residual from `x`; `jac` holds the last pass's Jacobian.
+/// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`],
+/// until the step is below tolerance (or is rounding noise at a residual at
+/// rounding level); `jac` is left holding the last pass's Jacobian.
 fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64], jac: &mut Vec<f64>) -> Result<NewtonEnd, RefineError> {
     let (dim, n, d) = (x.len(), flow.n, 2 * flow.n);
     let scale = |x: &[f64], lo: usize, hi: usize| x[lo..hi].iter().fold(1e-300f64, |m, v| m.max(v.abs()));

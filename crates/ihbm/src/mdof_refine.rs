@@ -61,8 +61,8 @@ const ROUNDING_RESIDUAL: f64 = 1e-12;
 /// rounding noise exceeds this keeps the series' multipliers instead.
 const ROUNDING_STEP: f64 = 1e-9;
 
-/// Newton passes over the period (flow, residual and Jacobian) by every
-/// refinement in this process: a diagnostic for benchmarks.
+/// Passes over the period (flow, residual and Jacobian, [`AffineFlow::pass`])
+/// by every refinement in this process: a diagnostic for benchmarks.
 pub static NEWTON_PASSES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Why an orbit's switching times could not be refined.
@@ -274,11 +274,10 @@ fn refine(
         let phi = if what.monodromy_at_zero {
             flow.monodromy(&plan, &x)?
         } else {
-            if end.last_step > STEP_TOL {
+            if end.final_step > STEP_TOL {
                 // the last pass was too far from the accepted x: one more at x
                 let mut r = vec![0.0; x.len()];
                 flow.pass(&plan, &x, &mut r, &mut jac)?;
-                NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             }
             monodromy_from_jacobian(&jac, x.len(), d)
         };
@@ -411,7 +410,7 @@ fn state_at(intervals: &[ContactInterval], tau: f64) -> ContactState {
 struct NewtonEnd {
     iterations: usize,
     residual: f64,
-    last_step: f64,
+    final_step: f64,
 }
 
 /// Newton on `x = (y(t0), s_1 .. s_m)` with the Jacobian of [`AffineFlow::pass`],
@@ -428,7 +427,6 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64], jac: &mut Vec<f64>)
     let (mut residual, mut last_step) = (f64::INFINITY, f64::INFINITY);
     for it in 1..=MAX_ITERATIONS {
         flow.pass(plan, x, &mut r, jac)?;
-        NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         residual = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         lu.factor(jac, 1e-14)?;
         let mut step: Vec<f64> = r.iter().map(|v| -v).collect();
@@ -448,7 +446,7 @@ fn newton(flow: &mut AffineFlow, plan: &Plan, x: &mut [f64], jac: &mut Vec<f64>)
             && step_size < ROUNDING_STEP
             && residual < ROUNDING_RESIDUAL * q_scale.max(v_scale);
         if step_size < STEP_TOL || left < STEP_TOL || stagnant {
-            return Ok(NewtonEnd { iterations: it, residual, last_step: step_size });
+            return Ok(NewtonEnd { iterations: it, residual, final_step: step_size });
         }
         last_step = step_size;
     }
@@ -644,6 +642,7 @@ impl<'a> AffineFlow<'a> {
             }
             col[..d].copy_from_slice(&v[..d]);
         }
+        NEWTON_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Ok(())
     }
 

@@ -53,6 +53,11 @@ pub enum ContinuationError {
     Tangent(DenseError),
     #[error("invalid continuation options: {0}")]
     Options(String),
+    /// Branch switching: no orbit of the doubled order converged next to the
+    /// period doubling (the corrector started off the branch along the
+    /// critical eigenvector did not converge).
+    #[error("no period-{order} branch found next to the period doubling at {parameter} = {at}")]
+    NoSwitchedBranch { order: usize, parameter: String, at: f64 },
 }
 
 /// Options of [`Continuation`].

@@ -479,10 +479,7 @@ pub fn switch_at_period_doubling(
     let mut cont = Continuation::new(dim2, co);
     let mut start: Vec<f64> = y.iter().zip(&q).map(|(a, b)| a + delta * b).collect();
     if cont.correct_on(&mut sys, &mut start, &q).is_none() {
-        return Err(ContinuationError::Options(format!(
-            "no period-{} branch found next to the period doubling at Omega = {omega}",
-            2 * nu
-        )));
+        return Err(ContinuationError::NoSwitchedBranch { order: 2 * nu, parameter: "Omega".into(), at: omega });
     }
     let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = GearMonitor {

@@ -151,12 +151,11 @@ pub fn switch_model_at_period_doubling(
     let (y, q) = (&start.embedded, &start.direction);
     let mut first: Vec<f64> = y.iter().zip(q).map(|(a, b)| a + delta * b).collect();
     if cont.correct_on(&mut sys, &mut first, q).is_none() {
-        return Err(ContinuationError::Options(format!(
-            "no period-{} branch found next to the period doubling at {} = {}",
-            2 * nu,
-            parameter.name(model),
-            event.point.lambda
-        )));
+        return Err(ContinuationError::NoSwitchedBranch {
+            order: 2 * nu,
+            parameter: parameter.name(model),
+            at: event.point.lambda,
+        });
     }
     let mut sys = SharedSystem(Rc::new(RefCell::new(sys)));
     let mut mon = ModelMonitor::new(&sys.0, opts.monodromy, opts.refine_switching);

@@ -199,3 +199,47 @@ fn generic_frc_study_has_the_period2_branch() {
     assert!(report.contains(&format!("Omega = {:.6}: period-2 branch", pd.point.omega)), "{report}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The shipped idler config's curve without its other studies.
+fn idler_frc_only() -> String {
+    let text = include_str!("../../../configs/idler.toml");
+    let cut = text.find("[[study]]").expect("the config has studies");
+    format!("{}[[study]]\nkind = \"frc\"\nname = \"f\"\nfrom = 0.2\nto = 2.5\n", &text[..cut])
+}
+
+/// A period doubling where switching finds no branch can be the far end of a
+/// branch switched at another one: on the idler config's curve switching at
+/// Omega = 0.321774 fails, and period-2 branch 1, switched at 0.323479 (listed
+/// after it), comes back there. The report says so, from the branch's data,
+/// once all branches are traced.
+#[test]
+fn a_failed_switch_at_the_far_end_of_a_traced_branch_is_reported_as_that_end() {
+    let d = std::env::temp_dir().join(format!("spurgear-period2-end-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("c.toml"), idler_frc_only()).unwrap();
+    let out = d.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spurgear"))
+        .args(["run", d.join("c.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let line = |at: &str| {
+        report.lines().find(|l| l.starts_with(&format!("- Omega = {at}:"))).unwrap_or_else(|| panic!("{report}"))
+    };
+    assert!(line("0.323479").contains("period-2 branch 1 ("), "{report}");
+    assert_eq!(
+        line("0.321774"),
+        "- Omega = 0.321774: switching found no branch next to it; it is on period-2 branch 1 \
+         (switched at Omega = 0.323479), which ends here."
+    );
+    // the end is in the data: branch 1 stops Rejoined next to that period doubling
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("f.json")).unwrap()).unwrap();
+    let b1 = &json[1];
+    assert_eq!((b1["nu"].as_u64(), b1["stop"].as_str()), (Some(2), Some("rejoined")));
+    let last = b1["points"].as_array().and_then(|p| p.last()).unwrap()["omega"].as_f64().unwrap();
+    assert!((last - 0.321774).abs() < 1e-5, "branch 1 ends at {last}");
+    assert!(!report.contains("branch switching failed"), "{report}");
+    let _ = std::fs::remove_dir_all(&d);
+}

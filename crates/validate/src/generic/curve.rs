@@ -297,10 +297,11 @@ fn switched_line(b: &ModelCurve, at: f64, index: usize) -> String {
         (k, false) => format!("{k} stable points, stable for Omega in {ranges}"),
     };
     format!(
-        "- Omega = {at:.6}: period-{} branch {index} ({} points over Omega {wmin:.4} .. {wmax:.4}, {stable_text}; {} events; stop {:?}).",
+        "- Omega = {at:.6}: period-{} branch {index} ({} points over Omega {wmin:.4} .. {wmax:.4}, {stable_text}; {} event{}; stop {:?}).",
         b.nu,
         b.points.len(),
         b.events.len(),
+        if b.events.len() == 1 { "" } else { "s" },
         b.stop
     )
 }
@@ -308,23 +309,12 @@ fn switched_line(b: &ModelCurve, at: f64, index: usize) -> String {
 /// Does the traced period-2 branch `c` pass through the period-1 orbit of the
 /// period doubling `pd`? Between two consecutive points that bracket its
 /// frequency, the element extrema interpolated linearly to it agree with the
-/// orbit's to 1e-2 (relative to max(|u|, 1)). A period-2 branch born at one
-/// period doubling often ends at another.
+/// orbit's to 1e-2 (relative to max(|u|, 1)); or it ends there
+/// ([`rejoins_at`]). A period-2 branch born at one period doubling often ends
+/// at another.
 fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
     let w = pd.point.omega;
-    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
-    // a branch that came back to the period-1 branch ends next to the period
-    // doubling it came back at (on the side of the period-2 orbits, so no two of
-    // its points bracket that frequency)
-    let rejoins_here = c.stop == ihbm::StopReason::Rejoined
-        && c.points.last().is_some_and(|p| {
-            near(p.omega, w)
-                && p.elements
-                    .iter()
-                    .zip(&pd.point.elements)
-                    .all(|(a, o)| near(a.u_max, o.u_max) && near(a.u_min, o.u_min))
-        });
-    rejoins_here
+    rejoins_at(c, pd)
         || c.points.windows(2).any(|s| {
             let (p, q) = (&s[0], &s[1]);
             if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
@@ -338,6 +328,72 @@ fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool 
                 .zip(&pd.point.elements)
                 .all(|((a, b), o)| near(a.u_max, b.u_max, o.u_max) && near(a.u_min, b.u_min, o.u_min))
         })
+}
+
+/// Did the period-2 branch `c` end by coming back to the period-1 branch at
+/// the period doubling `pd`? It then ends next to it (on the side of the
+/// period-2 orbits, so no two of its points bracket that frequency): its last
+/// point's frequency and element extrema within 1e-2 of the orbit's.
+fn rejoins_at(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
+    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
+    c.stop == ihbm::StopReason::Rejoined
+        && c.points.last().is_some_and(|p| {
+            near(p.omega, pd.point.omega)
+                && p.elements
+                    .iter()
+                    .zip(&pd.point.elements)
+                    .all(|(a, o)| near(a.u_max, o.u_max) && near(a.u_min, o.u_min))
+        })
+}
+
+/// What branch switching did at one period doubling (branch numbers count
+/// the period-2 branches from 0).
+enum Switching {
+    Switched(usize),
+    /// On a period-2 branch traced from an earlier period doubling.
+    OnTraced(usize),
+    /// Not tried: [`MAX_PERIOD2`] branches were traced before it came up.
+    NotTried,
+    Failed(ihbm::continuation::ContinuationError),
+}
+
+/// The report line of the period doubling `pd`, once all branches `out` are
+/// traced: where switching failed or was not tried, the line says which
+/// traced branch passes through it, if any (a period doubling where switching
+/// fails is often the far end of a branch switched at another one).
+fn switching_line(
+    pd: &ihbm::mdof_frc::ModelCurveEvent,
+    outcome: Switching,
+    out: &[ModelCurve],
+    switched_at: &[f64],
+    first_index: usize,
+) -> String {
+    let at = pd.point.omega;
+    let through = || out.iter().position(|b| passes_through(b, pd));
+    let on = |k: usize| {
+        let how = if rejoins_at(&out[k], pd) { "which ends here" } else { "which passes through it" };
+        format!("on period-{} branch {} (switched at Omega = {:.6}), {how}", out[k].nu, first_index + k, switched_at[k])
+    };
+    match outcome {
+        Switching::Switched(k) => switched_line(&out[k], at, first_index + k),
+        Switching::OnTraced(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
+        Switching::NotTried => match through() {
+            Some(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
+            None => format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per study)."),
+        },
+        Switching::Failed(e) => match through() {
+            Some(k) => {
+                let why = match e {
+                    ihbm::continuation::ContinuationError::NoSwitchedBranch { .. } => {
+                        "switching found no branch next to it".into()
+                    }
+                    other => format!("switching failed ({other})"),
+                };
+                format!("- Omega = {at:.6}: {why}; it is {}.", on(k))
+            }
+            None => format!("- Omega = {at:.6}: branch switching failed: {e}."),
+        },
+    }
 }
 
 /// The period-`2 nu` branches switched at the period doublings of the
@@ -372,16 +428,16 @@ fn period2_branches(
         switch_model_at_period_doubling(model, ModelParam::Omega, f64::NAN, pd, c.nu, lo, hi, &co2)
     };
     let mut out: Vec<ModelCurve> = Vec::new();
-    let mut lines = Vec::new();
+    let mut switched_at: Vec<f64> = Vec::new();
+    let mut outcomes = Vec::with_capacity(pds.len());
     let mut traced = std::collections::BTreeMap::new();
     for (i, (_, pd)) in pds.iter().enumerate() {
-        let at = pd.point.omega;
         if let Some(k) = out.iter().position(|b| passes_through(b, pd)) {
-            lines.push(format!("- Omega = {at:.6}: on the period-{} branch already traced from an earlier period doubling (branch {}), not switched again.", out[k].nu, branches.len() + k));
+            outcomes.push(Switching::OnTraced(k));
             continue;
         }
         if out.len() == MAX_PERIOD2 {
-            lines.push(format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per study)."));
+            outcomes.push(Switching::NotTried);
             continue;
         }
         if !traced.contains_key(&i) {
@@ -394,12 +450,19 @@ fn period2_branches(
         }
         match traced.remove(&i).expect("traced above") {
             Ok(b) => {
-                lines.push(switched_line(&b, at, branches.len() + out.len()));
+                outcomes.push(Switching::Switched(out.len()));
                 out.push(b);
+                switched_at.push(pd.point.omega);
             }
-            Err(e) => lines.push(format!("- Omega = {at:.6}: branch switching failed: {e}.")),
+            Err(e) => outcomes.push(Switching::Failed(e)),
         }
     }
+    let first_index = branches.len();
+    let lines: Vec<String> = pds
+        .iter()
+        .zip(outcomes)
+        .map(|((_, pd), outcome)| switching_line(pd, outcome, &out, &switched_at, first_index))
+        .collect();
     let _ = writeln!(md, "Branch switching at the {} period doubling(s) in range (multiplier -1; branches of order 2 nu with 2N harmonics, marked `nu` in the CSV files):\n", pds.len());
     for l in lines {
         let _ = writeln!(md, "{l}");

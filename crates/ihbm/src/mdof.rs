@@ -54,6 +54,22 @@ pub struct ElementState {
     y: Vec<f64>,
 }
 
+impl ElementState {
+    /// `u_e = w_e^T q - s_e` from the stacked coefficients `a` of `n` coordinates.
+    fn deflection_from(&mut self, e: &gearmodel::Element, a: &[f64], n: usize) {
+        let d1 = self.deflection.len();
+        self.deflection.iter_mut().zip(&self.ste).for_each(|(u, s)| *u = -s);
+        for l in 0..n {
+            let wl = e.direction[l];
+            if wl != 0.0 {
+                for (u, al) in self.deflection.iter_mut().zip(&a[l * d1..(l + 1) * d1]) {
+                    *u += wl * al;
+                }
+            }
+        }
+    }
+}
+
 /// The generic harmonic-balance system for `N` harmonics and subharmonic order `nu`.
 #[derive(Debug, Clone)]
 pub struct ModelHb {
@@ -75,7 +91,17 @@ pub struct ModelHb {
     applied: Option<f64>,
     /// The coefficients and assembly the element states belong to (`None`:
     /// stale): an evaluation at the same point reuses them.
-    elements_at: Option<(Vec<f64>, Assembly)>,
+    elements_at: Option<ElementsAt>,
+}
+
+/// The point the element states belong to, and how much of them.
+#[derive(Debug, Clone)]
+struct ElementsAt {
+    a: Vec<f64>,
+    assembly: Assembly,
+    /// Deflections and contact intervals only ([`ModelHb::contacts_at`]), or
+    /// everything an evaluation needs.
+    contacts_only: bool,
 }
 
 /// Evaluations with a Jacobian by any [`ModelHb`] in this process (each is
@@ -244,35 +270,51 @@ impl ModelHb {
     }
 
     /// Per element: `u_e`, contact intervals, `G_e`, `P_e`, `y_e = G_e u_e - b_e P_e`
-    /// (kept from the last call at the same `a`: they do not depend on `omega`).
+    /// (kept from the last call at the same `a`: they do not depend on `omega`;
+    /// after [`ModelHb::contacts_at`] there, the contact intervals are).
     fn elements_nonlinear(&mut self, a: &[f64]) -> Result<(), SystemError> {
-        if self.elements_at.as_ref().is_some_and(|(at, asm)| at.as_slice() == a && *asm == self.assembly) {
+        let known = self.states_at(a);
+        if known == Some(false) {
             return Ok(());
         }
-        let mut at = self.elements_at.take().map_or_else(Vec::new, |(v, _)| v);
-        self.compute_elements(a)?;
-        at.clear();
-        at.extend_from_slice(a);
-        self.elements_at = Some((at, self.assembly));
+        let contacts_known = known == Some(true);
+        let at = self.elements_at.take();
+        self.compute_elements(a, contacts_known)?;
+        self.elements_at = Some(self.elements_record(at, a, false));
         Ok(())
     }
 
-    fn compute_elements(&mut self, a: &[f64]) -> Result<(), SystemError> {
-        let (nh, d1) = (self.harmonics, 2 * self.harmonics + 1);
+    /// Whether the element states belong to `a` and the current assembly:
+    /// `Some(contacts_only)`, `None` when they do not.
+    fn states_at(&self, a: &[f64]) -> Option<bool> {
+        self.elements_at.as_ref().filter(|at| at.a == a && at.assembly == self.assembly).map(|at| at.contacts_only)
+    }
+
+    /// The record of states at `a` (reusing the buffer of `old`).
+    fn elements_record(&self, old: Option<ElementsAt>, a: &[f64], contacts_only: bool) -> ElementsAt {
+        let mut v = old.map_or_else(Vec::new, |at| at.a);
+        v.clear();
+        v.extend_from_slice(a);
+        ElementsAt { a: v, assembly: self.assembly, contacts_only }
+    }
+
+    /// The element states at `a`; with `contacts_known` the deflections and
+    /// contact intervals are already those of `a`.
+    fn compute_elements(&mut self, a: &[f64], contacts_known: bool) -> Result<(), SystemError> {
+        let nh = self.harmonics;
         let n = self.model.dof();
         for (st, e) in self.elements.iter_mut().zip(&self.model.elements) {
-            st.deflection.iter_mut().zip(&st.ste).for_each(|(u, s)| *u = -s);
-            for l in 0..n {
-                let wl = e.direction[l];
-                if wl != 0.0 {
-                    for (u, al) in st.deflection.iter_mut().zip(&a[l * d1..(l + 1) * d1]) {
-                        *u += wl * al;
-                    }
-                }
+            if !contacts_known {
+                st.deflection_from(e, a, n);
             }
             match self.assembly {
-                Assembly::ClosedForm => closed_form(st, e, nh, &mut self.cw, &mut self.sw)?,
-                Assembly::Aft { samples } => aft(st, e, nh, self.nu, samples.max(2 * d1)),
+                Assembly::ClosedForm => {
+                    if !contacts_known {
+                        find_contacts(st, e)?;
+                    }
+                    closed_form(st, e, nh, &mut self.cw, &mut self.sw);
+                }
+                Assembly::Aft { samples } => aft(st, e, nh, self.nu, samples.max(2 * (2 * nh + 1))),
             }
             // G_e is symmetric (exactly in closed form, to rounding by AFT):
             // its column p is read as the contiguous row p
@@ -282,6 +324,47 @@ impl ModelHb {
             }
         }
         Ok(())
+    }
+
+    /// Per element: `u_e` and its contact intervals at `(a, lambda)`, what a
+    /// branch monitor reads in [`ModelHb::element_states`], without the Gram
+    /// tables, projections and residual of an evaluation (an evaluation at
+    /// `a` after it adds them to these intervals). The roots are found as
+    /// [`HbSystem::evaluate`] finds them, tracked from the same certificates,
+    /// which they then replace: the evaluations after it are those after an
+    /// evaluation at `a`. Refuses what an evaluation refuses.
+    pub fn contacts_at(&mut self, a: &[f64], lambda: f64) -> Result<(), SystemError> {
+        self.checked_omega(a, lambda)?;
+        if self.states_at(a).is_some() {
+            return Ok(());
+        }
+        let at = self.elements_at.take();
+        let n = self.model.dof();
+        for (st, e) in self.elements.iter_mut().zip(&self.model.elements) {
+            st.deflection_from(e, a, n);
+            match self.assembly {
+                Assembly::ClosedForm => find_contacts(st, e)?,
+                Assembly::Aft { .. } => st.intervals.clear(),
+            }
+        }
+        self.elements_at = Some(self.elements_record(at, a, true));
+        Ok(())
+    }
+
+    /// The frequency at `lambda` (the model set to it) after the checks of an evaluation at `a`.
+    fn checked_omega(&mut self, a: &[f64], lambda: f64) -> Result<f64, SystemError> {
+        let dim = self.dim();
+        if a.len() != dim {
+            return Err(SystemError::Dimension { got: a.len(), want: dim });
+        }
+        if !lambda.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            return Err(SystemError::NonFinite(format!("lambda = {lambda} or a coefficient")));
+        }
+        let omega = self.apply_lambda(lambda)?;
+        if !(omega > 0.0) {
+            return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be > 0")));
+        }
+        Ok(omega)
     }
 
     /// `r += ` the linear part, the element dampers on `s_e'` and minus the forcing.
@@ -474,7 +557,7 @@ impl ModelHb {
     fn gap_derivative(&mut self, element: usize, a: &[f64], d: &mut [f64]) -> Result<(), SystemError> {
         if !self.model.elements[element].has_gap() {
             self.model.elements[element].gap = f64::MIN_POSITIVE;
-            let states = self.compute_elements(a);
+            let states = self.compute_elements(a, false);
             self.model.elements[element].gap = 0.0;
             // the states belong to the gap just above 0: the residual recomputes its own
             self.elements_at = None;
@@ -513,28 +596,12 @@ impl ModelHb {
     }
 }
 
-/// Closed form: moments over the contact intervals, then `G_e` and `P_e`.
-fn closed_form(
-    st: &mut ElementState,
-    e: &gearmodel::Element,
-    nh: usize,
-    cw: &mut [f64],
-    sw: &mut [f64],
-) -> Result<(), SystemError> {
+/// Closed form: moments over the contact intervals (found before), then `G_e` and `P_e`.
+fn closed_form(st: &mut ElementState, e: &gearmodel::Element, nh: usize, cw: &mut [f64], sw: &mut [f64]) {
     let d1 = 2 * nh + 1;
     if e.has_gap() {
-        let u = SeriesView::new(&st.deflection).map_err(|err| SystemError::NonFinite(err.to_string()))?;
-        let before = st.finder.stats();
-        st.finder
-            .find_into(u, e.gap, &mut st.intervals)
-            .map_err(|err| SystemError::InvalidParameter(format!("element {}: {err}", e.name)))?;
-        let after = st.finder.stats();
-        ROOTS_TRACKED.fetch_add(after.tracked - before.tracked, Ordering::Relaxed);
-        ROOTS_CERTIFIED.fetch_add(after.certified - before.certified, Ordering::Relaxed);
         crate::gear::contact_moments(&st.intervals, &mut st.m_all, &mut st.m_sign);
     } else {
-        st.intervals.clear();
-        st.intervals.push(ContactInterval { start: 0.0, end: TWO_PI, state: ContactState::Drive });
         st.m_all.set_full_period();
         st.m_sign.clear();
     }
@@ -546,6 +613,24 @@ fn closed_form(
         st.m_sign.general_weighted_into(e.stiffness, &st.terms, nh + 1, cw, sw);
         add_projection_from_weighted(cw, sw, nh, 1.0, &mut st.proj);
     }
+}
+
+/// The contact intervals of `|u_e| > b_e` from the deflection (tracked roots;
+/// one full-period interval for an element without a gap).
+fn find_contacts(st: &mut ElementState, e: &gearmodel::Element) -> Result<(), SystemError> {
+    if !e.has_gap() {
+        st.intervals.clear();
+        st.intervals.push(ContactInterval { start: 0.0, end: TWO_PI, state: ContactState::Drive });
+        return Ok(());
+    }
+    let u = SeriesView::new(&st.deflection).map_err(|err| SystemError::NonFinite(err.to_string()))?;
+    let before = st.finder.stats();
+    st.finder
+        .find_into(u, e.gap, &mut st.intervals)
+        .map_err(|err| SystemError::InvalidParameter(format!("element {}: {err}", e.name)))?;
+    let after = st.finder.stats();
+    ROOTS_TRACKED.fetch_add(after.tracked - before.tracked, Ordering::Relaxed);
+    ROOTS_CERTIFIED.fetch_add(after.certified - before.certified, Ordering::Relaxed);
     Ok(())
 }
 
@@ -597,17 +682,7 @@ impl HbSystem for ModelHb {
         jac: Option<&mut [f64]>,
         dr_dl: Option<&mut [f64]>,
     ) -> Result<(), SystemError> {
-        let dim = self.dim();
-        if a.len() != dim {
-            return Err(SystemError::Dimension { got: a.len(), want: dim });
-        }
-        if !lambda.is_finite() || a.iter().any(|v| !v.is_finite()) {
-            return Err(SystemError::NonFinite(format!("lambda = {lambda} or a coefficient")));
-        }
-        let omega = self.apply_lambda(lambda)?;
-        if !(omega > 0.0) {
-            return Err(SystemError::InvalidParameter(format!("omega = {omega}: must be > 0")));
-        }
+        let omega = self.checked_omega(a, lambda)?;
         if let Some(d) = dr_dl {
             d.iter_mut().for_each(|v| *v = 0.0);
             self.elements_nonlinear(a)?;

@@ -125,7 +125,6 @@ pub(crate) struct ModelMonitor {
     sys: Rc<RefCell<ModelHb>>,
     gaps: Vec<usize>,
     mono: crate::MonodromyOptions,
-    r: Vec<f64>,
     /// Multipliers on refined switching times (`mdof_refine`) where the refinement succeeds.
     refine: bool,
     /// The last successful refinement's correction (an accepted point's, an
@@ -141,7 +140,7 @@ impl ModelMonitor {
     /// test functions). Watched for grazing: the elements with a gap, and the
     /// element whose gap is continued (from a gap of 0, it opens on the way).
     pub(crate) fn new(sys: &Rc<RefCell<ModelHb>>, mono: crate::MonodromyOptions, refine: bool) -> Self {
-        let (gaps, dim) = {
+        let gaps = {
             let s = sys.borrow();
             let model = s.model();
             let continued = |e: usize| match s.parameter() {
@@ -149,9 +148,9 @@ impl ModelMonitor {
                 ModelParam::Spur(gearmodel::SpurAlias::Backlash) => e == 0,
                 _ => false,
             };
-            ((0..model.elements.len()).filter(|&e| model.elements[e].has_gap() || continued(e)).collect(), s.dim())
+            (0..model.elements.len()).filter(|&e| model.elements[e].has_gap() || continued(e)).collect()
         };
-        ModelMonitor { sys: Rc::clone(sys), gaps, mono, r: vec![0.0; dim], refine, warm: None }
+        ModelMonitor { sys: Rc::clone(sys), gaps, mono, refine, warm: None }
     }
 
     fn tests_len(&self) -> usize {
@@ -210,7 +209,7 @@ impl BranchMonitor for ModelMonitor {
         out.iter_mut().for_each(|v| *v = f64::NAN);
         out[TEST_FOLD] = tangent[tangent.len() - 1];
         let mut sys = self.sys.borrow_mut();
-        if sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+        if sys.contacts_at(a, lambda).is_err() {
             return;
         }
         let sys = &*sys;
@@ -267,7 +266,7 @@ impl BranchMonitor for ModelMonitor {
             return out[k];
         }
         let mut sys = self.sys.borrow_mut();
-        if sys.evaluate(a, lambda, &mut self.r, None, None).is_err() {
+        if sys.contacts_at(a, lambda).is_err() {
             return f64::NAN;
         }
         let (g, side) = ((k - 3) / 4, (k - 3) % 4);

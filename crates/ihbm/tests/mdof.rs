@@ -493,3 +493,76 @@ fn series_switching_error(p: &ihbm::mdof::ModelPoint, r: &ihbm::mdof_refine::Swi
     }
     worst
 }
+
+/// Bits of an evaluation: residual, Jacobian, and every element's intervals.
+fn evaluation_bits(sys: &mut ModelHb, a: &[f64], lambda: f64) -> (Vec<u64>, Vec<(u64, u64)>) {
+    let dim = sys.dim();
+    let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
+    sys.evaluate(a, lambda, &mut r, Some(&mut jac), None).unwrap();
+    (r.iter().chain(&jac).map(|v| v.to_bits()).collect(), interval_bits(sys))
+}
+
+fn interval_bits(sys: &ModelHb) -> Vec<(u64, u64)> {
+    sys.element_states().iter().flat_map(|s| s.intervals.iter().map(|i| (i.start.to_bits(), i.end.to_bits()))).collect()
+}
+
+/// `contacts_at` (what a branch monitor reads) finds the deflections and
+/// intervals an evaluation finds, bit for bit; an evaluation at the same
+/// point afterwards completes the states on those intervals, and the
+/// evaluations after it are those after an evaluation (the roots tracked from
+/// the same certificates), also when the continuation value moves a gap.
+#[test]
+fn contacts_at_finds_what_an_evaluation_finds_and_changes_nothing_after_it() {
+    let model = three_dof_gaps();
+    let nh = 6;
+    let a1 = rough_state(nh, 3);
+    let near =
+        |a: &[f64], s: f64| -> Vec<f64> { a.iter().enumerate().map(|(k, v)| v + s * ((k % 5) as f64 - 2.0)).collect() };
+    let (a0, a2) = (near(&a1, -1e-4), near(&a1, 1e-4));
+    let omega = 0.83;
+    // the reference: evaluations only (a0 first, so that a1's roots are tracked)
+    let mut full = ModelHb::new(model.clone(), nh, 1).unwrap();
+    let zeroth = evaluation_bits(&mut full, &a0, omega);
+    let first = evaluation_bits(&mut full, &a1, omega);
+    let deflections: Vec<Vec<f64>> = full.element_states().iter().map(|s| s.deflection.clone()).collect();
+    let second = evaluation_bits(&mut full, &a2, omega);
+    assert!(first.1.len() >= 9, "every element switches contact: {} intervals", first.1.len());
+    assert_ne!(first.1, second.1, "the second point moves the switches");
+    let tracked = full.root_tracking_stats();
+    assert!(tracked.tracked >= 6, "roots of a1 and a2 tracked: {tracked:?}");
+    // contacts first, then an evaluation at the same point and at the next
+    let mut sys = ModelHb::new(model.clone(), nh, 1).unwrap();
+    assert_eq!(evaluation_bits(&mut sys, &a0, omega), zeroth);
+    sys.contacts_at(&a1, omega).unwrap();
+    assert_eq!(interval_bits(&sys), first.1);
+    for (s, want) in sys.element_states().iter().zip(&deflections) {
+        assert_eq!(&s.deflection, want);
+    }
+    assert_eq!(evaluation_bits(&mut sys, &a1, omega), first);
+    assert_eq!(evaluation_bits(&mut sys, &a2, omega), second);
+    assert_eq!(sys.root_tracking_stats(), tracked);
+    // contacts, then straight to the next point
+    let mut sys = ModelHb::new(model.clone(), nh, 1).unwrap();
+    assert_eq!(evaluation_bits(&mut sys, &a0, omega), zeroth);
+    sys.contacts_at(&a1, omega).unwrap();
+    assert_eq!(evaluation_bits(&mut sys, &a2, omega), second);
+    assert_eq!(sys.root_tracking_stats(), tracked);
+    // continuation in a gap: the contacts at one gap, the evaluation at another
+    let gap = ModelParam::parse("mesh.gap", &model).unwrap();
+    let (b1, b2) = (model.get(gap), model.get(gap) * 1.01);
+    let mut full = ModelHb::new(model.clone(), nh, 1).unwrap();
+    full.set_parameter(gap, omega);
+    let at_b1 = evaluation_bits(&mut full, &a1, b1);
+    let at_b2 = evaluation_bits(&mut full, &a1, b2);
+    assert_ne!(at_b1.1, at_b2.1);
+    let mut sys = ModelHb::new(model, nh, 1).unwrap();
+    sys.set_parameter(gap, omega);
+    sys.contacts_at(&a1, b1).unwrap();
+    assert_eq!(interval_bits(&sys), at_b1.1);
+    assert_eq!(evaluation_bits(&mut sys, &a1, b2), at_b2);
+    // what an evaluation refuses
+    assert!(sys.contacts_at(&a1[1..], b1).is_err());
+    let mut bad = a1.clone();
+    bad[4] = f64::NAN;
+    assert!(sys.contacts_at(&bad, b1).is_err());
+}

@@ -426,20 +426,29 @@ impl ModelHb {
         let (nh, d1, n) = (self.harmonics, 2 * self.harmonics + 1, self.model.dof());
         let dim = n * d1;
         let w = omega / self.nu as f64;
-        jac.iter_mut().for_each(|v| *v = 0.0);
-        for (st, e) in self.elements.iter().zip(&self.model.elements) {
-            for l in 0..n {
-                for i in 0..n {
+        // block (i, l) = sum_e w_ei w_el G_e, summed from 0 in element order
+        // (the first term written as 0 + term, bit for bit the sum into zeros)
+        for l in 0..n {
+            for i in 0..n {
+                let block_col = |q: usize| (l * d1 + q) * dim + i * d1;
+                let mut written = false;
+                for (st, e) in self.elements.iter().zip(&self.model.elements) {
                     let wil = e.direction[i] * e.direction[l];
                     if wil == 0.0 {
                         continue;
                     }
-                    for q in 0..d1 {
-                        let col = &mut jac[(l * d1 + q) * dim + i * d1..(l * d1 + q) * dim + (i + 1) * d1];
-                        for (c, g) in col.iter_mut().zip(&st.gram[q * d1..(q + 1) * d1]) {
-                            *c += wil * g;
+                    for (q, g) in st.gram.chunks_exact(d1).enumerate() {
+                        let col = &mut jac[block_col(q)..block_col(q) + d1];
+                        if written {
+                            col.iter_mut().zip(g).for_each(|(c, g)| *c += wil * g);
+                        } else {
+                            col.iter_mut().zip(g).for_each(|(c, g)| *c = 0.0 + wil * g);
                         }
                     }
+                    written = true;
+                }
+                if !written {
+                    (0..d1).for_each(|q| jac[block_col(q)..block_col(q) + d1].iter_mut().for_each(|c| *c = 0.0));
                 }
             }
         }

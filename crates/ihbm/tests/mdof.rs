@@ -566,3 +566,23 @@ fn contacts_at_finds_what_an_evaluation_finds_and_changes_nothing_after_it() {
     bad[4] = f64::NAN;
     assert!(sys.contacts_at(&bad, b1).is_err());
 }
+
+/// The Jacobian is written whole: into a buffer of NaN it is bit for bit the
+/// one into zeros, also in the blocks no element couples (the idler's two
+/// meshes act on one coordinate each).
+#[test]
+fn the_jacobian_overwrites_its_buffer() {
+    for (model, omega) in [(gearmodel::reference::idler_2dof(), 0.8), (three_dof_gaps(), 0.83)] {
+        let nh = 6;
+        let mut sys = ModelHb::new(model.clone(), nh, 1).unwrap();
+        let dim = sys.dim();
+        let a = rough_state(nh, model.dof());
+        let mut r = vec![0.0; dim];
+        let (mut zeros, mut nans) = (vec![0.0; dim * dim], vec![f64::NAN; dim * dim]);
+        sys.evaluate(&a, omega, &mut r, Some(&mut zeros), None).unwrap();
+        sys.evaluate(&a, omega, &mut r, Some(&mut nans), None).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&nans), bits(&zeros));
+        assert!(zeros.iter().filter(|v| **v == 0.0).count() > 0, "blocks without an element are zero");
+    }
+}

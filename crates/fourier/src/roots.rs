@@ -247,6 +247,13 @@ impl<'a> Problem<'a> {
         v
     }
 
+    /// `(p, p')` at `t`: the first two of [`Problem::eval`], bit for bit.
+    #[inline]
+    fn value_and_slope(&self, t: f64) -> (f64, f64) {
+        let [v, d] = self.x.eval_slope(t);
+        (v - self.level, d)
+    }
+
     /// Certified: `p^(k)` keeps one strict sign on a cell of width `h`.
     #[inline]
     fn keeps_sign(&self, k: usize, a: f64, b: f64, h: f64) -> bool {
@@ -399,17 +406,7 @@ impl RootFinder {
 
     /// Polish the crossing bracketed by `[l, r]` (values `pl`, `pr` of `p` there), push it and return it.
     fn push_crossing(&mut self, prob: &Problem<'_>, l: f64, r: f64, pl: f64, pr: f64) -> f64 {
-        let t = polish(
-            |t| {
-                let v = prob.eval(t);
-                (v[0], v[1])
-            },
-            l,
-            r,
-            pl,
-            pr,
-            prob.slack[0],
-        );
+        let t = polish(|t| prob.value_and_slope(t), l, r, pl, pr, prob.slack[0]);
         let kind = if pl < 0.0 { RootKind::Rising } else { RootKind::Falling };
         self.raw.push(Root { tau: t, kind });
         t

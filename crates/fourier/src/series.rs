@@ -162,6 +162,21 @@ impl<'a> SeriesView<'a> {
         [x, d1, d2]
     }
 
+    /// `[x, x']` at `tau`: [`SeriesView::eval_derivs`] without `x''` (bit for
+    /// bit its first two entries), for Newton steps on `x`.
+    #[inline]
+    pub fn eval_slope(&self, tau: f64) -> [f64; 2] {
+        let n = self.harmonics;
+        let (mut x, mut d1) = (self.coeffs[0], 0.0);
+        for (k, (c, s)) in HarmonicIter::new(tau).take(n).enumerate() {
+            let m = (k + 1) as f64;
+            let (a, b) = (self.coeffs[1 + k], self.coeffs[n + 1 + k]);
+            x += a * c + b * s;
+            d1 += m * (b * c - a * s);
+        }
+        [x, d1]
+    }
+
     /// Values at the `m` uniform points `tau_k = 2 pi k / m`, `k = 0..m`, into `out`.
     pub fn eval_grid_into(&self, out: &mut [f64]) {
         let m = out.len();
@@ -301,6 +316,9 @@ mod tests {
                 assert!((got[p] - want[p]).abs() < 1e-13 * scale, "p={p} t={t}");
             }
             assert!((v.eval(t) - want[0]).abs() < 1e-12);
+            // the slope-only evaluation of Newton's polish: the same bits
+            let [x, d] = v.eval_slope(t);
+            assert_eq!((x.to_bits(), d.to_bits()), (got[0].to_bits(), got[1].to_bits()), "t={t}");
         }
     }
 

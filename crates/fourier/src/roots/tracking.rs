@@ -204,10 +204,7 @@ impl RootTracker {
         raw.clear();
         for b in cert.claims.iter().flat_map(|c| c.roots.iter().flatten()) {
             let t = polish_from(
-                |t| {
-                    let v = prob.eval(t);
-                    (v[0], v[1])
-                },
+                |t| prob.value_and_slope(t),
                 b.lo,
                 b.hi,
                 if b.lo_negative { -1.0 } else { 1.0 },

@@ -149,13 +149,41 @@ impl ContactInterval {
 /// prove that no root appeared or vanished), so the consecutive series of a
 /// Newton solve or a continuation cost little. A level `c` with
 /// `|a0 - c| > sum_n r_n` (plus rounding slack) is skipped without a search:
-/// `|x - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root.
+/// `|x - c| >= |a0 - c| - sum_n r_n > 0` proves it has no root. The states of
+/// the intervals follow from the order of the crossings (a rising crossing of
+/// `+b` enters drive contact, a falling one of `-b` back contact, and so on);
+/// only a root set whose crossings do not fit together so, or one without
+/// crossings, has its states evaluated at the intervals' midpoints.
 #[derive(Debug, Default, Clone)]
 pub struct ContactFinder {
     trackers: [RootTracker; 2],
     upper: Vec<Root>,
     lower: Vec<Root>,
     cuts: Vec<f64>,
+    crossings: Vec<Crossing>,
+}
+
+/// A crossing of `+b` or `-b`: the contact states on its two sides.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    tau: f64,
+    from: ContactState,
+    to: ContactState,
+}
+
+impl Crossing {
+    /// The crossing of root `r` of `x = +b` (`upper`) or `x = -b`; `None` for a tangency.
+    fn of(r: &Root, upper: bool) -> Option<Crossing> {
+        use ContactState::*;
+        let (from, to) = match (upper, r.kind) {
+            (_, RootKind::Tangent) => return None,
+            (true, RootKind::Rising) => (Separated, Drive),
+            (true, RootKind::Falling) => (Drive, Separated),
+            (false, RootKind::Falling) => (Separated, Back),
+            (false, RootKind::Rising) => (Back, Separated),
+        };
+        Some(Crossing { tau: r.tau, from, to })
+    }
 }
 
 impl ContactFinder {
@@ -189,6 +217,43 @@ impl ContactFinder {
         let law = Backlash::new(b)?;
         out.clear();
         self.level_roots(x, b);
+        if !self.intervals_from_crossings(out) {
+            self.intervals_from_midpoints(x, law, out);
+        }
+        Ok(())
+    }
+
+    /// The intervals from the crossings alone: every crossing leaves the
+    /// state the one before entered, and the last enters the state the first
+    /// leaves (the interval across `2 pi`). `false` (and `out` left to the
+    /// caller, cleared) when they do not fit together so, or there are none.
+    fn intervals_from_crossings(&mut self, out: &mut Vec<ContactInterval>) -> bool {
+        self.crossings.clear();
+        self.crossings.extend(self.upper.iter().filter_map(|r| Crossing::of(r, true)));
+        self.crossings.extend(self.lower.iter().filter_map(|r| Crossing::of(r, false)));
+        self.crossings.sort_by(|p, q| p.tau.total_cmp(&q.tau));
+        let c = &self.crossings;
+        let (Some(first), Some(last)) = (c.first(), c.last()) else { return false };
+        let fits = c.windows(2).all(|w| w[0].tau < w[1].tau && w[0].to == w[1].from) && last.to == first.from;
+        if !fits {
+            return false;
+        }
+        if first.tau > 0.0 {
+            out.push(ContactInterval { start: 0.0, end: first.tau, state: first.from });
+        }
+        for (k, cr) in c.iter().enumerate() {
+            let end = c.get(k + 1).map_or(TWO_PI, |next| next.tau);
+            if end > cr.tau {
+                out.push(ContactInterval { start: cr.tau, end, state: cr.to });
+            }
+        }
+        true
+    }
+
+    /// The intervals between the sorted crossings, each one's state that of
+    /// `x` at its midpoint (neighbours of one state merged).
+    fn intervals_from_midpoints(&mut self, x: SeriesView<'_>, law: Backlash, out: &mut Vec<ContactInterval>) {
+        out.clear();
         self.cuts.clear();
         self.cuts.push(0.0);
         let crossing = |r: &&Root| r.kind != RootKind::Tangent;
@@ -208,7 +273,6 @@ impl ContactFinder {
                 _ => out.push(ContactInterval { start, end, state }),
             }
         }
-        Ok(())
     }
 
     /// The roots of `x = b` and `x = -b` into `upper` and `lower`.
@@ -258,5 +322,46 @@ mod tests {
         for b in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(Backlash::new(b).is_err());
         }
+    }
+
+    /// The intervals from the crossings' order are the midpoint evaluations'
+    /// bit for bit, on random series with contact on both sides or one; a
+    /// root set that does not fit together (a crossing dropped) is left to
+    /// the midpoints.
+    #[test]
+    fn intervals_from_crossings_equal_the_midpoint_states() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut fitted, mut draws) = (0, 0);
+        for _ in 0..400 {
+            let n = 1 + (uniform() * 8.0) as usize;
+            let mut c: Vec<f64> = (0..2 * n + 1).map(|k| (2.0 * uniform() - 1.0) / (1 + k % (n + 1)) as f64).collect();
+            c[0] = 1.5 * uniform() - 0.5;
+            let x = fourier::FourierSeries::from_coeffs(c).unwrap();
+            let b = 0.1 + 0.8 * uniform();
+            let mut f = ContactFinder::default();
+            f.level_roots(x.view(), b);
+            let (mut from_crossings, mut from_midpoints) = (Vec::new(), Vec::new());
+            let fits = f.intervals_from_crossings(&mut from_crossings);
+            f.intervals_from_midpoints(x.view(), Backlash::new(b).unwrap(), &mut from_midpoints);
+            draws += 1;
+            if fits {
+                fitted += 1;
+                assert_eq!(from_crossings, from_midpoints, "n = {n}, b = {b}");
+            }
+            // one crossing dropped: the states no longer fit together
+            if f.upper.len() + f.lower.len() >= 2 {
+                if f.upper.is_empty() {
+                    f.lower.pop();
+                } else {
+                    f.upper.pop();
+                }
+                assert!(!f.intervals_from_crossings(&mut Vec::new()), "n = {n}, b = {b}");
+            }
+        }
+        assert!(fitted > draws / 2, "{fitted} of {draws} draws with crossings");
     }
 }

@@ -1,11 +1,15 @@
-//! The baseline curve through the generic path (the spur pair as a `Model`),
-//! as `spurgear bench` item 5 traces it: the entry point for profiling the
-//! generic solvers (`valgrind --tool=callgrind` on the release example).
+//! A frequency-response curve through the generic path, as `spurgear bench`
+//! traces it: the entry point for profiling the generic solvers
+//! (`valgrind --tool=callgrind --separate-threads=yes` on the release example).
 //!
-//! `cargo run --release -p ihbm --example generic_frc [N] [monitor_threads] [repeats]`
-//! (`repeats` traces of the curve, for a sampling profiler).
+//! `cargo run --release -p ihbm --example generic_frc [N] [monitor_threads] [repeats] [model]`
+//!
+//! `model`: `spur` (the baseline pair as a `Model`, Omega 0.2 .. 2.0, the
+//! default), `rotor3` (the 3-DOF model with three elements, 0.5 .. 2.0) or
+//! `idler` (the 2-DOF idler, 0.5 .. 2.0, multipliers on refined switching
+//! times); `repeats` traces of the curve, for a sampling profiler.
 
-use gearmodel::ModelParam;
+use gearmodel::{Model, ModelParam};
 use ihbm::mdof_frc::trace_model;
 use ihbm::{CurveOptions, GearParams};
 
@@ -14,17 +18,26 @@ fn main() {
     let n: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(11);
     let monitor_threads: Option<usize> = args.next().and_then(|s| s.parse().ok());
     let repeats: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
-    let model = GearParams::baseline().to_model();
-    let opts = CurveOptions { harmonics: n, monitor_threads, ..Default::default() };
+    let name = args.next().unwrap_or_else(|| "spur".into());
+    let (model, (from, to), refine_switching): (Model, _, _) = match name.as_str() {
+        "spur" => (GearParams::baseline().to_model(), (0.2, 2.0), false),
+        "rotor3" => (gearmodel::reference::rotor_3dof(), (0.5, 2.0), false),
+        "idler" => (gearmodel::reference::idler_2dof(), (0.5, 2.0), true),
+        other => {
+            eprintln!("unknown model `{other}`: spur, rotor3 or idler");
+            std::process::exit(2);
+        }
+    };
+    let opts = CurveOptions { harmonics: n, monitor_threads, refine_switching, ..Default::default() };
     let (t, cpu0) = (std::time::Instant::now(), thread_cpu_s());
-    let trace = || trace_model(&model, ModelParam::Omega, f64::NAN, 0.2, 2.0, None, &opts).expect("curve");
+    let trace = || trace_model(&model, ModelParam::Omega, f64::NAN, from, to, None, &opts).expect("curve");
     let mut c = trace();
     for _ in 1..repeats {
         c = trace();
     }
     let (wall, cpu) = (t.elapsed().as_secs_f64(), thread_cpu_s().map(|c| c - cpu0.unwrap_or(c)));
     println!(
-        "N = {n}: {} points, {} events, stop {:?}, {:.2} ms per curve, calling thread busy {}",
+        "{name}, N = {n}: {} points, {} events, stop {:?}, {:.2} ms per curve, calling thread busy {}",
         c.points.len(),
         c.events.len(),
         c.stop,

@@ -308,6 +308,20 @@ impl FlowScratch {
         }
     }
 
+    /// A workspace allocated at its first use by [`Tangent::advance`]: the
+    /// Magnus steps of one coordinate run without one.
+    pub(crate) fn deferred() -> Self {
+        let e = Vec::new;
+        FlowScratch { a1: e(), a2: e(), dk: e(), df: e(), om: e(), e: e(), tmp: e(), exp: [e(), e(), e(), e()] }
+    }
+
+    /// Buffers of order `d`, allocated unless they are.
+    fn ensure(&mut self, d: usize) {
+        if self.a1.len() != d * d {
+            *self = FlowScratch::new(d);
+        }
+    }
+
     /// The step flow of Magnus-4 over a step `h` into `e`, from the matrices
     /// at the two Gauss points in `a1`, `a2`:
     /// `exp(h/2 (A1 + A2) + sqrt(3)/12 h^2 [A2, A1])`.
@@ -420,6 +434,7 @@ impl<'a> Tangent<'a> {
         let len = t1 - t0;
         let varying = self.varying.iter().zip(active).any(|(&v, &on)| v && on);
         if !varying {
+            w.ensure(d);
             self.matrix_into(t0, active, &mut w.om);
             w.om.iter_mut().for_each(|v| *v *= len);
             expm_into(&w.om, d, &mut w.e, &mut w.exp);
@@ -439,6 +454,7 @@ impl<'a> Tangent<'a> {
             self.advance_one_coordinate(steps, h, active, (&w1, &w2), phi);
             return;
         }
+        w.ensure(d);
         for _ in 0..steps {
             self.matrix_with(active, |e| w1[e].value(), &mut w.a1);
             self.matrix_with(active, |e| w2[e].value(), &mut w.a2);
@@ -588,7 +604,7 @@ pub fn monodromy(
     cuts.dedup();
     let mut phi = vec![0.0; d * d];
     (0..d).for_each(|i| phi[i * d + i] = 1.0);
-    let mut scratch = FlowScratch::new(d);
+    let mut scratch = FlowScratch::deferred();
     let mut active = vec![false; element_intervals.len()];
     for win in cuts.windows(2) {
         let (a, b) = (win[0], win[1]);
@@ -640,7 +656,7 @@ pub fn variational_samples(
     let apply = |phi: &[f64]| -> Vec<f64> {
         phi.chunks_exact(d).map(|row| row.iter().zip(y0).map(|(a, b)| a * b).sum()).collect()
     };
-    let mut scratch = FlowScratch::new(d);
+    let mut scratch = FlowScratch::deferred();
     let mut active = vec![false; element_intervals.len()];
     let mut out = Vec::with_capacity(samples);
     for win in breaks.windows(2) {

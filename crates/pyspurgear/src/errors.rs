@@ -102,6 +102,7 @@ pub fn curve_error(e: ihbm::continuation::ContinuationError) -> Failure {
         C::Start(n) => Failure::Convergence(format!("initial point did not converge: {n}")),
         C::System(s) => Failure::input("model", s.to_string()),
         C::Options(m) => Failure::input("range", m),
+        e @ C::NoSwitchedBranch { .. } => Failure::Convergence(e.to_string()),
         e @ C::Tangent(_) => Failure::Solver(e.to_string()),
     }
 }

@@ -34,6 +34,10 @@ pub const MAX_NU: usize = 16;
 pub const MAX_STE: usize = 64;
 pub const MAX_AFT_SAMPLES: usize = 1 << 20;
 pub const MAX_POINTS: usize = 100_000;
+/// Period doublings an `frc` study of a generic model switches by default,
+/// and at most for any model.
+pub const PERIOD2_BRANCHES: usize = 3;
+pub const MAX_PERIOD2_BRANCHES: usize = 50;
 /// Accepted frequencies `Omega` (mesh frequency / natural frequency): below,
 /// one forcing period spans thousands of natural periods (quasi-static, and the
 /// time integration of a single period gets long); above, the mesh is far
@@ -290,6 +294,12 @@ pub enum Study {
         sweep_points: usize,
         /// Harmonics for this study (default: `solver.harmonics`).
         harmonics: Option<usize>,
+        /// Period doublings of the curve switched to their period-2 branches
+        /// at most (0: none; default [`PERIOD2_BRANCHES`] for a generic model,
+        /// 1 for the spur pair: its first period doubling). A period doubling
+        /// on a branch already traced is not switched again and not counted.
+        #[serde(default)]
+        period2_branches: Option<usize>,
     },
     /// Brute-force RK45 sweep up and down.
     Sweep { name: String, from: f64, to: f64, points: usize },
@@ -627,11 +637,14 @@ impl StudyChecker<'_> {
     fn check(&self, i: usize, st: &Study) -> Result<(), ConfigError> {
         match st {
             Study::Point { omegas, .. } => self.omegas_ok(i, omegas, MAX_POINTS),
-            Study::Frc { from, to, sweep_points, harmonics, .. } => {
+            Study::Frc { from, to, sweep_points, harmonics, period2_branches, .. } => {
                 self.harmonics_ok(i, harmonics)?;
                 self.omega_range(i, *from, *to)?;
                 if *sweep_points == 1 || *sweep_points > 2000 {
                     return Err(self.invalid(i, "sweep_points", sweep_points, "0 (no sweep) or 2..=2000"));
+                }
+                if let Some(k) = period2_branches.filter(|&k| k > MAX_PERIOD2_BRANCHES) {
+                    return Err(self.invalid(i, "period2_branches", k, &format!("0..={MAX_PERIOD2_BRANCHES}")));
                 }
                 Ok(())
             }

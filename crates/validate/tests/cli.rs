@@ -104,8 +104,9 @@ fn bad_configs_exit_two_naming_the_field() {
         ("reversed map range", "[model]\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.5\nrows = 3\nomega_from = 1.2\nomega_to = 0.6\ncolumns = 5\n".into(), "omega_from/omega_to"),
         ("map without rows", "[model]\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.5\nrows = 0\nomega_from = 0.6\nomega_to = 1.2\ncolumns = 5\n".into(), "study[0].rows"),
         ("duplicate study names", format!("[model]\n{study}{study}"), "study[1].name"),
+        ("too many period-2 branches", "[model]\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.5\nto = 1.0\nperiod2_branches = 51\n".into(), "study[0].period2_branches"),
     ];
-    assert_eq!(cases.len(), 25, "the catalogue in the closing note counts these");
+    assert_eq!(cases.len(), 26, "the catalogue in the closing note counts these");
     for (what, text, needle) in &cases {
         let cfg = write(&d, "bad.toml", text);
         let out = bin()
@@ -404,4 +405,37 @@ fn every_flag_has_a_help_line_with_its_default() {
     assert_eq!(o.status.code(), Some(0));
     assert!(text.contains("Examples:") && text.contains("spurgear run configs/paper.toml"), "{text}");
     assert!(text.contains("Exit codes"), "{text}");
+}
+
+/// `period2_branches` on the spur pair: by default its first period doubling
+/// (the baseline over 0.2 .. 3.0 has two, at 1.9538 and 2.0454), with 5 both,
+/// the second branch's points in `NAME_nu2_points_2.csv`; with 0 none.
+#[test]
+fn spur_frc_switches_as_many_period_doublings_as_asked() {
+    let d = tmpdir("period2");
+    let study =
+        |extra: &str| format!("[model]\n[[study]]\nkind = \"frc\"\nname = \"f\"\nfrom = 0.2\nto = 3.0\n{extra}");
+    let run = |tag: &str, text: String| {
+        let cfg = write(&d, &format!("{tag}.toml"), &text);
+        let out_dir = d.join(tag);
+        let o =
+            bin().args(["run", cfg.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--quiet"]).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{tag}: {}", String::from_utf8_lossy(&o.stderr));
+        let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+        let headings = report.lines().filter(|l| l.starts_with("### Period-2 branch from the period doubling")).count();
+        (out_dir, report, headings)
+    };
+    let (dir, report, n) = run("default", study(""));
+    assert_eq!(n, 1, "{report}");
+    assert!(dir.join("f_nu2_points.csv").exists() && !dir.join("f_nu2_points_2.csv").exists());
+    assert!(report.contains("Omega = 2.0454056") && report.contains("not switched (at most 1 per study"), "{report}");
+    let (dir, report, n) = run("five", study("period2_branches = 5\n"));
+    assert_eq!(n, 2, "{report}");
+    assert!(report.contains("### Period-2 branch from the period doubling at Omega = 2.0454056"), "{report}");
+    let second = std::fs::read_to_string(dir.join("f_nu2_points_2.csv")).unwrap();
+    assert!(second.lines().count() > 10, "{second}");
+    let (dir, report, n) = run("none", study("period2_branches = 0\n"));
+    assert_eq!(n, 0, "{report}");
+    assert!(!dir.join("f_nu2_points.csv").exists());
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -200,11 +200,49 @@ fn generic_frc_study_has_the_period2_branch() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// The shipped idler config's curve without its other studies.
-fn idler_frc_only() -> String {
+/// The shipped idler config's curve without its other studies (`extra`: more study fields).
+fn idler_frc_only(extra: &str) -> String {
     let text = include_str!("../../../configs/idler.toml");
     let cut = text.find("[[study]]").expect("the config has studies");
-    format!("{}[[study]]\nkind = \"frc\"\nname = \"f\"\nfrom = 0.2\nto = 2.5\n", &text[..cut])
+    format!("{}[[study]]\nkind = \"frc\"\nname = \"f\"\nfrom = 0.2\nto = 2.5\n{extra}", &text[..cut])
+}
+
+/// `spurgear run` of `config` into a fresh directory: the report and the curve JSON.
+fn run_config(tag: &str, config: &str) -> (String, serde_json::Value) {
+    let d = std::env::temp_dir().join(format!("spurgear-period2-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("c.toml"), config).unwrap();
+    let out = d.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spurgear"))
+        .args(["run", d.join("c.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let json = serde_json::from_slice(&std::fs::read(out.join("f.json")).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&d);
+    (report, json)
+}
+
+/// The period-2 branches of a curve JSON.
+fn period2_count(json: &serde_json::Value) -> usize {
+    json.as_array().unwrap().iter().filter(|b| b["nu"].as_u64() == Some(2)).count()
+}
+
+/// `period2_branches` bounds the switched branches of the idler's 13 period
+/// doublings: 0 switches none, 1 one (the report names the field for the
+/// rest); the default 3.
+#[test]
+fn the_idler_switches_as_many_period_doublings_as_asked() {
+    let (report, json) = run_config("none", &idler_frc_only("period2_branches = 0\n"));
+    assert_eq!(period2_count(&json), 0);
+    assert!(report.contains("13 period doubling(s) in range, not switched (`period2_branches = 0`)."), "{report}");
+    let (report, json) = run_config("one", &idler_frc_only("period2_branches = 1\n"));
+    assert_eq!(period2_count(&json), 1);
+    let capped =
+        report.lines().filter(|l| l.ends_with("not switched (at most 1 per study: `period2_branches`).")).count();
+    assert_eq!(capped, 11, "{report}");
 }
 
 /// A period doubling where switching finds no branch can be the far end of a
@@ -214,17 +252,8 @@ fn idler_frc_only() -> String {
 /// once all branches are traced.
 #[test]
 fn a_failed_switch_at_the_far_end_of_a_traced_branch_is_reported_as_that_end() {
-    let d = std::env::temp_dir().join(format!("spurgear-period2-end-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("c.toml"), idler_frc_only()).unwrap();
-    let out = d.join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spurgear"))
-        .args(["run", d.join("c.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let (report, json) = run_config("end", &idler_frc_only(""));
+    assert_eq!(period2_count(&json), 3, "the default switches three");
     let line = |at: &str| {
         report.lines().find(|l| l.starts_with(&format!("- Omega = {at}:"))).unwrap_or_else(|| panic!("{report}"))
     };
@@ -235,11 +264,9 @@ fn a_failed_switch_at_the_far_end_of_a_traced_branch_is_reported_as_that_end() {
          (switched at Omega = 0.323479), which ends here."
     );
     // the end is in the data: branch 1 stops Rejoined next to that period doubling
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("f.json")).unwrap()).unwrap();
     let b1 = &json[1];
     assert_eq!((b1["nu"].as_u64(), b1["stop"].as_str()), (Some(2), Some("rejoined")));
     let last = b1["points"].as_array().and_then(|p| p.last()).unwrap()["omega"].as_f64().unwrap();
     assert!((last - 0.321774).abs() < 1e-5, "branch 1 ends at {last}");
     assert!(!report.contains("branch switching failed"), "{report}");
-    let _ = std::fs::remove_dir_all(&d);
 }

@@ -156,6 +156,17 @@ fn md_test_jumps(md: &mut String, branches: &[ModelCurve], pname: &str) {
     md.push('\n');
 }
 
+/// What a curve study does besides the continuation: an RK45 sweep over
+/// `sweep_points` frequencies (0: none), the start on the stable orbit of
+/// largest `u_max` (`worst_stable`, parameter curves), and branch switching at
+/// up to `period2_branches` period doublings (frequency curves).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct CurveExtras {
+    pub sweep_points: usize,
+    pub worst_stable: bool,
+    pub period2_branches: usize,
+}
+
 pub(super) fn curve_study(
     v: &Validated,
     g: &GenericModel,
@@ -164,8 +175,7 @@ pub(super) fn curve_study(
     omega: f64,
     range: (f64, f64),
     harmonics: Option<usize>,
-    sweep_points: usize,
-    worst_stable: bool,
+    CurveExtras { sweep_points, worst_stable, period2_branches }: CurveExtras,
 ) -> Result<StudyOutput, StudyError> {
     let co = curve_opts(v, harmonics, false);
     let mut start_note = String::new();
@@ -242,7 +252,7 @@ pub(super) fn curve_study(
     if parameter == ModelParam::Omega {
         let (period2, lines) = cached_unit(ck, name, "period2", || {
             let mut lines = String::new();
-            Ok((period2_branches(&g.model, &branches, range, &co, &mut lines), lines))
+            Ok((period2_branches_of(&g.model, &branches, range, (&co, period2_branches), &mut lines), lines))
         })?;
         md.push_str(&lines);
         branches.extend(period2);
@@ -277,10 +287,8 @@ pub(super) fn curve_study(
     Ok(output(name, md, files, None))
 }
 
-/// Period-doubling points switched per frequency curve at most, and points
-/// per period-2 branch at most (each is a continuation with twice the
+/// Points per period-2 branch at most (each is a continuation with twice the
 /// harmonics; near grazing a period-2 branch can crawl in tiny steps).
-const MAX_PERIOD2: usize = 3;
 const MAX_PERIOD2_POINTS: usize = 1000;
 
 /// The report line of period-2 branch number `index`, switched at `at`.
@@ -352,7 +360,7 @@ enum Switching {
     Switched(usize),
     /// On a period-2 branch traced from an earlier period doubling.
     OnTraced(usize),
-    /// Not tried: [`MAX_PERIOD2`] branches were traced before it came up.
+    /// Not tried: the study's number of branches was traced before it came up.
     NotTried,
     Failed(ihbm::continuation::ContinuationError),
 }
@@ -364,9 +372,9 @@ enum Switching {
 fn switching_line(
     pd: &ihbm::mdof_frc::ModelCurveEvent,
     outcome: Switching,
-    out: &[ModelCurve],
-    switched_at: &[f64],
+    (out, switched_at): (&[ModelCurve], &[f64]),
     first_index: usize,
+    limit: usize,
 ) -> String {
     let at = pd.point.omega;
     let through = || out.iter().position(|b| passes_through(b, pd));
@@ -379,7 +387,7 @@ fn switching_line(
         Switching::OnTraced(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
         Switching::NotTried => match through() {
             Some(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
-            None => format!("- Omega = {at:.6}: not switched (at most {MAX_PERIOD2} per study)."),
+            None => format!("- Omega = {at:.6}: not switched (at most {limit} per study: `period2_branches`)."),
         },
         Switching::Failed(e) => match through() {
             Some(k) => {
@@ -399,12 +407,12 @@ fn switching_line(
 /// The period-`2 nu` branches switched at the period doublings of the
 /// frequency curves `branches` inside `range` (the same point on two curves
 /// once, a point on an already traced period-2 branch not again, at most
-/// [`MAX_PERIOD2`]), each traced over the range; the report says what was done.
-fn period2_branches(
+/// `limit`), each traced over the range; the report says what was done.
+fn period2_branches_of(
     model: &Model,
     branches: &[ModelCurve],
     range: (f64, f64),
-    co: &CurveOptions,
+    (co, limit): (&CurveOptions, usize),
     md: &mut String,
 ) -> Vec<ModelCurve> {
     use ihbm::mdof_frc::ModelEventKind;
@@ -419,6 +427,10 @@ fn period2_branches(
         }
     }
     if pds.is_empty() {
+        return Vec::new();
+    }
+    if limit == 0 {
+        let _ = writeln!(md, "{} period doubling(s) in range, not switched (`period2_branches = 0`).\n", pds.len());
         return Vec::new();
     }
     let mut co2 = *co;
@@ -436,14 +448,14 @@ fn period2_branches(
             outcomes.push(Switching::OnTraced(k));
             continue;
         }
-        if out.len() == MAX_PERIOD2 {
+        if out.len() == limit {
             outcomes.push(Switching::NotTried);
             continue;
         }
         if !traced.contains_key(&i) {
             // this one and the next that would be switched as things stand, traced at
             // once; decided in order as above, so the result is the one-by-one result
-            let slots = (MAX_PERIOD2 - out.len()).max(2);
+            let slots = (limit - out.len()).max(2);
             let next: Vec<usize> =
                 (i..pds.len()).filter(|&j| !out.iter().any(|b| passes_through(b, pds[j].1))).take(slots).collect();
             traced.extend(next.into_par_iter().map(|j| (j, switch(j))).collect::<Vec<_>>());
@@ -461,7 +473,7 @@ fn period2_branches(
     let lines: Vec<String> = pds
         .iter()
         .zip(outcomes)
-        .map(|((_, pd), outcome)| switching_line(pd, outcome, &out, &switched_at, first_index))
+        .map(|((_, pd), outcome)| switching_line(pd, outcome, (&out, &switched_at), first_index, limit))
         .collect();
     let _ = writeln!(md, "Branch switching at the {} period doubling(s) in range (multiplier -1; branches of order 2 nu with 2N harmonics, marked `nu` in the CSV files):\n", pds.len());
     for l in lines {

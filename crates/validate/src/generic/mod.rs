@@ -164,7 +164,7 @@ pub fn run_study(
 ) -> Result<StudyOutput, StudyError> {
     match study {
         Study::Point { name, omegas } => point::point_study(v, g, name, omegas),
-        Study::Frc { name, from, to, sweep_points, harmonics } => curve::curve_study(
+        Study::Frc { name, from, to, sweep_points, harmonics, period2_branches } => curve::curve_study(
             v,
             g,
             (name, ck),
@@ -172,8 +172,11 @@ pub fn run_study(
             f64::NAN,
             (*from, *to),
             *harmonics,
-            *sweep_points,
-            false,
+            curve::CurveExtras {
+                sweep_points: *sweep_points,
+                worst_stable: false,
+                period2_branches: period2_branches.unwrap_or(crate::config::PERIOD2_BRANCHES),
+            },
         ),
         Study::Param { name, parameter, omega, from, to, start } => {
             let par = ModelParam::parse(parameter, &g.model)
@@ -186,8 +189,11 @@ pub fn run_study(
                 *omega,
                 (*from, *to),
                 None,
-                0,
-                *start == crate::config::Start::WorstStable,
+                curve::CurveExtras {
+                    sweep_points: 0,
+                    worst_stable: *start == crate::config::Start::WorstStable,
+                    period2_branches: 0,
+                },
             )
         }
         Study::Sweep { name, from, to, points } => sweep::sweep_study(g, (name, ck), *from, *to, *points),

@@ -1,8 +1,8 @@
 //! `kind = "frc"`: the frequency-response curve of the spur pair by
 //! continuation in Omega, with Floquet stability and located events, an
-//! optional RK45 sweep up and down drawn over it, the period-2 branch switched
-//! at the first period doubling, and IHBM branches seeded from sweep
-//! attractors that lie on no traced branch.
+//! optional RK45 sweep up and down drawn over it, the period-2 branches
+//! switched at its period doublings (the first only by default), and IHBM
+//! branches seeded from sweep attractors that lie on no traced branch.
 
 use super::curve_out::{curve_files, md_events, stop_sentence, CurvePlot};
 use super::sweep::{run_sweeps, Sweeps};
@@ -64,34 +64,79 @@ fn branch_points_csv(c: &Curve) -> Vec<u8> {
     pts.into_bytes()
 }
 
-/// The period-2 branch from the first period doubling of `curve`, if any.
-fn period_two(
+/// Does the period-2 branch `b` reach the period doubling `pd`: does it end
+/// there (rejoined, its last point within 1e-2 of the orbit in Omega and the
+/// extrema), or do two consecutive points bracket its frequency with
+/// extrema that interpolate to the orbit's within 1e-2 (relative to max(|x|, 1))?
+fn reaches(b: &Curve, pd: &ihbm::CurveEvent) -> bool {
+    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
+    let w = pd.omega;
+    let ends_here = b.stop == ihbm::StopReason::Rejoined
+        && b.points.last().is_some_and(|p| near(p.omega, w) && near(p.x_max, pd.x_max) && near(p.x_min, pd.x_min));
+    ends_here
+        || b.points.windows(2).any(|s| {
+            let (p, q) = (&s[0], &s[1]);
+            if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
+                return false;
+            }
+            let t = (w - p.omega) / (q.omega - p.omega);
+            near(p.x_max + t * (q.x_max - p.x_max), pd.x_max) && near(p.x_min + t * (q.x_min - p.x_min), pd.x_min)
+        })
+}
+
+/// The period-2 branches switched at the period doublings of `curve`, in
+/// its order, at most `limit` of them; one that a traced branch reaches is
+/// not switched again. The first branch's points go to `{name}_nu2_points.csv`,
+/// the `k`-th's to `{name}_nu2_points_{k}.csv`.
+fn period_twos(
     r: &Runner,
     curve: &Curve,
     range: (f64, f64),
-    co: &CurveOptions,
+    (co, limit): (&CurveOptions, usize),
     out: &mut Section,
-) -> Result<Option<Curve>, StudyError> {
-    let Some(pd) = curve.events.iter().find(|e| e.kind == ihbm::EventKind::PeriodDoubling) else {
-        return Ok(None);
-    };
-    let branch: Result<Curve, String> = r.cached("period2", || {
-        Ok(ihbm::switch_at_period_doubling(r.params(), pd, r.v.solve.nu, range.0, range.1, co)
-            .map_err(|e| e.to_string()))
-    })?;
-    let md = &mut out.markdown;
-    match branch {
-        Ok(b2) => {
-            let _ = writeln!(md, "### Period-{} branch from the period doubling at Omega = {:.10}\n", b2.nu, pd.omega);
-            md_events(md, &b2, "Omega");
-            out.files.push((format!("{}_nu{}_points.csv", r.name, b2.nu), branch_points_csv(&b2)));
-            Ok(Some(b2))
+) -> Result<Vec<Curve>, StudyError> {
+    let pds: Vec<&ihbm::CurveEvent> =
+        curve.events.iter().filter(|e| e.kind == ihbm::EventKind::PeriodDoubling).collect();
+    let mut found: Vec<(f64, Curve)> = Vec::new();
+    let mut tried = 0;
+    for pd in &pds {
+        let md = &mut out.markdown;
+        if let Some((at, _)) = found.iter().find(|(_, b)| reaches(b, pd)) {
+            let _ = writeln!(md, "The period doubling at Omega = {:.10} lies on the period-2 branch switched at Omega = {at:.10}; not switched again.\n", pd.omega);
+            continue;
         }
-        Err(e) => {
-            let _ = writeln!(md, "Branch switching at the period doubling (Omega = {:.10}) failed: {e}\n", pd.omega);
-            Ok(None)
+        if found.len() == limit {
+            let _ = writeln!(md, "The period doubling at Omega = {:.10} is not switched (at most {limit} per study: `period2_branches`).\n", pd.omega);
+            continue;
+        }
+        tried += 1;
+        let key = if tried == 1 { "period2".to_string() } else { format!("period2_{tried}") };
+        let branch: Result<Curve, String> = r.cached(&key, || {
+            Ok(ihbm::switch_at_period_doubling(r.params(), pd, r.v.solve.nu, range.0, range.1, co)
+                .map_err(|e| e.to_string()))
+        })?;
+        let md = &mut out.markdown;
+        match branch {
+            Ok(b2) => {
+                let _ =
+                    writeln!(md, "### Period-{} branch from the period doubling at Omega = {:.10}\n", b2.nu, pd.omega);
+                md_events(md, &b2, "Omega");
+                let k = found.len() + 1;
+                let file = if k == 1 {
+                    format!("{}_nu{}_points.csv", r.name, b2.nu)
+                } else {
+                    format!("{}_nu{}_points_{k}.csv", r.name, b2.nu)
+                };
+                out.files.push((file, branch_points_csv(&b2)));
+                found.push((pd.omega, b2));
+            }
+            Err(e) => {
+                let _ =
+                    writeln!(md, "Branch switching at the period doubling (Omega = {:.10}) failed: {e}\n", pd.omega);
+            }
         }
     }
+    Ok(found.into_iter().map(|(_, b)| b).collect())
 }
 
 /// The markdown of a branch seeded from a sweep attractor.
@@ -166,6 +211,7 @@ pub(super) fn run(
     (from, to): (f64, f64),
     sweep_points: usize,
     harmonics: Option<usize>,
+    period2_branches: usize,
 ) -> Result<Section, StudyError> {
     let co = CurveOptions { harmonics: harmonics.unwrap_or(r.v.solve.harmonics), ..r.curve_options() };
     let range = (from.min(to), from.max(to));
@@ -192,7 +238,7 @@ pub(super) fn run(
     } else {
         None
     };
-    let mut extra: Vec<Curve> = period_two(r, &curve, range, &co, &mut out)?.into_iter().collect();
+    let mut extra: Vec<Curve> = period_twos(r, &curve, range, (&co, period2_branches), &mut out)?;
     if let Some(s) = &sweeps {
         let traced: Vec<&Curve> = std::iter::once(&curve).chain(&extra).collect();
         let seeded = seeded_branches(r, s, &traced, range, &co, &mut out);

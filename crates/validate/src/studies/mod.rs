@@ -240,7 +240,10 @@ pub fn run_study_in(v: &Validated, study: &Study, ctx: &RunContext) -> Result<St
     let r = Runner { v, name: study.name(), ck: checkpoint.as_ref(), ctx };
     let mut section = match study {
         Study::Point { omegas, .. } => point::run(&r, omegas)?,
-        Study::Frc { from, to, sweep_points, harmonics, .. } => frc::run(&r, (*from, *to), *sweep_points, *harmonics)?,
+        Study::Frc { from, to, sweep_points, harmonics, period2_branches, .. } => {
+            // the spur pair switches its first period doubling unless asked for more
+            frc::run(&r, (*from, *to), *sweep_points, *harmonics, period2_branches.unwrap_or(1))?
+        }
         Study::Sweep { from, to, points, .. } => sweep::run(&r, *from, *to, *points)?,
         Study::Param { parameter, omega, from, to, start, .. } => {
             param::run(&r, parameter, *omega, (*from, *to), *start)?

@@ -160,17 +160,9 @@ sweep_points = 0
 /// library's branch, and the report's sentence is computed from them.
 #[test]
 fn generic_frc_study_has_the_period2_branch() {
-    let d = std::env::temp_dir().join(format!("spurgear-period2-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("c.toml"), IDLER_FRC).unwrap();
-    let out = d.join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_spurgear"))
-        .args(["run", d.join("c.toml").to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let csv = std::fs::read_to_string(out.join("f.csv")).unwrap();
+    let read = |out: &std::path::Path, file: &str| std::fs::read_to_string(out.join(file)).unwrap();
+    let (csv, events, report) =
+        spurgear_run("csv", IDLER_FRC, |out| (read(out, "f.csv"), read(out, "f_events.csv"), read(out, "report.md")));
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(&head[..3], &["branch", "nu", "omega"]);
@@ -190,14 +182,11 @@ fn generic_frc_study_has_the_period2_branch() {
         let umax: f64 = r[5].parse().unwrap();
         assert!((w - p.omega).abs() < 1e-12 && (umax - p.elements[0].u_max).abs() < 1e-12);
     }
-    let events = std::fs::read_to_string(out.join("f_events.csv")).unwrap();
     let n2 = events.lines().skip(1).filter(|l| l.split(',').nth(1) == Some("2")).count();
     assert_eq!(n2, b.events.len());
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     let sentence = format!("period-2 branch 1 ({} points over Omega", b.points.len());
     assert!(report.contains(&sentence), "{report}");
     assert!(report.contains(&format!("Omega = {:.6}: period-2 branch", pd.point.omega)), "{report}");
-    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// The shipped idler config's curve without its other studies (`extra`: more study fields).
@@ -207,8 +196,9 @@ fn idler_frc_only(extra: &str) -> String {
     format!("{}[[study]]\nkind = \"frc\"\nname = \"f\"\nfrom = 0.2\nto = 2.5\n{extra}", &text[..cut])
 }
 
-/// `spurgear run` of `config` into a fresh directory: the report and the curve JSON.
-fn run_config(tag: &str, config: &str) -> (String, serde_json::Value) {
+/// `spurgear run` of `config` into a fresh directory (removed after), its
+/// output directory handed to `read`.
+fn spurgear_run<T>(tag: &str, config: &str, read: impl FnOnce(&std::path::Path) -> T) -> T {
     let d = std::env::temp_dir().join(format!("spurgear-period2-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -219,10 +209,17 @@ fn run_config(tag: &str, config: &str) -> (String, serde_json::Value) {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    let json = serde_json::from_slice(&std::fs::read(out.join("f.json")).unwrap()).unwrap();
+    let result = read(&out);
     let _ = std::fs::remove_dir_all(&d);
-    (report, json)
+    result
+}
+
+/// The report and the curve JSON of `spurgear run` on `config`.
+fn run_config(tag: &str, config: &str) -> (String, serde_json::Value) {
+    spurgear_run(tag, config, |out| {
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        (report, serde_json::from_slice(&std::fs::read(out.join("f.json")).unwrap()).unwrap())
+    })
 }
 
 /// The period-2 branches of a curve JSON.

@@ -3,6 +3,7 @@
 //! period-2 branches switched at the period doublings, the RK45 sweep overlay.
 
 use super::*;
+use crate::studies::period2::Reach;
 use rayon::prelude::*;
 
 /// Column headers per element: `NAME_u_max, NAME_u_min, NAME_regime`.
@@ -314,44 +315,20 @@ fn switched_line(b: &ModelCurve, at: f64, index: usize) -> String {
     )
 }
 
-/// Does the traced period-2 branch `c` pass through the period-1 orbit of the
-/// period doubling `pd`? Between two consecutive points that bracket its
-/// frequency, the element extrema interpolated linearly to it agree with the
-/// orbit's to 1e-2 (relative to max(|u|, 1)); or it ends there
-/// ([`rejoins_at`]). A period-2 branch born at one period doubling often ends
-/// at another.
-fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
-    let w = pd.point.omega;
-    rejoins_at(c, pd)
-        || c.points.windows(2).any(|s| {
-            let (p, q) = (&s[0], &s[1]);
-            if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
-                return false;
-            }
-            let t = (w - p.omega) / (q.omega - p.omega);
-            let near = |a: f64, b: f64, want: f64| (a + t * (b - a) - want).abs() < 1e-2 * want.abs().max(1.0);
-            p.elements
-                .iter()
-                .zip(&q.elements)
-                .zip(&pd.point.elements)
-                .all(|((a, b), o)| near(a.u_max, b.u_max, o.u_max) && near(a.u_min, b.u_min, o.u_min))
-        })
+/// How the traced period-2 branch `c` meets the period-1 orbit of the period
+/// doubling `pd`, its elements' extrema compared with the orbit's.
+fn reach(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> Reach {
+    let orbit: Vec<(f64, f64)> = pd.point.elements.iter().map(|o| (o.u_max, o.u_min)).collect();
+    let rejoined = c.stop == ihbm::StopReason::Rejoined;
+    let extremum = |p: &ihbm::mdof_frc::ModelCurvePoint, i: usize| {
+        p.elements.get(i).map_or((f64::NAN, f64::NAN), |e| (e.u_max, e.u_min))
+    };
+    crate::studies::period2::reach(&c.points, rejoined, (pd.point.omega, &orbit), |p| p.omega, extremum)
 }
 
-/// Did the period-2 branch `c` end by coming back to the period-1 branch at
-/// the period doubling `pd`? It then ends next to it (on the side of the
-/// period-2 orbits, so no two of its points bracket that frequency): its last
-/// point's frequency and element extrema within 1e-2 of the orbit's.
-fn rejoins_at(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
-    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
-    c.stop == ihbm::StopReason::Rejoined
-        && c.points.last().is_some_and(|p| {
-            near(p.omega, pd.point.omega)
-                && p.elements
-                    .iter()
-                    .zip(&pd.point.elements)
-                    .all(|(a, o)| near(a.u_max, o.u_max) && near(a.u_min, o.u_min))
-        })
+/// Does the traced period-2 branch `c` reach the period doubling `pd`?
+fn passes_through(c: &ModelCurve, pd: &ihbm::mdof_frc::ModelCurveEvent) -> bool {
+    reach(c, pd) != Reach::Misses
 }
 
 /// What branch switching did at one period doubling (branch numbers count
@@ -379,7 +356,7 @@ fn switching_line(
     let at = pd.point.omega;
     let through = || out.iter().position(|b| passes_through(b, pd));
     let on = |k: usize| {
-        let how = if rejoins_at(&out[k], pd) { "which ends here" } else { "which passes through it" };
+        let how = if reach(&out[k], pd) == Reach::EndsHere { "which ends here" } else { "which passes through it" };
         format!("on period-{} branch {} (switched at Omega = {:.6}), {how}", out[k].nu, first_index + k, switched_at[k])
     };
     match outcome {

@@ -5,6 +5,7 @@
 //! branches seeded from sweep attractors that lie on no traced branch.
 
 use super::curve_out::{curve_files, md_events, stop_sentence, CurvePlot};
+use super::period2::{reach, Reach};
 use super::sweep::{run_sweeps, Sweeps};
 use super::{Runner, Section, StudyError};
 use crate::output::{f, Csv};
@@ -64,24 +65,11 @@ fn branch_points_csv(c: &Curve) -> Vec<u8> {
     pts.into_bytes()
 }
 
-/// Does the period-2 branch `b` reach the period doubling `pd`: does it end
-/// there (rejoined, its last point within 1e-2 of the orbit in Omega and the
-/// extrema), or do two consecutive points bracket its frequency with
-/// extrema that interpolate to the orbit's within 1e-2 (relative to max(|x|, 1))?
+/// Does the period-2 branch `b` reach the period doubling `pd` (ends there or passes through it)?
 fn reaches(b: &Curve, pd: &ihbm::CurveEvent) -> bool {
-    let near = |a: f64, want: f64| (a - want).abs() < 1e-2 * want.abs().max(1.0);
-    let w = pd.omega;
-    let ends_here = b.stop == ihbm::StopReason::Rejoined
-        && b.points.last().is_some_and(|p| near(p.omega, w) && near(p.x_max, pd.x_max) && near(p.x_min, pd.x_min));
-    ends_here
-        || b.points.windows(2).any(|s| {
-            let (p, q) = (&s[0], &s[1]);
-            if (p.omega - w) * (q.omega - w) > 0.0 || p.omega == q.omega {
-                return false;
-            }
-            let t = (w - p.omega) / (q.omega - p.omega);
-            near(p.x_max + t * (q.x_max - p.x_max), pd.x_max) && near(p.x_min + t * (q.x_min - p.x_min), pd.x_min)
-        })
+    let rejoined = b.stop == ihbm::StopReason::Rejoined;
+    let orbit = [(pd.x_max, pd.x_min)];
+    reach(&b.points, rejoined, (pd.omega, &orbit), |p| p.omega, |p, _| (p.x_max, p.x_min)) != Reach::Misses
 }
 
 /// The period-2 branches switched at the period doublings of `curve`, in

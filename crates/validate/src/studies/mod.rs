@@ -12,6 +12,7 @@ mod curve_out;
 mod design_map;
 mod frc;
 mod param;
+pub(crate) mod period2;
 mod point;
 mod sweep;
 mod validation;

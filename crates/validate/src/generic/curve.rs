@@ -354,14 +354,14 @@ fn switching_line(
     limit: usize,
 ) -> String {
     let at = pd.point.omega;
-    let through = || out.iter().position(|b| passes_through(b, pd));
-    let on = |k: usize| {
-        let how = if reach(&out[k], pd) == Reach::EndsHere { "which ends here" } else { "which passes through it" };
+    let through = || out.iter().map(|b| reach(b, pd)).enumerate().find(|(_, r)| *r != Reach::Misses);
+    let on = |(k, r): (usize, Reach)| {
+        let how = if r == Reach::EndsHere { "which ends here" } else { "which passes through it" };
         format!("on period-{} branch {} (switched at Omega = {:.6}), {how}", out[k].nu, first_index + k, switched_at[k])
     };
     match outcome {
         Switching::Switched(k) => switched_line(&out[k], at, first_index + k),
-        Switching::OnTraced(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
+        Switching::OnTraced(k) => format!("- Omega = {at:.6}: {}; not switched again.", on((k, reach(&out[k], pd)))),
         Switching::NotTried => match through() {
             Some(k) => format!("- Omega = {at:.6}: {}; not switched again.", on(k)),
             None => format!("- Omega = {at:.6}: not switched (at most {limit} per study: `period2_branches`)."),

@@ -128,6 +128,19 @@ fn largest(
     sign: f64,
     budget: usize,
 ) -> Option<(f64, f64, usize)> {
+    search(x, b, grid, sign, budget, true)
+}
+
+/// [`largest`]; `leave_settled`: the grid cells its best value settles are
+/// not put on the stack (the tests compare with keeping them).
+fn search(
+    x: SeriesView<'_>,
+    b: &Problem<'_>,
+    grid: &[(f64, [f64; 3])],
+    sign: f64,
+    budget: usize,
+    leave_settled: bool,
+) -> Option<(f64, f64, usize)> {
     let signed = |v: [f64; 3]| v.map(|c| sign * c);
     let evaluations = std::cell::Cell::new(0);
     let eval = |t: f64| {
@@ -148,6 +161,16 @@ fn largest(
             Cell { l: w[0].0, r: w[1].0, pl, pr, bound: cell_bound(b, w[1].0 - w[0].0, pl, pr) }
         })
         .collect();
+    // Cells the grid's best value settles already would be popped last and
+    // skipped (best only grows, and their bounds are the lowest): they are
+    // left out, and only the budget test they would have met is kept.
+    let settled_cells = if !leave_settled || stack.iter().any(|c| c.bound.is_nan()) {
+        0
+    } else {
+        let before = stack.len();
+        stack.retain(|c| c.bound > best + 2.0 * b.slack[0]);
+        before - stack.len()
+    };
     // highest bound last: popped first
     stack.sort_by(|p, q| p.bound.total_cmp(&q.bound));
     while let Some(c) = stack.pop() {
@@ -201,6 +224,9 @@ fn largest(
             }
         }
     }
+    if settled_cells > 0 && evaluations.get() > budget {
+        return None;
+    }
     Some((best, if at >= TWO_PI { at - TWO_PI } else { at }, evaluations.get()))
 }
 
@@ -227,6 +253,33 @@ mod tests {
             let e = extrema(x);
             assert!((e.min - want).abs() < 1e-14, "k = {k}: min {} vs {want}", e.min);
             assert!((e.tau_min - std::f64::consts::PI).abs() < 1e-3, "k = {k}: at {}", e.tau_min);
+        }
+    }
+
+    proptest::proptest! {
+        /// Leaving out the grid cells that its best value settles changes
+        /// nothing: the same maximum, where, after as many evaluations, and
+        /// the same give-up at a budget (small budgets included, so that it
+        /// runs out while settled cells would still wait on the stack).
+        #[test]
+        fn settled_cells_left_out_change_nothing(
+            coeffs in proptest::collection::vec(-1.0f64..1.0, 3..41),
+            decay in 0.0f64..1.5,
+            budget in 0usize..120,
+        ) {
+            let n = (coeffs.len() - 1) / 2;
+            let c: Vec<f64> = (0..=2 * n)
+                .map(|k| coeffs[k] / (1.0 + (if k > n { k - n } else { k }) as f64).powf(decay))
+                .collect();
+            let x = SeriesView::new(&c).unwrap();
+            let b = Problem::new(x, 0.0, derivative_bounds(x), 0.0);
+            let cells = 2 * n + 2;
+            let grid: Vec<(f64, [f64; 3])> =
+                (0..=cells).map(|k| grid_tau(k, cells, true)).map(|t| (t, x.eval_derivs(t))).collect();
+            for sign in [1.0, -1.0] {
+                let (left_out, kept) = (search(x, &b, &grid, sign, budget, true), search(x, &b, &grid, sign, budget, false));
+                proptest::prop_assert_eq!(left_out.map(|r| (r.0.to_bits(), r.1.to_bits(), r.2)), kept.map(|r| (r.0.to_bits(), r.1.to_bits(), r.2)));
+            }
         }
     }
 }

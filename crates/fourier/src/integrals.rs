@@ -190,6 +190,25 @@ impl TrigMoments {
         self.weighted_into(eps, nu, dim, cw, sw);
         add_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
     }
+
+    /// [`TrigMoments::add_weighted_gram`] into a block of zeros, written
+    /// instead of added to ([`set_gram_from_weighted`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_weighted_gram(
+        &self,
+        eps: f64,
+        nu: usize,
+        harmonics: usize,
+        scale: f64,
+        out: &mut [f64],
+        ld: usize,
+        cw: &mut [f64],
+        sw: &mut [f64],
+    ) {
+        let dim = 2 * harmonics + 1;
+        self.weighted_into(eps, nu, dim, cw, sw);
+        set_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
+    }
 }
 
 /// `weights[i] * int_{t1}^{t2} (cos k tau, sin k tau)` into `sets[i]` for
@@ -262,6 +281,27 @@ impl TrigMoments {
 /// `out[(i, j)] += scale * int w phi_i phi_j` for the `2N + 1` basis functions,
 /// from weighted moments `cw`, `sw` of length `>= 2N + 1` (column-major, leading dimension `ld`).
 pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize) {
+    gram_from_weighted::<false>(cw, sw, harmonics, scale, out, ld);
+}
+
+/// [`add_gram_from_weighted`] into a block of zeros, without the zeros:
+/// `out[(i, j)] = 0 + scale * int w phi_i phi_j` (the `0 +` keeps the sum's
+/// signed zeros, so the entries are those of the sum bit for bit). Rows
+/// `2N + 1 .. ld` of each column are left as they are.
+pub fn set_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize) {
+    gram_from_weighted::<true>(cw, sw, harmonics, scale, out, ld);
+}
+
+/// Every entry of the `2N + 1` square block is one run's element: added to
+/// (`SET = false`) or written (`SET = true`).
+fn gram_from_weighted<const SET: bool>(
+    cw: &[f64],
+    sw: &[f64],
+    harmonics: usize,
+    scale: f64,
+    out: &mut [f64],
+    ld: usize,
+) {
     let n = harmonics;
     let dim = 2 * n + 1;
     let h = 0.5 * scale;
@@ -273,29 +313,33 @@ pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f
         let (cos_rows, sin_rows) = out[j * ld..j * ld + dim].split_at_mut(n + 1);
         let (below, rest) = cos_rows.split_at_mut(j);
         // cos column: C_{i-j} + C_{i+j} (rows 0..=n), S_{i+j} + S_{i-j} (rows 1..=n)
-        add_runs(below, cw[1..=j].iter().rev(), &cw[j..], h, 1.0);
-        add_runs(rest, cw.iter(), &cw[2 * j..], h, 1.0);
+        add_runs::<SET>(below, cw[1..=j].iter().rev(), &cw[j..], h, 1.0);
+        add_runs::<SET>(rest, cw.iter(), &cw[2 * j..], h, 1.0);
         let first = j.max(1);
         let (below, rest) = sin_rows.split_at_mut(first - 1);
         // S_{i+j} - S_{j-i} = -(S_{j-i} - S_{i+j}), exactly
-        add_runs(below, sw[1..first].iter().rev(), &sw[j + 1..], -h, -1.0);
-        add_runs(rest, sw[first + j..].iter(), &sw[first - j..], h, 1.0);
+        add_runs::<SET>(below, sw[1..first].iter().rev(), &sw[j + 1..], -h, -1.0);
+        add_runs::<SET>(rest, sw[first + j..].iter(), &sw[first - j..], h, 1.0);
     }
     for j in 1..=n {
         let (cos_rows, sin_rows) = out[(n + j) * ld..(n + j) * ld + dim].split_at_mut(n + 1);
         let (below, rest) = cos_rows.split_at_mut(j);
         // sin column: S_{j+i} + S_{j-i} (rows 0..=n), C_{i-j} - C_{i+j} (rows 1..=n)
-        add_runs(below, sw[1..=j].iter().rev(), &sw[j..], h, 1.0);
-        add_runs(rest, sw[2 * j..].iter(), sw, h, -1.0);
+        add_runs::<SET>(below, sw[1..=j].iter().rev(), &sw[j..], h, 1.0);
+        add_runs::<SET>(rest, sw[2 * j..].iter(), sw, h, -1.0);
         let (below, rest) = sin_rows.split_at_mut(j - 1);
-        add_runs(below, cw[1..j].iter().rev(), &cw[j + 1..], h, -1.0);
-        add_runs(rest, cw.iter(), &cw[2 * j..], h, -1.0);
+        add_runs::<SET>(below, cw[1..j].iter().rev(), &cw[j + 1..], h, -1.0);
+        add_runs::<SET>(rest, cw.iter(), &cw[2 * j..], h, -1.0);
     }
 }
 
-/// `out[k] += h (a_k + sign b_k)` over `out`'s length.
-fn add_runs<'a>(out: &mut [f64], a: impl Iterator<Item = &'a f64>, b: &[f64], h: f64, sign: f64) {
-    out.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o += h * (x + sign * y));
+/// `out[k] += h (a_k + sign b_k)` over `out`'s length (`SET`: `out[k] = 0 + ...`).
+fn add_runs<'a, const SET: bool>(out: &mut [f64], a: impl Iterator<Item = &'a f64>, b: &[f64], h: f64, sign: f64) {
+    if SET {
+        out.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o = 0.0 + h * (x + sign * y));
+    } else {
+        out.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o += h * (x + sign * y));
+    }
 }
 
 /// `out[p] += scale * int w phi_p` from weighted moments (`cw`, `sw` of length `>= N + 1`).

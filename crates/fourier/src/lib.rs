@@ -36,7 +36,10 @@ pub mod quadrature;
 pub mod roots;
 pub mod series;
 
-pub use integrals::{add_gram_from_weighted, add_projection_from_weighted, BasisFunction, TrigMoments, WeightTerm};
+pub use integrals::{
+    add_gram_from_weighted, add_projection_from_weighted, set_gram_from_weighted, BasisFunction, TrigMoments,
+    WeightTerm,
+};
 pub use series::{Extrema, FourierSeries, SeriesView};
 
 use thiserror::Error;

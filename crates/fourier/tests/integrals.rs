@@ -195,6 +195,47 @@ proptest! {
     }
 }
 
+proptest! {
+    /// Writing the Gram block gives the entries of adding it to zeros bit for
+    /// bit (signed zeros included: moments of zero weight give both), every
+    /// entry of the block written (the block starts as NaN), the rows below it
+    /// (`ld > 2N + 1`) untouched.
+    #[test]
+    fn set_gram_is_the_gram_added_to_zeros(
+        n in 0usize..14, extra in 0usize..3, seed in 0u64..1_000_000, zeros in 0usize..4,
+    ) {
+        use fourier::{add_gram_from_weighted, set_gram_from_weighted};
+        let dim = 2 * n + 1;
+        let ld = dim + extra;
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        // some moments exactly +0 or -0, as over an empty contact set
+        let mut draw = |k: usize| match (k + zeros) % 4 { 0 if zeros > 0 => -0.0, 1 if zeros > 1 => 0.0, _ => next() };
+        let cw: Vec<f64> = (0..dim).map(&mut draw).collect();
+        let sw: Vec<f64> = (0..dim).map(&mut draw).collect();
+        let mut added = vec![0.0; dim * ld];
+        add_gram_from_weighted(&cw, &sw, n, 0.75, &mut added, ld);
+        let mut set = vec![f64::NAN; dim * ld];
+        for j in 0..dim {
+            set[j * ld + dim..(j + 1) * ld].iter_mut().for_each(|v| *v = 7.0);
+        }
+        set_gram_from_weighted(&cw, &sw, n, 0.75, &mut set, ld);
+        for j in 0..dim {
+            for i in 0..ld {
+                let (s, a) = (set[j * ld + i], added[j * ld + i]);
+                if i < dim {
+                    prop_assert_eq!(s.to_bits(), a.to_bits(), "entry {},{}: {} vs {}", i, j, s, a);
+                } else {
+                    prop_assert_eq!(s, 7.0, "row {} below the block written", i);
+                }
+            }
+        }
+    }
+}
+
 fn p_of(t: &fourier::WeightTerm) -> f64 {
     t.sin_phase.atan2(t.cos_phase)
 }

@@ -154,9 +154,8 @@ impl GearHb {
         let x = SeriesView::new(a).map_err(|e| SystemError::NonFinite(e.to_string()))?;
         self.finder.find_into(x, b, &mut self.intervals).map_err(|e| SystemError::InvalidParameter(e.to_string()))?;
         contact_moments(&self.intervals, &mut self.m_all, &mut self.m_sign);
-        self.gram.iter_mut().for_each(|v| *v = 0.0);
         self.proj.iter_mut().for_each(|v| *v = 0.0);
-        self.m_all.add_weighted_gram(eps, self.nu, n, 1.0, &mut self.gram, dim, &mut self.cw, &mut self.sw);
+        self.m_all.set_weighted_gram(eps, self.nu, n, 1.0, &mut self.gram, dim, &mut self.cw, &mut self.sw);
         self.m_sign.add_weighted_projection(eps, self.nu, n, 1.0, &mut self.proj);
         Ok(())
     }

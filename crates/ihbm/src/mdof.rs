@@ -30,7 +30,7 @@ use crate::gear::Assembly;
 use crate::system::{HbSystem, SystemError};
 use backlash::roots::TrackingStats;
 use backlash::{ContactFinder, ContactInterval, ContactState};
-use fourier::{add_gram_from_weighted, add_projection_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
+use fourier::{add_projection_from_weighted, set_gram_from_weighted, SeriesView, TrigMoments, WeightTerm, TWO_PI};
 use gearmodel::{ElementField, Model, ModelParam, SpurAlias};
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -614,10 +614,9 @@ fn closed_form(st: &mut ElementState, e: &gearmodel::Element, nh: usize, cw: &mu
         st.m_all.set_full_period();
         st.m_sign.clear();
     }
-    st.gram.iter_mut().for_each(|v| *v = 0.0);
     st.proj.iter_mut().for_each(|v| *v = 0.0);
     st.m_all.general_weighted_into(e.stiffness, &st.terms, d1, cw, sw);
-    add_gram_from_weighted(cw, sw, nh, 1.0, &mut st.gram, d1);
+    set_gram_from_weighted(cw, sw, nh, 1.0, &mut st.gram, d1);
     if e.has_gap() {
         st.m_sign.general_weighted_into(e.stiffness, &st.terms, nh + 1, cw, sw);
         add_projection_from_weighted(cw, sw, nh, 1.0, &mut st.proj);
@@ -726,9 +725,8 @@ impl ModelHb {
             let e = &self.model.elements[k];
             st.m_all.set_full_period();
             st.m_all.general_weighted_into(e.stiffness, &st.terms, d1, &mut self.cw, &mut self.sw);
-            st.gram.iter_mut().for_each(|v| *v = 0.0);
             st.proj.iter_mut().for_each(|v| *v = 0.0);
-            add_gram_from_weighted(&self.cw, &self.sw, self.harmonics, 1.0, &mut st.gram, d1);
+            set_gram_from_weighted(&self.cw, &self.sw, self.harmonics, 1.0, &mut st.gram, d1);
             add_projection_from_weighted(&self.cw, &self.sw, self.harmonics, sides[k], &mut st.proj);
             for p in 0..d1 {
                 let row = &st.gram[p * d1..(p + 1) * d1];

@@ -89,6 +89,8 @@ pub struct ModelHb {
     r_fd: Vec<f64>,
     /// The continuation value last written into the model (`None`: not yet).
     applied: Option<f64>,
+    /// Counts the writes into the model ([`ModelHb::model_version`]).
+    model_version: u64,
     /// The coefficients and assembly the element states belong to (`None`:
     /// stale): an evaluation at the same point reuses them.
     elements_at: Option<ElementsAt>,
@@ -171,6 +173,7 @@ impl ModelHb {
             sw: vec![0.0; d1],
             r_fd: vec![0.0; n * d1],
             applied: None,
+            model_version: 0,
             elements_at: None,
         };
         sys.refresh();
@@ -195,6 +198,12 @@ impl ModelHb {
 
     pub fn parameter(&self) -> ModelParam {
         self.parameter
+    }
+
+    /// Changes whenever a continuation value is written into the model, so
+    /// what was computed from its matrices at one version holds while it stays.
+    pub fn model_version(&self) -> u64 {
+        self.model_version
     }
 
     /// Continue in `p` at fixed frequency `omega` (ignored for `p = omega`).
@@ -261,6 +270,7 @@ impl ModelHb {
         }
         if self.applied != Some(lambda) {
             self.applied = None;
+            self.model_version += 1;
             self.model.set(self.parameter, lambda);
             self.model.check_value(self.parameter)?;
             self.refresh();

@@ -265,17 +265,26 @@ pub fn inverse(a: &[f64], n: usize) -> Vec<f64> {
     inv
 }
 
-/// The pieces of the variational equation of one orbit.
-pub(crate) struct Tangent<'a> {
-    model: &'a Model,
+/// The pieces of the variational equation that depend on the model's
+/// matrices, not on `Omega` (kept by [`FloquetWorkspace`] while they stay).
+#[derive(Debug, Clone)]
+pub(crate) struct TangentParts {
     n: usize,
-    omega: f64,
     /// `A` without the elements: `[[0, I], [-M^-1 K, -M^-1 C_total]]`, row-major `2n x 2n`.
     base: Vec<f64>,
     /// `(M^-1 w_e) w_e^T` for every element, row-major `n x n`.
     mww: Vec<Vec<f64>>,
     /// Elements whose stiffness varies in time (a harmonic with `eps != 0`).
     varying: Vec<bool>,
+    /// `trace(M^-1 C_total)`, for Liouville's check.
+    damping_trace: f64,
+}
+
+/// The variational equation of one orbit: the model's parts at `omega`.
+pub(crate) struct Tangent<'a> {
+    model: &'a Model,
+    omega: f64,
+    parts: std::borrow::Cow<'a, TangentParts>,
 }
 
 /// Scratch of the flow, all row-major `2n x 2n` (`2n + 1` for the augmented
@@ -381,8 +390,8 @@ impl FlowScratch {
     }
 }
 
-impl<'a> Tangent<'a> {
-    pub(crate) fn new(model: &'a Model, omega: f64) -> Self {
+impl TangentParts {
+    pub(crate) fn new(model: &Model) -> Self {
         let n = model.dof();
         let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let minv = inverse(&m, n);
@@ -406,7 +415,23 @@ impl<'a> Tangent<'a> {
             })
             .collect();
         let varying = model.elements.iter().map(|e| e.stiffness_harmonics.iter().any(|h| h.eps != 0.0)).collect();
-        Tangent { model, n, omega, base, mww, varying }
+        TangentParts { n, base, mww, varying, damping_trace: damping_trace(&mc, n) }
+    }
+}
+
+/// `trace(M^-1 C_total)` from the product `mc = M^-1 C_total` (order `n`).
+fn damping_trace(mc: &[f64], n: usize) -> f64 {
+    (0..n).map(|i| mc[i * n + i]).sum()
+}
+
+impl<'a> Tangent<'a> {
+    pub(crate) fn new(model: &'a Model, omega: f64) -> Self {
+        Tangent { model, omega, parts: std::borrow::Cow::Owned(TangentParts::new(model)) }
+    }
+
+    /// The variational equation at `omega` on `parts` made from `model`.
+    pub(crate) fn with_parts(model: &'a Model, omega: f64, parts: &'a TangentParts) -> Self {
+        Tangent { model, omega, parts: std::borrow::Cow::Borrowed(parts) }
     }
 
     /// `A(t)` for the contact set `active` into `a` (row-major `2n x 2n`):
@@ -418,9 +443,9 @@ impl<'a> Tangent<'a> {
 
     /// `A` for the contact set `active` with element `e`'s stiffness `g(e)`.
     pub(crate) fn matrix_with(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64]) {
-        let (n, d) = (self.n, 2 * self.n);
-        a.copy_from_slice(&self.base);
-        for (e, (mww, _)) in self.mww.iter().zip(active).enumerate().filter(|(_, (_, &on))| on) {
+        let (n, d) = (self.parts.n, 2 * self.parts.n);
+        a.copy_from_slice(&self.parts.base);
+        for (e, (mww, _)) in self.parts.mww.iter().zip(active).enumerate().filter(|(_, (_, &on))| on) {
             let g = g(e);
             for (row, m) in a[n * d..].chunks_exact_mut(d).zip(mww.chunks_exact(n)) {
                 row[..n].iter_mut().zip(m).for_each(|(a, m)| *a -= g * m);
@@ -430,9 +455,9 @@ impl<'a> Tangent<'a> {
 
     /// `phi = Phi(t1, t0) phi` with the contact set fixed over `[t0, t1]`.
     fn advance(&self, t0: f64, t1: f64, active: &[bool], opts: MonodromyOptions, w: &mut FlowScratch, phi: &mut [f64]) {
-        let d = 2 * self.n;
+        let d = 2 * self.parts.n;
         let len = t1 - t0;
-        let varying = self.varying.iter().zip(active).any(|(&v, &on)| v && on);
+        let varying = self.parts.varying.iter().zip(active).any(|(&v, &on)| v && on);
         if !varying {
             w.ensure(d);
             self.matrix_into(t0, active, &mut w.om);
@@ -475,7 +500,7 @@ impl<'a> Tangent<'a> {
         (w1, w2): (&[StiffnessWave], &[StiffnessWave]),
         phi: &mut [f64],
     ) {
-        let b = &self.base;
+        let b = &self.parts.base;
         let step = Magnus2::new([b[0], b[1], b[2], b[3]], h);
         let (mut delta1, mut delta2) = (DeltaWave::new(self, active, w1), DeltaWave::new(self, active, w2));
         let mut p = [phi[0], phi[1], phi[2], phi[3]];
@@ -503,7 +528,7 @@ impl DeltaWave {
         let mut constant = 0.0;
         let mut terms = Vec::new();
         for (e, wave) in waves.iter().enumerate().filter(|&(e, _)| active[e]) {
-            let m = tangent.mww[e][0] * wave.mean;
+            let m = tangent.parts.mww[e][0] * wave.mean;
             constant -= m;
             terms.extend(wave.terms.iter().map(|&(a, phasor, rotation)| (-m * a, phasor, rotation)));
         }
@@ -593,10 +618,31 @@ pub fn monodromy(
     element_intervals: &[&[ContactInterval]],
     opts: MonodromyOptions,
 ) -> Vec<f64> {
-    let w = omega / nu as f64;
     let tangent = Tangent::new(model, omega);
-    let d = 2 * model.dof();
-    let mut cuts: Vec<f64> = vec![0.0, fourier::TWO_PI];
+    monodromy_on(&tangent, nu, element_intervals, opts, &mut MonodromyBuffers::default())
+}
+
+/// The buffers of one monodromy: the switching times, the contact set, the flow's workspace.
+#[derive(Default)]
+struct MonodromyBuffers {
+    cuts: Vec<f64>,
+    active: Vec<bool>,
+    scratch: Option<FlowScratch>,
+}
+
+/// [`monodromy`] of the variational equation `tangent`, in `buf`.
+fn monodromy_on(
+    tangent: &Tangent<'_>,
+    nu: usize,
+    element_intervals: &[&[ContactInterval]],
+    opts: MonodromyOptions,
+    buf: &mut MonodromyBuffers,
+) -> Vec<f64> {
+    let w = tangent.omega / nu as f64;
+    let d = 2 * tangent.parts.n;
+    let cuts = &mut buf.cuts;
+    cuts.clear();
+    cuts.extend([0.0, fourier::TWO_PI]);
     for ivs in element_intervals {
         cuts.extend(ivs.iter().map(|iv| iv.start).chain(ivs.iter().map(|iv| iv.end)));
     }
@@ -604,20 +650,52 @@ pub fn monodromy(
     cuts.dedup();
     let mut phi = vec![0.0; d * d];
     (0..d).for_each(|i| phi[i * d + i] = 1.0);
-    let mut scratch = FlowScratch::deferred();
-    let mut active = vec![false; element_intervals.len()];
+    let scratch = buf.scratch.get_or_insert_with(FlowScratch::deferred);
+    buf.active.clear();
+    buf.active.resize(element_intervals.len(), false);
     for win in cuts.windows(2) {
         let (a, b) = (win[0], win[1]);
         if b <= a {
             continue;
         }
         let mid = 0.5 * (a + b);
-        for (on, ivs) in active.iter_mut().zip(element_intervals) {
+        for (on, ivs) in buf.active.iter_mut().zip(element_intervals) {
             *on = in_contact(ivs, mid);
         }
-        tangent.advance(a / w, b / w, &active, opts, &mut scratch, &mut phi);
+        tangent.advance(a / w, b / w, &buf.active, opts, scratch, &mut phi);
     }
     phi
+}
+
+/// What [`floquet_multipliers`] builds at every point and a branch's points
+/// share: the model's [`TangentParts`] (rebuilt when the model changes, told
+/// by its version) and the monodromy's buffers.
+#[derive(Default)]
+pub struct FloquetWorkspace {
+    parts: Option<(u64, TangentParts)>,
+    buffers: MonodromyBuffers,
+}
+
+impl FloquetWorkspace {
+    /// [`floquet_multipliers`] (bit for bit) of `model`, whose matrices are
+    /// those of version `model_version` (a different version: they changed).
+    pub fn floquet_multipliers(
+        &mut self,
+        model: &Model,
+        model_version: u64,
+        omega: f64,
+        nu: usize,
+        element_intervals: &[&[ContactInterval]],
+        opts: MonodromyOptions,
+    ) -> Result<ModelFloquet, DenseError> {
+        if self.parts.as_ref().is_none_or(|(v, _)| *v != model_version) {
+            self.parts = Some((model_version, TangentParts::new(model)));
+        }
+        let parts = &self.parts.as_ref().expect("set above").1;
+        let tangent = Tangent::with_parts(model, omega, parts);
+        let phi = monodromy_on(&tangent, nu, element_intervals, opts, &mut self.buffers);
+        floquet_with_trace(2 * parts.n, parts.damping_trace, omega, nu, phi)
+    }
 }
 
 /// The variational flow `y(t) = Phi(t) y0` sampled at `samples` equally
@@ -728,15 +806,18 @@ pub fn floquet_multipliers(
 /// Multipliers, spectral radius and Liouville check of a monodromy `phi`
 /// (row-major `2n x 2n`) over the period `2 pi nu / omega`.
 pub fn floquet_from_monodromy(model: &Model, omega: f64, nu: usize, phi: Vec<f64>) -> Result<ModelFloquet, DenseError> {
-    let d = 2 * model.dof();
+    let n = model.dof();
+    let minv = inverse(&model.mass.iter().flatten().copied().collect::<Vec<_>>(), n);
+    let mc = matmul(&minv, &model.total_damping(), n);
+    floquet_with_trace(2 * n, damping_trace(&mc, n), omega, nu, phi)
+}
+
+/// [`floquet_from_monodromy`] of a `d x d` monodromy with `trace = trace(M^-1 C_total)`.
+fn floquet_with_trace(d: usize, trace: f64, omega: f64, nu: usize, phi: Vec<f64>) -> Result<ModelFloquet, DenseError> {
     // the eigenvalues of the transpose are those of the matrix: row-major is fine
     let mut mult = eigenvalues(&phi, d)?;
     sort_multipliers(&mut mult);
     let rho = mult.first().map_or(0.0, |m| m.0.hypot(m.1));
-    let n = model.dof();
-    let minv = inverse(&model.mass.iter().flatten().copied().collect::<Vec<_>>(), n);
-    let mc = matmul(&minv, &model.total_damping(), n);
-    let trace: f64 = (0..n).map(|i| mc[i * n + i]).sum();
     let period = fourier::TWO_PI * nu as f64 / omega;
     let want = (-trace * period).exp();
     let det = determinant(&phi, d);

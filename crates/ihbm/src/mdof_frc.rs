@@ -22,7 +22,7 @@ use crate::continuation::{
 };
 use crate::frc::{fold_resolution, on_precise_monodromy, CurveOptions, VERTICAL_TANGENT};
 use crate::mdof::{ElementRegime, ModelHb};
-use crate::mdof_floquet::{determinant, floquet_multipliers};
+use crate::mdof_floquet::{determinant, FloquetWorkspace};
 use crate::pipeline::RunStart;
 use crate::system::{HbSystem, SharedSystem};
 use gearmodel::{Model, ModelParam};
@@ -133,6 +133,8 @@ pub(crate) struct ModelMonitor {
     /// depend on the order of the refinements to Newton's tolerance (module
     /// docs of `mdof_refine`).
     warm: Option<crate::mdof_refine::Correction>,
+    /// The series' multipliers' model parts and buffers, shared by the points.
+    floquet: FloquetWorkspace,
 }
 
 impl ModelMonitor {
@@ -150,7 +152,7 @@ impl ModelMonitor {
             };
             (0..model.elements.len()).filter(|&e| model.elements[e].has_gap() || continued(e)).collect()
         };
-        ModelMonitor { sys: Rc::clone(sys), gaps, mono, refine, warm: None }
+        ModelMonitor { sys: Rc::clone(sys), gaps, mono, refine, warm: None, floquet: FloquetWorkspace::default() }
     }
 
     fn tests_len(&self) -> usize {
@@ -227,7 +229,14 @@ impl BranchMonitor for ModelMonitor {
                 self.warm = Some(correction);
                 r.floquet
             }
-            None => match floquet_multipliers(sys.model(), omega, sys.nu(), &ivs, self.mono) {
+            None => match self.floquet.floquet_multipliers(
+                sys.model(),
+                sys.model_version(),
+                omega,
+                sys.nu(),
+                &ivs,
+                self.mono,
+            ) {
                 Ok(fl) => fl,
                 Err(_) => return,
             },

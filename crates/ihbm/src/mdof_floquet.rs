@@ -43,10 +43,35 @@ pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
     c
 }
 
+/// Whether this CPU runs the AVX2 builds of the flow's kernels. They are
+/// the same source compiled for wider vectors, without FMA (which Rust never
+/// contracts to on its own): every product and sum is that of the baseline
+/// build, bit for bit, only more of them at once (tests below).
+#[cfg(target_arch = "x86_64")]
+fn avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
 /// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
 /// to four coordinates (`2n`) and of their augmented flows (`2n + 1`,
 /// `mdof_refine`) with their sizes known at compile time.
 pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU has AVX2, checked just above
+        return unsafe { matmul_into_avx2(a, b, n, c) };
+    }
+    matmul_into_body(a, b, n, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn matmul_into_avx2(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    matmul_into_body(a, b, n, c);
+}
+
+#[inline(always)]
+fn matmul_into_body(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     match n {
         2 => matmul_fixed::<2>(a, b, c),
         3 => matmul_fixed::<3>(a, b, c),
@@ -60,6 +85,7 @@ pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     }
 }
 
+#[inline(always)]
 fn matmul_fixed<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
     let (a, b, c) = (&a[..N * N], &b[..N * N], &mut c[..N * N]);
     for i in 0..N {
@@ -86,6 +112,22 @@ fn affine_shape(a: &[f64], n: usize) -> bool {
 /// skip the last row of `b` but its corner. The same sums in the same order
 /// as the full product, without the terms that are exact zeros.
 fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU has AVX2, checked just above
+        return unsafe { matmul_affine_into_avx2(a, b, n, c) };
+    }
+    matmul_affine_into_body(a, b, n, c);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn matmul_affine_into_avx2(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
+    matmul_affine_into_body(a, b, n, c);
+}
+
+#[inline(always)]
+fn matmul_affine_into_body(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     match n {
         3 => matmul_affine::<3>(a, b, c),
         4 => matmul_affine::<4>(a, b, c),
@@ -98,6 +140,7 @@ fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     }
 }
 
+#[inline(always)]
 fn matmul_affine<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
     let (a, b, c) = (&a[..N * N], &b[..N * N], &mut c[..N * N]);
     let last = N - 1;
@@ -116,6 +159,7 @@ fn matmul_affine<const N: usize>(a: &[f64], b: &[f64], c: &mut [f64]) {
     c[last * N + last] = a[last * N + last] * b[last * N + last];
 }
 
+#[inline(always)]
 fn matmul_dyn(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
     c.iter_mut().for_each(|v| *v = 0.0);
     for (ci, ai) in c.chunks_exact_mut(n).zip(a.chunks_exact(n)) {
@@ -154,6 +198,22 @@ fn taylor_degree(x: f64) -> usize {
 /// `sum_i Y^i B_i` with `Y = X^3`, `B_i = c_3i I + c_3i+1 X + c_3i+2 X^2`:
 /// `2 + k / 3` products for degree `k` instead of `k`.
 pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx2() {
+        // SAFETY: the CPU has AVX2, checked just above
+        return unsafe { expm_into_avx2(a, n, out, scratch) };
+    }
+    expm_into_body(a, n, out, scratch);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn expm_into_avx2(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
+    expm_into_body(a, n, out, scratch);
+}
+
+#[inline(always)]
+fn expm_into_body(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
     if n == 2 {
         out.copy_from_slice(&expm2(a));
         return;
@@ -171,20 +231,7 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
     matmul_into(x, x, n, x2);
     matmul_into(x2, x, n, x3);
     // m += c_3i I + c_3i+1 X + c_3i+2 X^2 (terms beyond the degree left out)
-    let block = |i: usize, m: &mut [f64]| {
-        let j = 3 * i;
-        if j <= k {
-            (0..n).for_each(|d| m[d * n + d] += c[j]);
-        }
-        if j + 2 <= k {
-            m.iter_mut().zip(x.iter().zip(x2.iter())).for_each(|(m, (p, q))| {
-                *m += c[j + 1] * p;
-                *m += c[j + 2] * q;
-            });
-        } else if j < k {
-            m.iter_mut().zip(x.iter()).for_each(|(m, p)| *m += c[j + 1] * p);
-        }
-    };
+    let block = |i: usize, m: &mut [f64]| taylor_block(3 * i, k, &c, (x, x2), n, m);
     let blocks = k / 3 + 1;
     out.iter_mut().for_each(|v| *v = 0.0);
     block(blocks - 1, out);
@@ -205,6 +252,24 @@ pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec
     }
     if !in_out {
         spare.copy_from_slice(cur);
+    }
+}
+
+/// `m += c_j I + c_j+1 X + c_j+2 X^2`, the terms beyond the degree `k` left
+/// out (`m`, `x`, `x2` of one order `n`): a block of [`expm_into`]'s
+/// polynomial, inlined into its AVX2 build.
+#[inline(always)]
+fn taylor_block(j: usize, k: usize, c: &[f64; 19], (x, x2): (&[f64], &[f64]), n: usize, m: &mut [f64]) {
+    if j <= k {
+        (0..n).for_each(|d| m[d * n + d] += c[j]);
+    }
+    if j + 2 <= k {
+        m.iter_mut().zip(x.iter().zip(x2.iter())).for_each(|(m, (p, q))| {
+            *m += c[j + 1] * p;
+            *m += c[j + 2] * q;
+        });
+    } else if j < k {
+        m.iter_mut().zip(x.iter()).for_each(|(m, p)| *m += c[j + 1] * p);
     }
 }
 
@@ -918,6 +983,57 @@ mod tests {
                 for (k, (x, y)) in fixed.iter().zip(&dynamic).enumerate() {
                     assert!((x - y).abs() < 1e-14, "order {n}, entry {k}: {x} vs {y}");
                 }
+            }
+        }
+    }
+
+    /// The AVX2 builds of the products and the exponential against the
+    /// baseline builds, bit for bit: full and augmented-flow shapes of every
+    /// order the flows use and beyond, exponentials without and with squaring.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_kernels_equal_the_baseline_bit_for_bit() {
+        use super::{expm_into_avx2, expm_into_body, matmul_affine_into_avx2, matmul_affine_into_body};
+        use super::{matmul_into_avx2, matmul_into_body};
+        if !super::avx2() {
+            eprintln!("this CPU has no AVX2: only the baseline builds run here");
+            return;
+        }
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let bits = |m: &[f64]| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for n in 2..=12 {
+            for trial in 0..6 {
+                let mut a: Vec<f64> = (0..n * n).map(|_| next()).collect();
+                let mut b: Vec<f64> = (0..n * n).map(|_| next()).collect();
+                let shaped = trial % 2 == 1;
+                if shaped {
+                    for m in [&mut a, &mut b] {
+                        m[(n - 1) * n..n * n - 1].iter_mut().for_each(|v| *v = 0.0);
+                    }
+                }
+                let (mut base, mut wide) = (vec![0.0; n * n], vec![0.0; n * n]);
+                matmul_into_body(&a, &b, n, &mut base);
+                // SAFETY: AVX2 checked above
+                unsafe { matmul_into_avx2(&a, &b, n, &mut wide) };
+                assert_eq!(bits(&base), bits(&wide), "product, order {n}, trial {trial}");
+                if shaped {
+                    matmul_affine_into_body(&a, &b, n, &mut base);
+                    // SAFETY: AVX2 checked above
+                    unsafe { matmul_affine_into_avx2(&a, &b, n, &mut wide) };
+                    assert_eq!(bits(&base), bits(&wide), "affine product, order {n}, trial {trial}");
+                }
+                // norms from below 1/4 (no squaring) to a few squarings
+                let scale = [0.1, 0.5, 3.0][trial % 3];
+                let x: Vec<f64> = a.iter().map(|v| v * scale).collect();
+                let mut scratch = std::array::from_fn(|_| vec![0.0; n * n]);
+                expm_into_body(&x, n, &mut base, &mut scratch);
+                // SAFETY: AVX2 checked above
+                unsafe { expm_into_avx2(&x, n, &mut wide, &mut scratch) };
+                assert_eq!(bits(&base), bits(&wide), "exponential, order {n}, trial {trial}");
             }
         }
     }

@@ -284,16 +284,25 @@ pub fn add_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f
     gram_from_weighted::<false>(cw, sw, harmonics, scale, out, ld);
 }
 
-/// [`add_gram_from_weighted`] into a block of zeros, without the zeros:
-/// `out[(i, j)] = 0 + scale * int w phi_i phi_j` (the `0 +` keeps the sum's
-/// signed zeros, so the entries are those of the sum bit for bit). Rows
-/// `2N + 1 .. ld` of each column are left as they are.
-pub fn set_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize) {
+crate::avx2_build! {
+    /// [`add_gram_from_weighted`] into a block of zeros, without the zeros:
+    /// `out[(i, j)] = 0 + scale * int w phi_i phi_j` (the `0 +` keeps the sum's
+    /// signed zeros, so the entries are those of the sum bit for bit). Rows
+    /// `2N + 1 .. ld` of each column are left as they are. An AVX2 build
+    /// ([`crate::wide`]).
+    pub fn set_gram_from_weighted(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize)
+        => set_gram_body;
+}
+
+/// [`set_gram_from_weighted`] in the baseline build.
+#[inline(always)]
+pub fn set_gram_body(cw: &[f64], sw: &[f64], harmonics: usize, scale: f64, out: &mut [f64], ld: usize) {
     gram_from_weighted::<true>(cw, sw, harmonics, scale, out, ld);
 }
 
 /// Every entry of the `2N + 1` square block is one run's element: added to
 /// (`SET = false`) or written (`SET = true`).
+#[inline(always)]
 fn gram_from_weighted<const SET: bool>(
     cw: &[f64],
     sw: &[f64],
@@ -334,6 +343,7 @@ fn gram_from_weighted<const SET: bool>(
 }
 
 /// `out[k] += h (a_k + sign b_k)` over `out`'s length (`SET`: `out[k] = 0 + ...`).
+#[inline(always)]
 fn add_runs<'a, const SET: bool>(out: &mut [f64], a: impl Iterator<Item = &'a f64>, b: &[f64], h: f64, sign: f64) {
     if SET {
         out.iter_mut().zip(a).zip(b).for_each(|((o, x), y)| *o = 0.0 + h * (x + sign * y));

@@ -16,6 +16,8 @@
 //!   `2 cos(nu tau) phi_i phi_j` over arbitrary intervals, both as the source
 //!   paper's named antiderivatives `A..F`, `A*..F*` and as an `O(N^2)` table
 //!   builder over caller-owned buffers.
+//! * [`wide`]: kernels in a second build for CPUs with AVX2, bit for bit
+//!   the results of the baseline build.
 //! * [`quadrature`]: adaptive Gauss-Kronrod quadrature, the independent oracle the
 //!   tests of this and the downstream crates check closed forms against.
 //!
@@ -35,6 +37,7 @@ pub mod integrals;
 pub mod quadrature;
 pub mod roots;
 pub mod series;
+pub mod wide;
 
 pub use integrals::{
     add_gram_from_weighted, add_projection_from_weighted, set_gram_from_weighted, BasisFunction, TrigMoments,

@@ -199,7 +199,7 @@ proptest! {
     /// Writing the Gram block gives the entries of adding it to zeros bit for
     /// bit (signed zeros included: moments of zero weight give both), every
     /// entry of the block written (the block starts as NaN), the rows below it
-    /// (`ld > 2N + 1`) untouched.
+    /// (`ld > 2N + 1`) untouched; its baseline and AVX2 builds agree.
     #[test]
     fn set_gram_is_the_gram_added_to_zeros(
         n in 0usize..14, extra in 0usize..3, seed in 0u64..1_000_000, zeros in 0usize..4,
@@ -223,6 +223,13 @@ proptest! {
             set[j * ld + dim..(j + 1) * ld].iter_mut().for_each(|v| *v = 7.0);
         }
         set_gram_from_weighted(&cw, &sw, n, 0.75, &mut set, ld);
+        // the baseline build (where the call above ran the AVX2 build) alike
+        let mut baseline = set.clone();
+        fourier::integrals::set_gram_body(&cw, &sw, n, 0.75, &mut baseline, ld);
+        prop_assert_eq!(
+            baseline.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            set.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
         for j in 0..dim {
             for i in 0..ld {
                 let (s, a) = (set[j * ld + i], added[j * ld + i]);

@@ -11,7 +11,9 @@
 //! arithmetic (the bordered system of order 24 of the spur curve at N = 11:
 //! 3.4 against 4.3 us per factor-and-solve, interleaved runs; at order 47
 //! both take ~15 us), taken two elimination steps per sweep over the later
-//! columns (bit for bit the one-step factors). Larger systems use faer.
+//! columns (bit for bit the one-step factors), in an AVX2 build where the
+//! CPU has it (`fourier::wide`: the same factors bit for bit). Larger
+//! systems use faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -190,17 +192,22 @@ fn all_finite(a: &[f64]) -> bool {
     lanes.iter().sum::<f64>() == 0.0
 }
 
-/// `PA = LU` in place (column-major `n x n`; unit `L` below the diagonal, `U`
-/// on and above it), the largest entry of each column as its pivot.
-///
-/// The right-looking elimination taken two steps at a time: step `k` is
-/// applied to column `k + 1` alone, which then gives step `k + 1` its pivot,
-/// and every later column gets both steps in one sweep (each entry is loaded
-/// and stored once for two updates instead of twice). Every entry sees the
-/// same subtractions in the same order as one step at a time: step `k + 1`'s
-/// row interchange touches rows below `k` only and moves their multipliers of
-/// step `k` with them, so it commutes with step `k`'s update of the later columns.
-fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
+fourier::avx2_build! {
+    /// `PA = LU` in place (column-major `n x n`; unit `L` below the diagonal, `U`
+    /// on and above it), the largest entry of each column as its pivot.
+    ///
+    /// The right-looking elimination taken two steps at a time: step `k` is
+    /// applied to column `k + 1` alone, which then gives step `k + 1` its pivot,
+    /// and every later column gets both steps in one sweep (each entry is loaded
+    /// and stored once for two updates instead of twice). Every entry sees the
+    /// same subtractions in the same order as one step at a time: step `k + 1`'s
+    /// row interchange touches rows below `k` only and moves their multipliers of
+    /// step `k` with them, so it commutes with step `k`'s update of the later columns.
+    fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) => unblocked_lu_body;
+}
+
+#[inline(always)]
+fn unblocked_lu_body(a: &mut [f64], n: usize, pivots: &mut [usize]) {
     let mut k = 0;
     while k < n {
         if !pivot_step(a, n, k, pivots) || k + 1 == n {
@@ -222,6 +229,7 @@ fn unblocked_lu(a: &mut [f64], n: usize, pivots: &mut [usize]) {
 /// Step `k`'s pivot: the first largest `|a_ik|`, `i >= k`, its row swapped
 /// with row `k` in every column, the multipliers below it scaled; `false`
 /// (nothing to eliminate) when that pivot is 0.
+#[inline(always)]
 fn pivot_step(a: &mut [f64], n: usize, k: usize, pivots: &mut [usize]) -> bool {
     let col = &a[k * n + k..(k + 1) * n];
     let (mut p, mut best) = (0, col[0].abs());
@@ -277,8 +285,13 @@ fn eliminate_two(c: &mut [f64], k: usize, lk: &[f64], lk1: Option<&[f64]>) {
     }
 }
 
-/// `x = A^-1 b` in place from [`unblocked_lu`]'s factors.
-fn unblocked_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
+fourier::avx2_build! {
+    /// `x = A^-1 b` in place from [`unblocked_lu`]'s factors.
+    fn unblocked_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) => unblocked_solve_body;
+}
+
+#[inline(always)]
+fn unblocked_solve_body(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
     for (k, &p) in pivots.iter().enumerate() {
         x.swap(k, p);
     }
@@ -295,8 +308,13 @@ fn unblocked_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
     }
 }
 
-/// `x = A^-T b` in place from [`unblocked_lu`]'s factors: `U^T L^T P x = b`.
-fn unblocked_solve_transpose(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
+fourier::avx2_build! {
+    /// `x = A^-T b` in place from [`unblocked_lu`]'s factors: `U^T L^T P x = b`.
+    fn unblocked_solve_transpose(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) => unblocked_solve_transpose_body;
+}
+
+#[inline(always)]
+fn unblocked_solve_transpose_body(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
     for k in 0..n {
         let dot: f64 = lu[k * n..k * n + k].iter().zip(&x[..k]).map(|(u, v)| u * v).sum();
         x[k] = (x[k] - dot) / lu[k * n + k];
@@ -466,6 +484,40 @@ mod tests {
                 assert_eq!(pg, pw, "order {n}, variant {variant}: pivots");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&got), bits(&want), "order {n}, variant {variant}: factors");
+            }
+        }
+    }
+
+    /// The AVX2 builds of the unblocked factorisation and both solves
+    /// (`fourier::wide`) against the baseline builds, bit for bit, over the
+    /// orders they serve, with zeros (skipped updates) and row interchanges.
+    #[test]
+    fn avx2_builds_equal_the_baseline_bit_for_bit() {
+        if !fourier::wide::avx2() {
+            eprintln!("this CPU has no AVX2: only the baseline builds run here");
+            return;
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for n in 1..=SMALL_ORDER {
+            for variant in 0..2 {
+                let mut a = uniform(n * n);
+                if variant == 1 {
+                    a.iter_mut().enumerate().filter(|(k, _)| k % 3 == 1).for_each(|(_, v)| *v = 0.0);
+                }
+                let (mut wide, mut base) = (a.clone(), a);
+                let (mut pw, mut pb) = (vec![0; n], vec![0; n]);
+                unblocked_lu(&mut wide, n, &mut pw);
+                unblocked_lu_body(&mut base, n, &mut pb);
+                assert_eq!((&pw, bits(&wide)), (&pb, bits(&base)), "order {n}, variant {variant}: factors");
+                let rhs = uniform(n + 5)[5..].to_vec();
+                let (mut xw, mut xb) = (rhs.clone(), rhs.clone());
+                unblocked_solve(&wide, n, &pw, &mut xw);
+                unblocked_solve_body(&base, n, &pb, &mut xb);
+                assert_eq!(bits(&xw), bits(&xb), "order {n}, variant {variant}: solve");
+                let (mut xw, mut xb) = (rhs.clone(), rhs);
+                unblocked_solve_transpose(&wide, n, &pw, &mut xw);
+                unblocked_solve_transpose_body(&base, n, &pb, &mut xb);
+                assert_eq!(bits(&xw), bits(&xb), "order {n}, variant {variant}: transposed solve");
             }
         }
     }

@@ -43,31 +43,12 @@ pub fn matmul(a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
     c
 }
 
-/// Whether this CPU runs the AVX2 builds of the flow's kernels. They are
-/// the same source compiled for wider vectors, without FMA (which Rust never
-/// contracts to on its own): every product and sum is that of the baseline
-/// build, bit for bit, only more of them at once (tests below).
-#[cfg(target_arch = "x86_64")]
-fn avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
-/// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
-/// to four coordinates (`2n`) and of their augmented flows (`2n + 1`,
-/// `mdof_refine`) with their sizes known at compile time.
-pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: the CPU has AVX2, checked just above
-        return unsafe { matmul_into_avx2(a, b, n, c) };
-    }
-    matmul_into_body(a, b, n, c);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn matmul_into_avx2(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
-    matmul_into_body(a, b, n, c);
+fourier::avx2_build! {
+    /// `c = a b` (row-major, order `n`) into a caller buffer; the orders of one
+    /// to four coordinates (`2n`) and of their augmented flows (`2n + 1`,
+    /// `mdof_refine`) with their sizes known at compile time (an AVX2 build,
+    /// `fourier::wide`).
+    pub(crate) fn matmul_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) => matmul_into_body;
 }
 
 #[inline(always)]
@@ -107,23 +88,12 @@ fn affine_shape(a: &[f64], n: usize) -> bool {
     a[(n - 1) * n..n * n - 1].iter().all(|&v| v == 0.0)
 }
 
-/// [`matmul_into`] for two matrices of [`affine_shape`]: the product keeps
-/// that shape, so its last row is `(0, .., 0, c_a c_b)` and the other rows
-/// skip the last row of `b` but its corner. The same sums in the same order
-/// as the full product, without the terms that are exact zeros.
-fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: the CPU has AVX2, checked just above
-        return unsafe { matmul_affine_into_avx2(a, b, n, c) };
-    }
-    matmul_affine_into_body(a, b, n, c);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn matmul_affine_into_avx2(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) {
-    matmul_affine_into_body(a, b, n, c);
+fourier::avx2_build! {
+    /// [`matmul_into`] for two matrices of [`affine_shape`]: the product keeps
+    /// that shape, so its last row is `(0, .., 0, c_a c_b)` and the other rows
+    /// skip the last row of `b` but its corner. The same sums in the same order
+    /// as the full product, without the terms that are exact zeros.
+    fn matmul_affine_into(a: &[f64], b: &[f64], n: usize, c: &mut [f64]) => matmul_affine_into_body;
 }
 
 #[inline(always)]
@@ -192,24 +162,13 @@ fn taylor_degree(x: f64) -> usize {
     18
 }
 
-/// [`expm`] into `out` with four scratch matrices of order `n`.
-///
-/// The Taylor polynomial by Paterson-Stockmeyer in blocks of three,
-/// `sum_i Y^i B_i` with `Y = X^3`, `B_i = c_3i I + c_3i+1 X + c_3i+2 X^2`:
-/// `2 + k / 3` products for degree `k` instead of `k`.
-pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
-    #[cfg(target_arch = "x86_64")]
-    if avx2() {
-        // SAFETY: the CPU has AVX2, checked just above
-        return unsafe { expm_into_avx2(a, n, out, scratch) };
-    }
-    expm_into_body(a, n, out, scratch);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn expm_into_avx2(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) {
-    expm_into_body(a, n, out, scratch);
+fourier::avx2_build! {
+    /// [`expm`] into `out` with four scratch matrices of order `n`.
+    ///
+    /// The Taylor polynomial by Paterson-Stockmeyer in blocks of three,
+    /// `sum_i Y^i B_i` with `Y = X^3`, `B_i = c_3i I + c_3i+1 X + c_3i+2 X^2`:
+    /// `2 + k / 3` products for degree `k` instead of `k`.
+    pub(crate) fn expm_into(a: &[f64], n: usize, out: &mut [f64], scratch: &mut [Vec<f64>; 4]) => expm_into_body;
 }
 
 #[inline(always)]
@@ -990,12 +949,10 @@ mod tests {
     /// The AVX2 builds of the products and the exponential against the
     /// baseline builds, bit for bit: full and augmented-flow shapes of every
     /// order the flows use and beyond, exponentials without and with squaring.
-    #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_kernels_equal_the_baseline_bit_for_bit() {
-        use super::{expm_into_avx2, expm_into_body, matmul_affine_into_avx2, matmul_affine_into_body};
-        use super::{matmul_into_avx2, matmul_into_body};
-        if !super::avx2() {
+        use super::{expm_into, expm_into_body, matmul_affine_into_body, matmul_into_body};
+        if !fourier::wide::avx2() {
             eprintln!("this CPU has no AVX2: only the baseline builds run here");
             return;
         }
@@ -1017,13 +974,11 @@ mod tests {
                 }
                 let (mut base, mut wide) = (vec![0.0; n * n], vec![0.0; n * n]);
                 matmul_into_body(&a, &b, n, &mut base);
-                // SAFETY: AVX2 checked above
-                unsafe { matmul_into_avx2(&a, &b, n, &mut wide) };
+                matmul_into(&a, &b, n, &mut wide);
                 assert_eq!(bits(&base), bits(&wide), "product, order {n}, trial {trial}");
                 if shaped {
                     matmul_affine_into_body(&a, &b, n, &mut base);
-                    // SAFETY: AVX2 checked above
-                    unsafe { matmul_affine_into_avx2(&a, &b, n, &mut wide) };
+                    matmul_affine_into(&a, &b, n, &mut wide);
                     assert_eq!(bits(&base), bits(&wide), "affine product, order {n}, trial {trial}");
                 }
                 // norms from below 1/4 (no squaring) to a few squarings
@@ -1031,8 +986,7 @@ mod tests {
                 let x: Vec<f64> = a.iter().map(|v| v * scale).collect();
                 let mut scratch = std::array::from_fn(|_| vec![0.0; n * n]);
                 expm_into_body(&x, n, &mut base, &mut scratch);
-                // SAFETY: AVX2 checked above
-                unsafe { expm_into_avx2(&x, n, &mut wide, &mut scratch) };
+                expm_into(&x, n, &mut wide, &mut scratch);
                 assert_eq!(bits(&base), bits(&wide), "exponential, order {n}, trial {trial}");
             }
         }

@@ -11,7 +11,9 @@
 //! compares the two builds bit for bit).
 
 /// Whether this CPU runs the AVX2 builds (cached by the standard library
-/// after the first call; always `false` off `x86_64`).
+/// after the first call; always `false` off `x86_64`). Inlined into every
+/// kernel it dispatches: one load and test of the cached flags.
+#[inline]
 pub fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
     {

@@ -28,8 +28,8 @@ pub fn avx2() -> bool {
 /// `fn name(args) -> ret => body;` defines `name`, which calls `body` (an
 /// `#[inline(always)]` function of the same arguments) in its AVX2 build where
 /// [`avx2`](crate::wide::avx2) says the CPU has it, else in the baseline build.
-/// Calling `body` directly always runs the baseline build (what the tests
-/// compare `name` with).
+/// Calling `body` directly from baseline code runs the baseline build (what
+/// the tests compare `name` with).
 #[macro_export]
 macro_rules! avx2_build {
     ($(#[$meta:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $body:path;) => {

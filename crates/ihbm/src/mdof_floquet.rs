@@ -692,8 +692,9 @@ fn monodromy_on(
 }
 
 /// What [`floquet_multipliers`] builds at every point and a branch's points
-/// share: the model's [`TangentParts`] (rebuilt when the model changes, told
-/// by its version) and the monodromy's buffers.
+/// share: the parts of the variational equation that do not depend on Omega
+/// (`M^-1 K`, `M^-1 C_total`, the element matrices; rebuilt when the model
+/// changes, told by its version) and the monodromy's buffers.
 #[derive(Default)]
 pub struct FloquetWorkspace {
     parts: Option<(u64, TangentParts)>,

@@ -61,7 +61,7 @@ const ROUNDING_RESIDUAL: f64 = 1e-12;
 /// rounding noise exceeds this keeps the series' multipliers instead.
 const ROUNDING_STEP: f64 = 1e-9;
 
-/// Passes over the period (flow, residual and Jacobian, [`AffineFlow::pass`])
+/// Passes over the period (flow, residual and Jacobian, `AffineFlow::pass`)
 /// by every refinement in this process: a diagnostic for benchmarks.
 pub static NEWTON_PASSES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 

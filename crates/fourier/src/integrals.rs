@@ -190,25 +190,6 @@ impl TrigMoments {
         self.weighted_into(eps, nu, dim, cw, sw);
         add_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
     }
-
-    /// [`TrigMoments::add_weighted_gram`] into a block of zeros, written
-    /// instead of added to ([`set_gram_from_weighted`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn set_weighted_gram(
-        &self,
-        eps: f64,
-        nu: usize,
-        harmonics: usize,
-        scale: f64,
-        out: &mut [f64],
-        ld: usize,
-        cw: &mut [f64],
-        sw: &mut [f64],
-    ) {
-        let dim = 2 * harmonics + 1;
-        self.weighted_into(eps, nu, dim, cw, sw);
-        set_gram_from_weighted(cw, sw, harmonics, scale, out, ld);
-    }
 }
 
 /// `weights[i] * int_{t1}^{t2} (cos k tau, sin k tau)` into `sets[i]` for

@@ -30,7 +30,7 @@
 
 use crate::system::{HbSystem, SystemError};
 use backlash::{Backlash, ContactFinder, ContactInterval};
-use fourier::{SeriesView, TrigMoments, TWO_PI};
+use fourier::{set_gram_from_weighted, SeriesView, TrigMoments, TWO_PI};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -155,7 +155,8 @@ impl GearHb {
         self.finder.find_into(x, b, &mut self.intervals).map_err(|e| SystemError::InvalidParameter(e.to_string()))?;
         contact_moments(&self.intervals, &mut self.m_all, &mut self.m_sign);
         self.proj.iter_mut().for_each(|v| *v = 0.0);
-        self.m_all.set_weighted_gram(eps, self.nu, n, 1.0, &mut self.gram, dim, &mut self.cw, &mut self.sw);
+        self.m_all.weighted_into(eps, self.nu, dim, &mut self.cw, &mut self.sw);
+        set_gram_from_weighted(&self.cw, &self.sw, n, 1.0, &mut self.gram, dim);
         self.m_sign.add_weighted_projection(eps, self.nu, n, 1.0, &mut self.proj);
         Ok(())
     }

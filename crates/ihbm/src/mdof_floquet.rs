@@ -326,6 +326,12 @@ pub(crate) struct FlowScratch {
     exp: [Vec<f64>; 4],
 }
 
+impl Default for FlowScratch {
+    fn default() -> Self {
+        FlowScratch::deferred()
+    }
+}
+
 impl FlowScratch {
     pub(crate) fn new(d: usize) -> Self {
         let z = || vec![0.0; d * d];
@@ -342,7 +348,7 @@ impl FlowScratch {
     }
 
     /// A workspace allocated at its first use by [`Tangent::advance`]: the
-    /// Magnus steps of one coordinate run without one.
+    /// Magnus steps of one coordinate run without one. Also its `Default`.
     pub(crate) fn deferred() -> Self {
         let e = Vec::new;
         FlowScratch { a1: e(), a2: e(), dk: e(), df: e(), om: e(), e: e(), tmp: e(), exp: [e(), e(), e(), e()] }
@@ -417,8 +423,7 @@ impl FlowScratch {
 impl TangentParts {
     pub(crate) fn new(model: &Model) -> Self {
         let n = model.dof();
-        let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
-        let minv = inverse(&m, n);
+        let minv = mass_inverse(model);
         let k: Vec<f64> = model.stiffness.iter().flatten().copied().collect();
         let (mk, mc) = (matmul(&minv, &k, n), matmul(&minv, &model.total_damping(), n));
         let d = 2 * n;
@@ -441,6 +446,11 @@ impl TangentParts {
         let varying = model.elements.iter().map(|e| e.stiffness_harmonics.iter().any(|h| h.eps != 0.0)).collect();
         TangentParts { n, base, mww, varying, damping_trace: damping_trace(&mc, n) }
     }
+}
+
+/// `M^-1`, row-major.
+fn mass_inverse(model: &Model) -> Vec<f64> {
+    inverse(&model.mass.iter().flatten().copied().collect::<Vec<_>>(), model.dof())
 }
 
 /// `trace(M^-1 C_total)` from the product `mc = M^-1 C_total` (order `n`).
@@ -651,7 +661,7 @@ pub fn monodromy(
 struct MonodromyBuffers {
     cuts: Vec<f64>,
     active: Vec<bool>,
-    scratch: Option<FlowScratch>,
+    scratch: FlowScratch,
 }
 
 /// [`monodromy`] of the variational equation `tangent`, in `buf`.
@@ -674,7 +684,7 @@ fn monodromy_on(
     cuts.dedup();
     let mut phi = vec![0.0; d * d];
     (0..d).for_each(|i| phi[i * d + i] = 1.0);
-    let scratch = buf.scratch.get_or_insert_with(FlowScratch::deferred);
+    let scratch = &mut buf.scratch;
     buf.active.clear();
     buf.active.resize(element_intervals.len(), false);
     for win in cuts.windows(2) {
@@ -832,8 +842,7 @@ pub fn floquet_multipliers(
 /// (row-major `2n x 2n`) over the period `2 pi nu / omega`.
 pub fn floquet_from_monodromy(model: &Model, omega: f64, nu: usize, phi: Vec<f64>) -> Result<ModelFloquet, DenseError> {
     let n = model.dof();
-    let minv = inverse(&model.mass.iter().flatten().copied().collect::<Vec<_>>(), n);
-    let mc = matmul(&minv, &model.total_damping(), n);
+    let mc = matmul(&mass_inverse(model), &model.total_damping(), n);
     floquet_with_trace(2 * n, damping_trace(&mc, n), omega, nu, phi)
 }
 

@@ -157,23 +157,6 @@ impl ModelOde {
         element_deflection(&self.model.elements[e], self.omega, t, y, self.n)
     }
 
-    /// `(f, df/du)` of element `e` at deflection `u` under the current piece.
-    #[inline]
-    fn law(&self, e: usize, el: &Element, u: f64) -> (f64, f64) {
-        if !el.has_gap() {
-            return (u, 1.0);
-        }
-        let b = el.gap;
-        let state = match &self.piece {
-            Some(p) => p[e],
-            None => contact_state(u, b),
-        };
-        match state {
-            ContactState::Drive => (u - b, 1.0),
-            ContactState::Back => (u + b, 1.0),
-            ContactState::Separated => (0.0, 0.0),
-        }
-    }
 
     /// `F - C_total q' - K q - sum_e w_e [g_e f(u_e) - c_e Omega ds_e]` into
     /// `rhs_buf`, and `K + sum_e g_e H_e w_e w_e^T` into `k_eff` when asked.
@@ -194,7 +177,7 @@ impl ModelOde {
             let (s, ds) = self.phasors.ste(el);
             let u = el.direction.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
             let g = self.phasors.stiffness(e, el);
-            let (f, h) = self.law(e, el, u);
+            let (f, h) = law(self.piece.as_deref(), e, el, u);
             let load = g * f - el.damping * omega * ds;
             for (ri, w) in r.iter_mut().zip(&el.direction) {
                 *ri -= w * load;
@@ -208,6 +191,83 @@ impl ModelOde {
             }
         }
         self.rhs_buf = r;
+    }
+}
+
+impl ModelOde {
+    /// The field for `N = n` coordinates known at compile time: the
+    /// expressions of [`ModelOde::force_balance`], the product with `M^-1`
+    /// and the tangent columns as for any `n`, in the same order (so bit for
+    /// bit the same field), with every loop over the coordinates unrolled.
+    /// The sweeps, bifurcation diagrams, basins and Lyapunov spectra of the
+    /// models of one to four coordinates integrate this field.
+    #[inline(always)]
+    fn rhs_fixed<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (omega, cols) = (self.omega, self.tangent_columns());
+        let q: [f64; N] = std::array::from_fn(|i| y[i]);
+        let v: [f64; N] = std::array::from_fn(|i| y[N + i]);
+        self.phasors.set(omega * t);
+        let mut r = [0.0; N];
+        self.phasors.forcing(&self.model, omega, &mut r);
+        let (c, k, k_eff) = (&self.c_total[..N * N], &self.k[..N * N], &mut self.k_eff[..N * N]);
+        for (i, ri) in r.iter_mut().enumerate() {
+            *ri -= (0..N).map(|j| c[i * N + j] * v[j] + k[i * N + j] * q[j]).sum::<f64>();
+        }
+        if cols > 0 {
+            k_eff.copy_from_slice(k);
+        }
+        for (e, el) in self.model.elements.iter().enumerate() {
+            let (s, ds) = self.phasors.ste(el);
+            let w: [f64; N] = std::array::from_fn(|i| el.direction[i]);
+            let u = w.iter().zip(&q).map(|(w, x)| w * x).sum::<f64>() - s;
+            let g = self.phasors.stiffness(e, el);
+            let (f, h) = law(self.piece.as_deref(), e, el, u);
+            let load = g * f - el.damping * omega * ds;
+            r.iter_mut().zip(&w).for_each(|(ri, w)| *ri -= w * load);
+            if cols > 0 && h != 0.0 {
+                for i in 0..N {
+                    for j in 0..N {
+                        k_eff[i * N + j] += g * h * w[i] * w[j];
+                    }
+                }
+            }
+        }
+        let minv = &self.minv[..N * N];
+        let times_minv = |x: &[f64; N], i: usize| (0..N).map(|j| minv[i * N + j] * x[j]).sum::<f64>();
+        for i in 0..N {
+            dy[i] = v[i];
+            dy[N + i] = times_minv(&r, i);
+        }
+        for col in 0..cols {
+            let base = 2 * N + 2 * N * col;
+            let p: [f64; N] = std::array::from_fn(|i| y[base + i]);
+            let pv: [f64; N] = std::array::from_fn(|i| y[base + N + i]);
+            let tmp: [f64; N] =
+                std::array::from_fn(|i| -(0..N).map(|j| k_eff[i * N + j] * p[j] + c[i * N + j] * pv[j]).sum::<f64>());
+            for i in 0..N {
+                dy[base + i] = pv[i];
+                dy[base + N + i] = times_minv(&tmp, i);
+            }
+        }
+    }
+}
+
+/// `(f, df/du)` of element `e` at deflection `u`: under `piece`'s law for
+/// it where given ([`ModelOde::piece`]), else the piecewise law.
+#[inline]
+fn law(piece: Option<&[ContactState]>, e: usize, el: &Element, u: f64) -> (f64, f64) {
+    if !el.has_gap() {
+        return (u, 1.0);
+    }
+    let b = el.gap;
+    let state = match piece {
+        Some(p) => p[e],
+        None => contact_state(u, b),
+    };
+    match state {
+        ContactState::Drive => (u - b, 1.0),
+        ContactState::Back => (u + b, 1.0),
+        ContactState::Separated => (0.0, 0.0),
     }
 }
 
@@ -249,6 +309,22 @@ impl OdeSystem for ModelOde {
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        match self.n {
+            1 => self.rhs_fixed::<1>(t, y, dy),
+            2 => self.rhs_fixed::<2>(t, y, dy),
+            3 => self.rhs_fixed::<3>(t, y, dy),
+            4 => self.rhs_fixed::<4>(t, y, dy),
+            _ => self.rhs_any(t, y, dy),
+        }
+    }
+}
+
+impl ModelOde {
+    /// The field for any number of coordinates (the [`OdeSystem::rhs`] of
+    /// more than four; public for the test that compares it with the
+    /// unrolled builds of fewer).
+    #[doc(hidden)]
+    pub fn rhs_any(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let n = self.n;
         let cols = self.tangent_columns();
         self.force_balance(t, y, cols > 0);

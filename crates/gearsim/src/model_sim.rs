@@ -59,6 +59,9 @@ struct Surfaces {
     n: usize,
     track_from: f64,
     watch: Vec<Watch>,
+    /// `(u_e, u_e')` of every element at the `(t, y)` of one evaluation,
+    /// computed at its first watch (an element has up to three).
+    at: Vec<Option<(f64, f64)>>,
 }
 
 impl Surfaces {
@@ -78,7 +81,8 @@ impl Surfaces {
             watch.extend((0..n).map(Watch::Velocity));
             watch.push(Watch::Track);
         }
-        Surfaces { elements, omega: ode.omega(), n, track_from, watch }
+        let at = vec![None; elements.len()];
+        Surfaces { elements, omega: ode.omega(), n, track_from, watch, at }
     }
 }
 
@@ -88,15 +92,15 @@ impl EventFunctions for Surfaces {
     }
 
     fn eval(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
-        let (n, omega) = (self.n, self.omega);
-        for (o, w) in out.iter_mut().zip(&self.watch) {
+        let Surfaces { elements, omega, n, track_from, watch, at } = self;
+        at.iter_mut().for_each(|d| *d = None);
+        let mut deflection = |e: usize| *at[e].get_or_insert_with(|| element_deflection(&elements[e], *omega, t, y, *n));
+        for (o, w) in out.iter_mut().zip(watch.iter()) {
             *o = match *w {
-                Watch::Surface { element, level } => {
-                    element_deflection(&self.elements[element], omega, t, y, n).0 - level
-                }
-                Watch::ElementRate(e) => element_deflection(&self.elements[e], omega, t, y, n).1,
-                Watch::Velocity(i) => y[n + i],
-                Watch::Track => t - self.track_from,
+                Watch::Surface { element, level } => deflection(element).0 - level,
+                Watch::ElementRate(e) => deflection(e).1,
+                Watch::Velocity(i) => y[*n + i],
+                Watch::Track => t - *track_from,
             };
         }
     }

@@ -282,3 +282,82 @@ fn bad_inputs_are_typed_errors() {
     let mut sim = ModelSim::new(ModelOde::new(m, 1.0).unwrap(), SimOptions::default());
     assert!(sim.run(0.0, &[1.0], 1.0, 0.0).is_err());
 }
+
+/// A model of `n` coordinates and `ne` elements from `seed`: a diagonally
+/// dominant mass, stiffness harmonics with phases, STE, forcing with `Omega^2`
+/// parts, gaps of 0 (always in contact) and > 0 (dead zone).
+fn random_model(n: usize, ne: usize, seed: u64) -> Model {
+    let mut state = seed;
+    let mut r = move || {
+        // splitmix64 to a uniform value in [-1, 1)
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    let mut square = |diag: f64, off: f64| -> Vec<Vec<f64>> {
+        let mut m = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in 0..=i {
+                let v = if i == j { diag + 0.5 * r() } else { off * r() };
+                (m[i][j], m[j][i]) = (v, v);
+            }
+        }
+        m
+    };
+    let (mass, damping, stiffness) = (square(2.0, 0.3), square(0.1, 0.02), square(0.5, 0.1));
+    let elements = (0..ne)
+        .map(|e| Element {
+            name: format!("e{e}"),
+            direction: (0..n).map(|_| r()).collect(),
+            stiffness: 1.0 + 0.5 * r(),
+            gap: if e == 0 { 0.0 } else { 0.5 + 0.4 * r() },
+            damping: 0.05 + 0.02 * r(),
+            stiffness_harmonics: vec![StiffnessHarmonic { harmonic: 1 + e, eps: 0.1 * r().abs(), phase: 3.0 * r() }],
+            ste: vec![SteHarmonic { harmonic: 1, cos: 0.05 * r(), sin: 0.03 * r() }],
+        })
+        .collect();
+    let forcing = vec![gearmodel::Forcing {
+        harmonic: 2,
+        cos: (0..n).map(|_| 0.2 * r()).collect(),
+        sin: vec![],
+        omega2_cos: vec![],
+        omega2_sin: (0..n).map(|_| 0.1 * r()).collect(),
+    }];
+    let load = (0..n).map(|_| 0.3 * r()).collect();
+    Model { mass, damping, stiffness, load, forcing, elements, spur_mu: None }.validated().expect("a valid model")
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// The field of one to four coordinates (unrolled builds) equals the
+    /// field of any number bit for bit: the state alone, with tangent
+    /// vectors, with the variational equation, under the piecewise law and
+    /// under a locked piece, at states in and out of contact.
+    #[test]
+    fn unrolled_fields_equal_the_field_of_any_size(n in 1usize..=4, ne in 1usize..=3, seed in proptest::prelude::any::<u64>()) {
+        use backlash::ContactState::{Back, Drive, Separated};
+        let model = random_model(n, ne, seed);
+        let mut ode = ModelOde::new(model, 0.7 + (seed % 97) as f64 / 50.0).unwrap();
+        let pieces = [None, Some(vec![Drive; ne]), Some((0..ne).map(|e| [Drive, Separated, Back][e % 3]).collect())];
+        for (tangents, variational) in [(0, false), (1, false), (3, false), (0, true)] {
+            (ode.tangents, ode.variational) = (tangents, variational);
+            for piece in &pieces {
+                ode.piece = piece.clone();
+                let dim = ode.dim();
+                for k in 0..6 {
+                    let t = 0.31 + 4.7 * k as f64 + (seed % 13) as f64;
+                    // deflections of a few gaps either way
+                    let y: Vec<f64> = (0..dim).map(|i| 2.5 * ((i * 7 + k * 3 + seed as usize % 11) as f64).sin()).collect();
+                    let (mut fixed, mut any) = (vec![0.0; dim], vec![0.0; dim]);
+                    ode.rhs(t, &y, &mut fixed);
+                    ode.rhs_any(t, &y, &mut any);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    proptest::prop_assert_eq!(bits(&fixed), bits(&any), "n {} tangents {} variational {}", n, tangents, variational);
+                }
+            }
+        }
+    }
+}

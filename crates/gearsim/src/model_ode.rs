@@ -157,7 +157,6 @@ impl ModelOde {
         element_deflection(&self.model.elements[e], self.omega, t, y, self.n)
     }
 
-
     /// `F - C_total q' - K q - sum_e w_e [g_e f(u_e) - c_e Omega ds_e]` into
     /// `rhs_buf`, and `K + sum_e g_e H_e w_e w_e^T` into `k_eff` when asked.
     fn force_balance(&mut self, t: f64, y: &[f64], with_k_eff: bool) {

@@ -94,7 +94,8 @@ impl EventFunctions for Surfaces {
     fn eval(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
         let Surfaces { elements, omega, n, track_from, watch, at } = self;
         at.iter_mut().for_each(|d| *d = None);
-        let mut deflection = |e: usize| *at[e].get_or_insert_with(|| element_deflection(&elements[e], *omega, t, y, *n));
+        let mut deflection =
+            |e: usize| *at[e].get_or_insert_with(|| element_deflection(&elements[e], *omega, t, y, *n));
         for (o, w) in out.iter_mut().zip(watch.iter()) {
             *o = match *w {
                 Watch::Surface { element, level } => deflection(element).0 - level,

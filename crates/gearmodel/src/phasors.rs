@@ -15,14 +15,19 @@
 
 use crate::model::{Element, Forcing, Model};
 
-/// The table, and every element's stiffness harmonics as
-/// `(k, 2 eps cos phase, 2 eps sin phase)`: built for one validated model
-/// (harmonics `>= 1`), whose stiffness harmonics it keeps; rebuild it after
-/// changing one (or a harmonic's order) of that model.
+/// The table, every element's stiffness harmonics as
+/// `(k, 2 eps cos phase, 2 eps sin phase)`, and the load and forcing
+/// harmonics: built for one validated model (harmonics `>= 1`), whose
+/// stiffness harmonics, load and forcing it keeps; rebuild it after changing
+/// one of them in that model.
 #[derive(Debug, Clone)]
 pub struct Phasors {
     table: Vec<(f64, f64)>,
     stiffness: Vec<Vec<(usize, f64, f64)>>,
+    load: Vec<f64>,
+    /// Every forcing harmonic as `(k, [cos, sin, omega2_cos, omega2_sin])`
+    /// per coordinate, the entries of an omitted vector 0.
+    forcing: Vec<(usize, Vec<[f64; 4]>)>,
 }
 
 impl Phasors {
@@ -35,10 +40,16 @@ impl Phasors {
                 terms.map(|h| (h.harmonic, 2.0 * h.eps * h.phase.cos(), 2.0 * h.eps * h.phase.sin())).collect()
             })
             .collect();
-        Phasors { table: vec![(1.0, 0.0); model.max_harmonic()], stiffness }
+        let rows = |f: &Forcing| {
+            let e = |v: &[f64], i: usize| Forcing::entry(v, i);
+            (0..model.dof()).map(|i| [e(&f.cos, i), e(&f.sin, i), e(&f.omega2_cos, i), e(&f.omega2_sin, i)]).collect()
+        };
+        let forcing = model.forcing.iter().map(|f| (f.harmonic, rows(f))).collect();
+        Phasors { table: vec![(1.0, 0.0); model.max_harmonic()], stiffness, load: model.load.clone(), forcing }
     }
 
     /// The table at `tau`.
+    #[inline]
     pub fn set(&mut self, tau: f64) {
         let (s, c) = tau.sin_cos();
         self.set_phasor((c, s));
@@ -46,6 +57,7 @@ impl Phasors {
 
     /// The table at the `tau` of `(cos tau, sin tau)` (a phasor the caller
     /// rotated to `tau`).
+    #[inline]
     pub fn set_phasor(&mut self, (c1, s1): (f64, f64)) {
         let mut p = (c1, s1);
         for slot in &mut self.table {
@@ -55,12 +67,14 @@ impl Phasors {
     }
 
     /// `(cos k tau, sin k tau)`, `1 <= k <= K`.
+    #[inline]
     fn at(&self, k: usize) -> (f64, f64) {
         assert!((1..=self.table.len()).contains(&k), "harmonic {k} outside the table's 1 ..= {}", self.table.len());
         self.table[k - 1]
     }
 
     /// `g_e(tau)` of element `e` (`el` the model's element `e`).
+    #[inline]
     pub fn stiffness(&self, e: usize, el: &Element) -> f64 {
         debug_assert_eq!(self.stiffness[e].len(), el.stiffness_harmonics.len(), "Phasors built for another model");
         let var: f64 = self.stiffness[e]
@@ -74,6 +88,7 @@ impl Phasors {
     }
 
     /// `(s_e(tau), d s_e / d tau)`.
+    #[inline]
     pub fn ste(&self, el: &Element) -> (f64, f64) {
         el.ste.iter().fold((0.0, 0.0), |(v, dv), h| {
             let (c, s) = self.at(h.harmonic);
@@ -81,15 +96,16 @@ impl Phasors {
         })
     }
 
-    /// The forcing `F(tau)` (load and harmonics, `omega^2` parts at `omega`) into `out`.
-    pub fn forcing(&self, model: &Model, omega: f64, out: &mut [f64]) {
-        out.copy_from_slice(&model.load);
+    /// The forcing `F(tau)` (load and harmonics, `omega^2` parts at `omega`)
+    /// of the model this table was built for into `out`.
+    #[inline]
+    pub fn forcing(&self, omega: f64, out: &mut [f64]) {
+        out.copy_from_slice(&self.load);
         let o2 = omega * omega;
-        for f in &model.forcing {
-            let (c, s) = self.at(f.harmonic);
-            for (i, o) in out.iter_mut().enumerate() {
-                let e = |v: &[f64]| Forcing::entry(v, i);
-                *o += e(&f.cos) * c + e(&f.sin) * s + o2 * (e(&f.omega2_cos) * c + e(&f.omega2_sin) * s);
+        for (k, rows) in &self.forcing {
+            let (c, s) = self.at(*k);
+            for (o, [fc, fs, gc, gs]) in out.iter_mut().zip(rows) {
+                *o += fc * c + fs * s + o2 * (gc * c + gs * s);
             }
         }
     }
@@ -131,7 +147,7 @@ mod tests {
                 assert!((a - b).abs() < 1e-15 && (da - db).abs() < 1e-14, "ste {e} at {tau}");
             }
             model.forcing_at(0.7, tau, &mut want);
-            ph.forcing(&model, 0.7, &mut got);
+            ph.forcing(0.7, &mut got);
             assert!(want.iter().zip(&got).all(|(w, g)| (w - g).abs() < 1e-15), "forcing at {tau}");
         }
     }

@@ -165,7 +165,7 @@ impl ModelOde {
         let (q, v) = (&y[..n], &y[n..2 * n]);
         let mut r = std::mem::take(&mut self.rhs_buf);
         self.phasors.set(tau);
-        self.phasors.forcing(&self.model, omega, &mut r);
+        self.phasors.forcing(omega, &mut r);
         for i in 0..n {
             r[i] -= (0..n).map(|j| self.c_total[i * n + j] * v[j] + self.k[i * n + j] * q[j]).sum::<f64>();
         }
@@ -207,7 +207,7 @@ impl ModelOde {
         let v: [f64; N] = std::array::from_fn(|i| y[N + i]);
         self.phasors.set(omega * t);
         let mut r = [0.0; N];
-        self.phasors.forcing(&self.model, omega, &mut r);
+        self.phasors.forcing(omega, &mut r);
         let (c, k, k_eff) = (&self.c_total[..N * N], &self.k[..N * N], &mut self.k_eff[..N * N]);
         for (i, ri) in r.iter_mut().enumerate() {
             *ri -= (0..N).map(|j| c[i * N + j] * v[j] + k[i * N + j] * q[j]).sum::<f64>();

@@ -512,7 +512,7 @@ impl<'a> AffineFlow<'a> {
         self.stiffness.iter_mut().zip(elements).for_each(|(g, (e, el))| *g = waves.stiffness(e, el));
         let g = &self.stiffness;
         self.tangent.matrix_with(&piece.active, |e| g[e], &mut self.a);
-        self.waves.forcing(self.model, self.omega, &mut self.force);
+        self.waves.forcing(self.omega, &mut self.force);
         for ((el, s), &g) in self.model.elements.iter().zip(&piece.states).zip(&self.stiffness) {
             let (ste, dste) = self.waves.ste(el);
             // the constant part a_e of the contact force g_e (u_e - ...) moved to the right-hand side

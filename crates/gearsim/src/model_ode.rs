@@ -237,15 +237,15 @@ impl ModelOde {
             dy[i] = v[i];
             dy[N + i] = times_minv(&r, i);
         }
-        for col in 0..cols {
-            let base = 2 * N + 2 * N * col;
-            let p: [f64; N] = std::array::from_fn(|i| y[base + i]);
-            let pv: [f64; N] = std::array::from_fn(|i| y[base + N + i]);
+        // column `j` of the tangents at `2N + 2N j`, in chunks of `2N`
+        let columns = y[2 * N..].chunks_exact(2 * N).zip(dy[2 * N..].chunks_exact_mut(2 * N));
+        for (yc, dc) in columns.take(cols) {
+            let (p, pv): ([f64; N], [f64; N]) = (std::array::from_fn(|i| yc[i]), std::array::from_fn(|i| yc[N + i]));
             let tmp: [f64; N] =
                 std::array::from_fn(|i| -(0..N).map(|j| k_eff[i * N + j] * p[j] + c[i * N + j] * pv[j]).sum::<f64>());
             for i in 0..N {
-                dy[base + i] = pv[i];
-                dy[base + N + i] = times_minv(&tmp, i);
+                dc[i] = pv[i];
+                dc[N + i] = times_minv(&tmp, i);
             }
         }
     }

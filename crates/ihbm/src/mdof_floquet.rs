@@ -373,8 +373,24 @@ impl FlowScratch {
     /// `D = K1 - K2` and `df = f1 - f2`: one `n x n` product instead of two
     /// of order `d`.
     pub(crate) fn magnus_step(&mut self, h: f64, d: usize) {
+        // the exponent's loops compiled for the orders of one to four
+        // coordinates as well (a constant order fixes their trip counts)
+        match d {
+            4 => self.magnus_step_of_order(h, 4),
+            5 => self.magnus_step_of_order(h, 5),
+            6 => self.magnus_step_of_order(h, 6),
+            7 => self.magnus_step_of_order(h, 7),
+            8 => self.magnus_step_of_order(h, 8),
+            9 => self.magnus_step_of_order(h, 9),
+            _ => self.magnus_step_of_order(h, d),
+        }
+    }
+
+    #[inline(always)]
+    fn magnus_step_of_order(&mut self, h: f64, d: usize) {
         let (n, augmented) = (d / 2, d % 2 == 1);
-        let (a1, a2, dk, df, om) = (&self.a1, &self.a2, &mut self.dk, &mut self.df, &mut self.om);
+        let (a1, a2, om) = (&self.a1[..d * d], &self.a2[..d * d], &mut self.om[..d * d]);
+        let (dk, df) = (&mut self.dk[..n * n], &mut self.df[..n]);
         debug_assert!(variational_shape(a1, a2, n, augmented), "magnus_step needs [[0, I], [-K, -C]] matrices");
         let f = 3f64.sqrt() / 12.0 * h * h;
         om.iter_mut().zip(a1.iter().zip(a2)).for_each(|(o, (x, y))| *o = 0.5 * h * (x + y));
@@ -477,11 +493,32 @@ impl<'a> Tangent<'a> {
 
     /// `A` for the contact set `active` with element `e`'s stiffness `g(e)`.
     pub(crate) fn matrix_with(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64]) {
-        let (n, d) = (self.parts.n, 2 * self.parts.n);
-        a.copy_from_slice(&self.parts.base);
+        self.matrix_in_rows(active, g, a, 2 * self.parts.n);
+    }
+
+    /// [`Tangent::matrix_with`] into the first `2n` entries of the first `2n`
+    /// rows of `a`, whose rows have length `row_len` (the augmented flow's
+    /// matrix of order `2n + 1`); the rest of `a` is left as it is.
+    pub(crate) fn matrix_in_rows(&self, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64], row_len: usize) {
+        // compiled for one to four coordinates as well (constant trip counts)
+        match self.parts.n {
+            1 => self.matrix_in_rows_of(1, active, g, a, row_len),
+            2 => self.matrix_in_rows_of(2, active, g, a, row_len),
+            3 => self.matrix_in_rows_of(3, active, g, a, row_len),
+            4 => self.matrix_in_rows_of(4, active, g, a, row_len),
+            n => self.matrix_in_rows_of(n, active, g, a, row_len),
+        }
+    }
+
+    #[inline(always)]
+    fn matrix_in_rows_of(&self, n: usize, active: &[bool], g: impl Fn(usize) -> f64, a: &mut [f64], row_len: usize) {
+        let d = 2 * n;
+        for (row, base) in a.chunks_mut(row_len).zip(self.parts.base[..d * d].chunks_exact(d)) {
+            row[..d].copy_from_slice(base);
+        }
         for (e, (mww, _)) in self.parts.mww.iter().zip(active).enumerate().filter(|(_, (_, &on))| on) {
             let g = g(e);
-            for (row, m) in a[n * d..].chunks_exact_mut(d).zip(mww.chunks_exact(n)) {
+            for (row, m) in a[n * row_len..].chunks_mut(row_len).zip(mww[..n * n].chunks_exact(n)) {
                 row[..n].iter_mut().zip(m).for_each(|(a, m)| *a -= g * m);
             }
         }

@@ -462,8 +462,6 @@ struct AffineFlow<'a> {
     /// `M^-1`, row-major `n x n`.
     minv: Vec<f64>,
     max_step: f64,
-    /// `A(t)` of the variational equation.
-    a: Vec<f64>,
     /// The Magnus scratch of order `2n + 1`: `a1`, `a2` hold the augmented matrices.
     w: FlowScratch,
     force: Vec<f64>,
@@ -477,7 +475,7 @@ struct AffineFlow<'a> {
 impl<'a> AffineFlow<'a> {
     fn new(model: &'a Model, omega: f64, opts: MonodromyOptions) -> Self {
         let n = model.dof();
-        let (d, big) = (2 * n, 2 * n + 1);
+        let big = 2 * n + 1;
         let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let z = |k: usize| vec![0.0; k];
         AffineFlow {
@@ -487,7 +485,6 @@ impl<'a> AffineFlow<'a> {
             n,
             minv: crate::mdof_floquet::inverse(&m, n),
             max_step: opts.max_step,
-            a: z(d * d),
             w: FlowScratch::new(big),
             force: z(n),
             stiffness: z(model.elements.len()),
@@ -504,15 +501,26 @@ impl<'a> AffineFlow<'a> {
 
     /// [`AffineFlow::augmented_into`] at the time whose `(cos, sin)(Omega t)` is `phasor`.
     fn augmented_at(&mut self, phasor: (f64, f64), piece: &Piece, out_second: bool) {
-        let (n, d, big) = (self.n, 2 * self.n, 2 * self.n + 1);
+        // compiled for one to four coordinates as well (constant trip counts)
+        match self.n {
+            1 => self.augmented_at_of(1, phasor, piece, out_second),
+            2 => self.augmented_at_of(2, phasor, piece, out_second),
+            3 => self.augmented_at_of(3, phasor, piece, out_second),
+            4 => self.augmented_at_of(4, phasor, piece, out_second),
+            n => self.augmented_at_of(n, phasor, piece, out_second),
+        }
+    }
+
+    #[inline(always)]
+    fn augmented_at_of(&mut self, n: usize, phasor: (f64, f64), piece: &Piece, out_second: bool) {
+        let (d, big) = (2 * n, 2 * n + 1);
         self.waves.set_phasor(phasor);
         // each element's stiffness once: for A(t) and for its constant contact force
         let waves = &self.waves;
         let elements = self.model.elements.iter().enumerate();
         self.stiffness.iter_mut().zip(elements).for_each(|(g, (e, el))| *g = waves.stiffness(e, el));
-        let g = &self.stiffness;
-        self.tangent.matrix_with(&piece.active, |e| g[e], &mut self.a);
-        self.waves.forcing(self.omega, &mut self.force);
+        let force = &mut self.force[..n];
+        self.waves.forcing(self.omega, force);
         for ((el, s), &g) in self.model.elements.iter().zip(&piece.states).zip(&self.stiffness) {
             let (ste, dste) = self.waves.ste(el);
             // the constant part a_e of the contact force g_e (u_e - ...) moved to the right-hand side
@@ -524,15 +532,16 @@ impl<'a> AffineFlow<'a> {
             };
             let stiff = offset.map_or(0.0, |a| g * a);
             let load = stiff + el.damping * self.omega * dste;
-            self.force.iter_mut().zip(&el.direction).for_each(|(f, w)| *f += w * load);
+            force.iter_mut().zip(&el.direction[..n]).for_each(|(f, w)| *f += w * load);
         }
+        // A(t) into the upper left; the last column's upper half and the last
+        // row are zero from `FlowScratch::new` and nothing else writes them
         let out = if out_second { &mut self.w.a2 } else { &mut self.w.a1 };
-        out.iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..d {
-            out[i * big..i * big + d].copy_from_slice(&self.a[i * d..(i + 1) * d]);
-        }
+        let g = &self.stiffness;
+        self.tangent.matrix_in_rows(&piece.active, |e| g[e], out, big);
+        let minv = &self.minv[..n * n];
         for i in 0..n {
-            out[(n + i) * big + d] = (0..n).map(|j| self.minv[i * n + j] * self.force[j]).sum();
+            out[(n + i) * big + d] = (0..n).map(|j| minv[i * n + j] * force[j]).sum();
         }
     }
 

@@ -537,6 +537,7 @@ impl<'a> AffineFlow<'a> {
         // A(t) into the upper left; the last column's upper half and the last
         // row are zero from `FlowScratch::new` and nothing else writes them
         let out = if out_second { &mut self.w.a2 } else { &mut self.w.a1 };
+        debug_assert!(out[..n * big].chunks(big).all(|row| row[d] == 0.0) && out[d * big..].iter().all(|&v| v == 0.0));
         let g = &self.stiffness;
         self.tangent.matrix_in_rows(&piece.active, |e| g[e], out, big);
         let minv = &self.minv[..n * n];

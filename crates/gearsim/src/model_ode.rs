@@ -84,15 +84,6 @@ fn inverse(a: &[Vec<f64>]) -> Option<Vec<f64>> {
     Some(inv)
 }
 
-/// `y = A x` for a row-major `n x n` matrix.
-#[inline]
-fn mat_vec(a: &[f64], x: &[f64], y: &mut [f64]) {
-    let n = x.len();
-    for (i, yi) in y.iter_mut().enumerate() {
-        *yi = (0..n).map(|j| a[i * n + j] * x[j]).sum();
-    }
-}
-
 impl ModelOde {
     /// Validate `model` and precompute `M^-1` and `C_total`.
     pub fn new(model: Model, omega: f64) -> Result<Self, ModelOdeError> {
@@ -157,47 +148,72 @@ impl ModelOde {
         element_deflection(&self.model.elements[e], self.omega, t, y, self.n)
     }
 
-    /// `F - C_total q' - K q - sum_e w_e [g_e f(u_e) - c_e Omega ds_e]` into
-    /// `rhs_buf`, and `K + sum_e g_e H_e w_e w_e^T` into `k_eff` when asked.
-    fn force_balance(&mut self, t: f64, y: &[f64], with_k_eff: bool) {
-        let (n, omega) = (self.n, self.omega);
-        let tau = omega * t;
+    /// The field at `(t, y)` for any number `n` of coordinates into `dy`:
+    ///
+    /// ```text
+    /// r  = F(tau) - C_total q' - K q - sum_e w_e [g_e f(u_e) - c_e Omega ds_e],
+    /// dy = (q', M^-1 r),   and for every tangent column (p, p'):
+    /// dp = (p', -M^-1 ((K + sum_e g_e H_e w_e w_e^T) p + C_total p')),
+    /// ```
+    ///
+    /// `H_e = df/du` of the element's law. The [`OdeSystem::rhs`] of more than
+    /// four coordinates; public for the test that compares it with the
+    /// unrolled builds of fewer ([`ModelOde::rhs_fixed`]).
+    #[doc(hidden)]
+    pub fn rhs_any(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let (n, omega, cols) = (self.n, self.omega, self.tangent_columns());
         let (q, v) = (&y[..n], &y[n..2 * n]);
-        let mut r = std::mem::take(&mut self.rhs_buf);
-        self.phasors.set(tau);
-        self.phasors.forcing(omega, &mut r);
-        for i in 0..n {
-            r[i] -= (0..n).map(|j| self.c_total[i * n + j] * v[j] + self.k[i * n + j] * q[j]).sum::<f64>();
+        self.phasors.set(omega * t);
+        let r = &mut self.rhs_buf[..n];
+        self.phasors.forcing(omega, r);
+        let (c, k, k_eff) = (&self.c_total[..n * n], &self.k[..n * n], &mut self.k_eff[..n * n]);
+        for (i, ri) in r.iter_mut().enumerate() {
+            *ri -= (0..n).map(|j| c[i * n + j] * v[j] + k[i * n + j] * q[j]).sum::<f64>();
         }
-        if with_k_eff {
-            self.k_eff.copy_from_slice(&self.k);
+        if cols > 0 {
+            k_eff.copy_from_slice(k);
         }
         for (e, el) in self.model.elements.iter().enumerate() {
             let (s, ds) = self.phasors.ste(el);
-            let u = el.direction.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
+            let w = &el.direction[..n];
+            let u = w.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
             let g = self.phasors.stiffness(e, el);
             let (f, h) = law(self.piece.as_deref(), e, el, u);
             let load = g * f - el.damping * omega * ds;
-            for (ri, w) in r.iter_mut().zip(&el.direction) {
-                *ri -= w * load;
-            }
-            if with_k_eff && h != 0.0 {
+            r.iter_mut().zip(w).for_each(|(ri, w)| *ri -= w * load);
+            if cols > 0 && h != 0.0 {
                 for i in 0..n {
                     for j in 0..n {
-                        self.k_eff[i * n + j] += g * h * el.direction[i] * el.direction[j];
+                        k_eff[i * n + j] += g * h * w[i] * w[j];
                     }
                 }
             }
         }
-        self.rhs_buf = r;
+        let minv = &self.minv[..n * n];
+        let times_minv = |x: &[f64], i: usize| (0..n).map(|j| minv[i * n + j] * x[j]).sum::<f64>();
+        dy[..n].copy_from_slice(v);
+        for i in 0..n {
+            dy[n + i] = times_minv(r, i);
+        }
+        // column `j` of the tangents at `2n + 2n j`, in chunks of `2n`
+        let tmp = &mut self.tmp[..n];
+        let columns = y[2 * n..].chunks_exact(2 * n).zip(dy[2 * n..].chunks_exact_mut(2 * n));
+        for (yc, dc) in columns.take(cols) {
+            let (p, pv) = (&yc[..n], &yc[n..]);
+            for (i, ti) in tmp.iter_mut().enumerate() {
+                *ti = -(0..n).map(|j| k_eff[i * n + j] * p[j] + c[i * n + j] * pv[j]).sum::<f64>();
+            }
+            dc[..n].copy_from_slice(pv);
+            for i in 0..n {
+                dc[n + i] = times_minv(tmp, i);
+            }
+        }
     }
-}
 
-impl ModelOde {
     /// The field for `N = n` coordinates known at compile time: the
-    /// expressions of [`ModelOde::force_balance`], the product with `M^-1`
-    /// and the tangent columns as for any `n`, in the same order (so bit for
-    /// bit the same field), with every loop over the coordinates unrolled.
+    /// expressions of [`ModelOde::rhs_any`] in the same order (so bit for bit
+    /// the same field), the state and force in registers and every loop over
+    /// the coordinates unrolled.
     /// The sweeps, bifurcation diagrams, basins and Lyapunov spectra of the
     /// models of one to four coordinates integrate this field.
     #[inline(always)]
@@ -314,31 +330,6 @@ impl OdeSystem for ModelOde {
             3 => self.rhs_fixed::<3>(t, y, dy),
             4 => self.rhs_fixed::<4>(t, y, dy),
             _ => self.rhs_any(t, y, dy),
-        }
-    }
-}
-
-impl ModelOde {
-    /// The field for any number of coordinates (the [`OdeSystem::rhs`] of
-    /// more than four; public for the test that compares it with the
-    /// unrolled builds of fewer).
-    #[doc(hidden)]
-    pub fn rhs_any(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let n = self.n;
-        let cols = self.tangent_columns();
-        self.force_balance(t, y, cols > 0);
-        dy[..n].copy_from_slice(&y[n..2 * n]);
-        mat_vec(&self.minv, &self.rhs_buf, &mut dy[n..2 * n]);
-        let d = 2 * n;
-        for col in 0..cols {
-            let base = d + d * col;
-            let (p, pv) = (&y[base..base + n], &y[base + n..base + d]);
-            dy[base..base + n].copy_from_slice(pv);
-            for i in 0..n {
-                self.tmp[i] =
-                    -(0..n).map(|j| self.k_eff[i * n + j] * p[j] + self.c_total[i * n + j] * pv[j]).sum::<f64>();
-            }
-            mat_vec(&self.minv, &self.tmp, &mut dy[base + n..base + d]);
         }
     }
 }

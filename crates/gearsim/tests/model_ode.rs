@@ -3,6 +3,7 @@
 //! copies, Liouville for a 2-DOF model with contact loss in both elements, and
 //! the variational equation against finite differences of the flow.
 
+use backlash::ContactState;
 use gearmodel::{Element, GearParams, Model, SteHarmonic, StiffnessHarmonic};
 use gearsim::linalg::determinant;
 use gearsim::model_ode::with_identity;
@@ -329,6 +330,62 @@ fn random_model(n: usize, ne: usize, seed: u64) -> Model {
     Model { mass, damping, stiffness, load, forcing, elements, spur_mu: None }.validated().expect("a valid model")
 }
 
+/// The equation of motion evaluated straight from the model's own functions
+/// (`stiffness_at`, `ste_at`, `forcing_at`), the accelerations by a linear
+/// solve with `M`, and `tangents` columns of the variational equation after
+/// the state: the reference for [`ModelOde`]'s field.
+fn direct_field(
+    model: &Model,
+    omega: f64,
+    t: f64,
+    y: &[f64],
+    piece: Option<&[ContactState]>,
+    tangents: usize,
+) -> Vec<f64> {
+    let n = model.dof();
+    let tau = omega * t;
+    let (q, v) = (&y[..n], &y[n..2 * n]);
+    let c = model.total_damping();
+    let mass_cols: Vec<f64> = (0..n * n).map(|k| model.mass[k % n][k / n]).collect();
+    let mut r = vec![0.0; n];
+    model.forcing_at(omega, tau, &mut r);
+    let mut k_eff: Vec<f64> = model.stiffness.iter().flatten().copied().collect();
+    for i in 0..n {
+        for j in 0..n {
+            r[i] -= c[i * n + j] * v[j] + model.stiffness[i][j] * q[j];
+        }
+    }
+    for (e, el) in model.elements.iter().enumerate() {
+        let (s, ds) = el.ste_at(tau);
+        let u: f64 = el.direction.iter().zip(q).map(|(w, x)| w * x).sum::<f64>() - s;
+        let state = piece.map_or(gearsim::model_ode::contact_state(u, el.gap), |p| p[e]);
+        let (f, h) = match (el.has_gap(), state) {
+            (false, _) => (u, 1.0),
+            (true, ContactState::Drive) => (u - el.gap, 1.0),
+            (true, ContactState::Back) => (u + el.gap, 1.0),
+            (true, ContactState::Separated) => (0.0, 0.0),
+        };
+        let g = el.stiffness_at(tau);
+        for i in 0..n {
+            r[i] -= el.direction[i] * (g * f - el.damping * omega * ds);
+            for j in 0..n {
+                k_eff[i * n + j] += g * h * el.direction[i] * el.direction[j];
+            }
+        }
+    }
+    let mut dy: Vec<f64> = v.to_vec();
+    dy.extend(gearsim::linalg::solve(&mass_cols, &r, n).expect("a regular mass"));
+    for col in 0..tangents {
+        let z = &y[2 * n * (col + 1)..2 * n * (col + 2)];
+        let (p, pv) = (&z[..n], &z[n..]);
+        let force: Vec<f64> =
+            (0..n).map(|i| -(0..n).map(|j| k_eff[i * n + j] * p[j] + c[i * n + j] * pv[j]).sum::<f64>()).collect();
+        dy.extend_from_slice(pv);
+        dy.extend(gearsim::linalg::solve(&mass_cols, &force, n).expect("a regular mass"));
+    }
+    dy
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
 
@@ -356,6 +413,38 @@ proptest::proptest! {
                     ode.rhs_any(t, &y, &mut any);
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     proptest::prop_assert_eq!(bits(&fixed), bits(&any), "n {} tangents {} variational {}", n, tangents, variational);
+                }
+            }
+        }
+    }
+
+    /// The field of one to five coordinates (the unrolled builds of one to
+    /// four and the one of any size) equals the equation of motion evaluated
+    /// directly from the model to 1e-12: the state alone, with tangent
+    /// vectors, with the variational equation, under the piecewise law and
+    /// under locked pieces, at states in and out of contact.
+    #[test]
+    fn the_field_is_the_equation_of_motion(n in 1usize..=5, ne in 1usize..=3, seed in proptest::prelude::any::<u64>()) {
+        use backlash::ContactState::{Back, Drive, Separated};
+        let model = random_model(n, ne, seed);
+        let omega = 0.7 + (seed % 97) as f64 / 50.0;
+        let mut ode = ModelOde::new(model.clone(), omega).unwrap();
+        let pieces = [None, Some(vec![Drive; ne]), Some((0..ne).map(|e| [Drive, Separated, Back][e % 3]).collect())];
+        for (tangents, variational) in [(0, false), (1, false), (3, false), (0, true)] {
+            (ode.tangents, ode.variational) = (tangents, variational);
+            for piece in &pieces {
+                ode.piece = piece.clone();
+                let dim = ode.dim();
+                for k in 0..6 {
+                    let t = 0.31 + 4.7 * k as f64 + (seed % 13) as f64;
+                    // deflections of a few gaps either way
+                    let y: Vec<f64> = (0..dim).map(|i| 2.5 * ((i * 7 + k * 3 + seed as usize % 11) as f64).sin()).collect();
+                    let mut dy = vec![0.0; dim];
+                    ode.rhs(t, &y, &mut dy);
+                    let want = direct_field(&model, omega, t, &y, piece.as_deref(), ode.tangent_columns());
+                    let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                    let err = dy.iter().zip(&want).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                    proptest::prop_assert!(err <= 1e-12 * scale, "n {} tangents {} variational {}: {:e}", n, tangents, variational, err);
                 }
             }
         }

@@ -213,9 +213,9 @@ impl ModelOde {
     /// The field for `N = n` coordinates known at compile time: the
     /// expressions of [`ModelOde::rhs_any`] in the same order (so bit for bit
     /// the same field), the state and force in registers and every loop over
-    /// the coordinates unrolled.
-    /// The sweeps, bifurcation diagrams, basins and Lyapunov spectra of the
-    /// models of one to four coordinates integrate this field.
+    /// the coordinates unrolled. The sweeps, bifurcation diagrams, basins and
+    /// Lyapunov spectra of the models of one to four coordinates integrate
+    /// this field.
     #[inline(always)]
     fn rhs_fixed<const N: usize>(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
         let (omega, cols) = (self.omega, self.tangent_columns());

@@ -386,67 +386,68 @@ fn direct_field(
     dy
 }
 
+/// Every case the field tests evaluate `ode` at (`seed` varies them): the
+/// state alone, one and three tangent vectors, the variational equation;
+/// the piecewise law, every element in drive contact, and a locked mix of
+/// drive, separated and back contact; six times and states whose
+/// deflections pass a few gaps either way. `check(ode, t, y)` on each.
+fn field_cases(
+    ode: &mut ModelOde,
+    seed: u64,
+    mut check: impl FnMut(&mut ModelOde, f64, &[f64]) -> Result<(), proptest::test_runner::TestCaseError>,
+) -> Result<(), proptest::test_runner::TestCaseError> {
+    use ContactState::{Back, Drive, Separated};
+    let ne = ode.model().elements.len();
+    let pieces = [None, Some(vec![Drive; ne]), Some((0..ne).map(|e| [Drive, Separated, Back][e % 3]).collect())];
+    for (tangents, variational) in [(0, false), (1, false), (3, false), (0, true)] {
+        (ode.tangents, ode.variational) = (tangents, variational);
+        for piece in &pieces {
+            ode.piece = piece.clone();
+            let dim = ode.dim();
+            for k in 0..6 {
+                let t = 0.31 + 4.7 * k as f64 + (seed % 13) as f64;
+                let y: Vec<f64> = (0..dim).map(|i| 2.5 * ((i * 7 + k * 3 + seed as usize % 11) as f64).sin()).collect();
+                check(ode, t, &y)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
 
     /// The field of one to four coordinates (unrolled builds) equals the
-    /// field of any number bit for bit: the state alone, with tangent
-    /// vectors, with the variational equation, under the piecewise law and
-    /// under a locked piece, at states in and out of contact.
+    /// field of any number bit for bit, in every case of [`field_cases`].
     #[test]
     fn unrolled_fields_equal_the_field_of_any_size(n in 1usize..=4, ne in 1usize..=3, seed in proptest::prelude::any::<u64>()) {
-        use backlash::ContactState::{Back, Drive, Separated};
-        let model = random_model(n, ne, seed);
-        let mut ode = ModelOde::new(model, 0.7 + (seed % 97) as f64 / 50.0).unwrap();
-        let pieces = [None, Some(vec![Drive; ne]), Some((0..ne).map(|e| [Drive, Separated, Back][e % 3]).collect())];
-        for (tangents, variational) in [(0, false), (1, false), (3, false), (0, true)] {
-            (ode.tangents, ode.variational) = (tangents, variational);
-            for piece in &pieces {
-                ode.piece = piece.clone();
-                let dim = ode.dim();
-                for k in 0..6 {
-                    let t = 0.31 + 4.7 * k as f64 + (seed % 13) as f64;
-                    // deflections of a few gaps either way
-                    let y: Vec<f64> = (0..dim).map(|i| 2.5 * ((i * 7 + k * 3 + seed as usize % 11) as f64).sin()).collect();
-                    let (mut fixed, mut any) = (vec![0.0; dim], vec![0.0; dim]);
-                    ode.rhs(t, &y, &mut fixed);
-                    ode.rhs_any(t, &y, &mut any);
-                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                    proptest::prop_assert_eq!(bits(&fixed), bits(&any), "n {} tangents {} variational {}", n, tangents, variational);
-                }
-            }
-        }
+        let mut ode = ModelOde::new(random_model(n, ne, seed), 0.7 + (seed % 97) as f64 / 50.0).unwrap();
+        field_cases(&mut ode, seed, |ode, t, y| {
+            let (mut fixed, mut any) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+            ode.rhs(t, y, &mut fixed);
+            ode.rhs_any(t, y, &mut any);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            proptest::prop_assert_eq!(bits(&fixed), bits(&any), "n {} tangents {} variational {}", n, ode.tangents, ode.variational);
+            Ok(())
+        })?;
     }
 
     /// The field of one to five coordinates (the unrolled builds of one to
     /// four and the one of any size) equals the equation of motion evaluated
-    /// directly from the model to 1e-12: the state alone, with tangent
-    /// vectors, with the variational equation, under the piecewise law and
-    /// under locked pieces, at states in and out of contact.
+    /// directly from the model to 1e-12, in every case of [`field_cases`].
     #[test]
     fn the_field_is_the_equation_of_motion(n in 1usize..=5, ne in 1usize..=3, seed in proptest::prelude::any::<u64>()) {
-        use backlash::ContactState::{Back, Drive, Separated};
         let model = random_model(n, ne, seed);
         let omega = 0.7 + (seed % 97) as f64 / 50.0;
         let mut ode = ModelOde::new(model.clone(), omega).unwrap();
-        let pieces = [None, Some(vec![Drive; ne]), Some((0..ne).map(|e| [Drive, Separated, Back][e % 3]).collect())];
-        for (tangents, variational) in [(0, false), (1, false), (3, false), (0, true)] {
-            (ode.tangents, ode.variational) = (tangents, variational);
-            for piece in &pieces {
-                ode.piece = piece.clone();
-                let dim = ode.dim();
-                for k in 0..6 {
-                    let t = 0.31 + 4.7 * k as f64 + (seed % 13) as f64;
-                    // deflections of a few gaps either way
-                    let y: Vec<f64> = (0..dim).map(|i| 2.5 * ((i * 7 + k * 3 + seed as usize % 11) as f64).sin()).collect();
-                    let mut dy = vec![0.0; dim];
-                    ode.rhs(t, &y, &mut dy);
-                    let want = direct_field(&model, omega, t, &y, piece.as_deref(), ode.tangent_columns());
-                    let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-                    let err = dy.iter().zip(&want).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-                    proptest::prop_assert!(err <= 1e-12 * scale, "n {} tangents {} variational {}: {:e}", n, tangents, variational, err);
-                }
-            }
-        }
+        field_cases(&mut ode, seed, |ode, t, y| {
+            let mut dy = vec![0.0; y.len()];
+            ode.rhs(t, y, &mut dy);
+            let want = direct_field(&model, omega, t, y, ode.piece.as_deref(), ode.tangent_columns());
+            let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let err = dy.iter().zip(&want).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            proptest::prop_assert!(err <= 1e-12 * scale, "n {} tangents {} variational {}: {:e}", n, ode.tangents, ode.variational, err);
+            Ok(())
+        })?;
     }
 }

@@ -465,7 +465,7 @@ impl TangentParts {
 }
 
 /// `M^-1`, row-major.
-fn mass_inverse(model: &Model) -> Vec<f64> {
+pub(crate) fn mass_inverse(model: &Model) -> Vec<f64> {
     inverse(&model.mass.iter().flatten().copied().collect::<Vec<_>>(), model.dof())
 }
 

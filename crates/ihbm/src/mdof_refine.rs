@@ -476,14 +476,13 @@ impl<'a> AffineFlow<'a> {
     fn new(model: &'a Model, omega: f64, opts: MonodromyOptions) -> Self {
         let n = model.dof();
         let big = 2 * n + 1;
-        let m: Vec<f64> = model.mass.iter().flatten().copied().collect();
         let z = |k: usize| vec![0.0; k];
         AffineFlow {
             model,
             tangent: Tangent::new(model, omega),
             omega,
             n,
-            minv: crate::mdof_floquet::inverse(&m, n),
+            minv: crate::mdof_floquet::mass_inverse(model),
             max_step: opts.max_step,
             w: FlowScratch::new(big),
             force: z(n),

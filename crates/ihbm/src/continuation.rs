@@ -950,7 +950,12 @@ impl Continuation {
                 return None;
             }
             if (s1 - s0).abs() <= tol {
-                return last.filter(|_| f0.abs() <= POLISH_RESIDUAL * first.abs());
+                // the precise zero within `tol` of the located one: keep that
+                last.as_ref()?;
+                if f0.abs() <= POLISH_RESIDUAL * first.abs() {
+                    return last;
+                }
+                // not fallen yet (a first slope too rough to land it, or a jump): step on
             }
             let trial = self.trial_at(sys, from, to, s1)?;
             let tests = precise(mon, &trial.0, &trial.1)?;
@@ -1125,6 +1130,73 @@ mod tests {
         let events = [event(0, 0, 0.3), event(1, 0, 0.5), event(0, 0, 0.7), event(0, 1, 1.5)];
         let signs: Vec<f64> = events.iter().map(|e| sign_before(&points, &events, e)).collect();
         assert_eq!(signs, [1.0, -1.0, -1.0, 1.0]);
+    }
+
+    /// The branch `a = lambda` (one unknown); its test is `lambda - 0.5`, the
+    /// precise one the curved `(lambda - z)(1 + 20 (lambda - z))` with its zero
+    /// `z` a little away.
+    struct Line;
+    impl HbSystem for Line {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn evaluate(
+            &mut self,
+            a: &[f64],
+            lambda: f64,
+            r: &mut [f64],
+            jac: Option<&mut [f64]>,
+            dr_dl: Option<&mut [f64]>,
+        ) -> Result<(), SystemError> {
+            r[0] = a[0] - lambda;
+            jac.into_iter().for_each(|j| j[0] = 1.0);
+            dr_dl.into_iter().for_each(|d| d[0] = -1.0);
+            Ok(())
+        }
+    }
+    struct Curved(f64);
+    impl BranchMonitor for Curved {
+        fn count(&self) -> usize {
+            1
+        }
+        fn tests(&mut self, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) {
+            out[0] = lambda - 0.5;
+        }
+        fn precise_tests(&mut self, _k: usize, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) -> bool {
+            let d = lambda - self.0;
+            out[0] = d * (1.0 + 20.0 * d);
+            true
+        }
+    }
+
+    /// A polish whose first secant step, on a slope a few per cent off, leaves
+    /// more than [`POLISH_RESIDUAL`] of the precise test steps on to its zero
+    /// (it gave up there and kept the unpolished zero, 2e-9 away); a
+    /// precise zero within [`POLISH_TOL`] of the located one keeps that.
+    #[test]
+    fn a_polish_on_a_rough_first_slope_steps_on_to_the_precise_zero() {
+        let diag = std::f64::consts::FRAC_1_SQRT_2;
+        let point = |s: f64| BranchPoint {
+            a: vec![s * diag],
+            lambda: s * diag,
+            tangent: vec![diag, diag],
+            s,
+            tests: vec![s * diag - 0.5],
+            corrector_iterations: 0,
+        };
+        let (from, to) = (point(0.6), point(0.8));
+        let sigma = 0.5 / diag - 0.6;
+        let y = [0.5, 0.5];
+        let mut c = Continuation::new(1, ContinuationOptions::default());
+        for (zero, slope_error, polished) in [(0.5 + 2e-9, 1.03, true), (0.5 + 1e-12, 1.03, false), (0.5 + 4e-9, 1.0, true)] {
+            let slope = diag * slope_error;
+            let got = c.polish(&mut Line, &mut Curved(zero), (&from, &to, 0), (sigma, &y, &to.tangent), slope);
+            assert_eq!(got.is_some(), polished, "zero {zero}, slope off by {slope_error}");
+            if let Some((_, (yp, _, _), tests)) = got {
+                assert!((yp[1] - zero).abs() < 1e-12, "polished to {} for the zero at {zero}", yp[1]);
+                assert!(tests[0].abs() < 1e-12, "precise test {} there", tests[0]);
+            }
+        }
     }
 
     /// `big x = e_n` refined on the factors of a nearby bordered matrix equals

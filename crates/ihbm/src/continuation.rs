@@ -1188,7 +1188,9 @@ mod tests {
         let sigma = 0.5 / diag - 0.6;
         let y = [0.5, 0.5];
         let mut c = Continuation::new(1, ContinuationOptions::default());
-        for (zero, slope_error, polished) in [(0.5 + 2e-9, 1.03, true), (0.5 + 1e-12, 1.03, false), (0.5 + 4e-9, 1.0, true)] {
+        for (zero, slope_error, polished) in
+            [(0.5 + 2e-9, 1.03, true), (0.5 + 1e-12, 1.03, false), (0.5 + 4e-9, 1.0, true)]
+        {
             let slope = diag * slope_error;
             let got = c.polish(&mut Line, &mut Curved(zero), (&from, &to, 0), (sigma, &y, &to.tangent), slope);
             assert_eq!(got.is_some(), polished, "zero {zero}, slope off by {slope_error}");

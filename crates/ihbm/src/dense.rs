@@ -4,16 +4,16 @@
 //! factorisation here checks the pivots `|U_ii|` and the solution for
 //! finiteness itself and reports both as typed errors.
 //!
-//! Up to order [`SMALL_ORDER`] (a harmonic-balance system of one or two
-//! coordinates at moderate N) the factorisation is a plain unblocked
-//! right-looking `PA = LU` with the row interchanges kept as a pivot
-//! sequence: at these sizes faer's recursive blocking costs more than the
-//! arithmetic (the bordered system of order 24 of the spur curve at N = 11:
-//! 3.4 against 4.3 us per factor-and-solve, interleaved runs; at order 47
-//! both take ~15 us), taken two elimination steps per sweep over the later
+//! Up to order [`SMALL_ORDER`] (a harmonic-balance system of one to three
+//! coordinates at N = 11, of one up to N = 35) the factorisation is a plain
+//! unblocked right-looking `PA = LU` with the row interchanges kept as a
+//! pivot sequence, taken two elimination steps per sweep over the later
 //! columns (bit for bit the one-step factors), in an AVX2 build where the
-//! CPU has it (`fourier::wide`: the same factors bit for bit). Larger
-//! systems use faer.
+//! CPU has it (`fourier::wide`: the same factors bit for bit). At these sizes
+//! faer's recursive blocking costs more than it saves: factor and solve, best
+//! of interleaved runs, unblocked against faer, 1.8 / 3.1 us at order 24,
+//! 7.6 / 10.8 us at 47, 19.5 / 22.6 us at 70, even at ~80, and faer ahead from
+//! ~85 (46 / 42 us at 93, 365 / 232 us at 196). Larger systems use faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -44,7 +44,7 @@ pub struct PivotInfo {
 }
 
 /// Orders up to this are factored by the unblocked LU of this module.
-pub const SMALL_ORDER: usize = 32;
+pub const SMALL_ORDER: usize = 72;
 
 /// Dense LU workspace for `n x n` systems; all buffers are allocated once.
 pub struct DenseLu {

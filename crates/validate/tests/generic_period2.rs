@@ -167,7 +167,6 @@ fn generic_frc_study_has_the_period2_branch() {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(&head[..3], &["branch", "nu", "omega"]);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
-    let nu2: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "2").collect();
     // the library's branch from the same period doubling (multipliers refined, as the study's default)
     let model = idler();
     let co = CurveOptions { refine_switching: true, ..Default::default() };
@@ -176,15 +175,26 @@ fn generic_frc_study_has_the_period2_branch() {
     let mut co2 = co;
     co2.continuation.max_points = 1000;
     let b = switch_model_at_period_doubling(&model, ModelParam::Omega, f64::NAN, pd, 1, 0.75, 0.95, &co2).unwrap();
+    // the CSV's `nu = 2` branch that starts where the library's does (the
+    // study may have more: from a branch traced from the range's other end)
+    let starts: Vec<&str> = rows
+        .iter()
+        .filter(|r| r[1] == "2" && (r[2].parse::<f64>().unwrap() - b.points[0].omega).abs() < 1e-12)
+        .map(|r| r[0])
+        .collect();
+    assert_eq!(starts.len(), 1, "one period-2 branch starts at Omega = {}", b.points[0].omega);
+    let id = starts[0];
+    let nu2: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == id).collect();
+    assert!(nu2.iter().all(|r| r[1] == "2"));
     assert_eq!(nu2.len(), b.points.len(), "every point of the period-2 branch in the CSV");
     for (r, p) in nu2.iter().zip(&b.points) {
         let w: f64 = r[2].parse().unwrap();
         let umax: f64 = r[5].parse().unwrap();
         assert!((w - p.omega).abs() < 1e-12 && (umax - p.elements[0].u_max).abs() < 1e-12);
     }
-    let n2 = events.lines().skip(1).filter(|l| l.split(',').nth(1) == Some("2")).count();
+    let n2 = events.lines().skip(1).filter(|l| l.split(',').next() == Some(id)).count();
     assert_eq!(n2, b.events.len());
-    let sentence = format!("period-2 branch 1 ({} points over Omega", b.points.len());
+    let sentence = format!("period-2 branch {id} ({} points over Omega", b.points.len());
     assert!(report.contains(&sentence), "{report}");
     assert!(report.contains(&format!("Omega = {:.6}: period-2 branch", pd.point.omega)), "{report}");
 }

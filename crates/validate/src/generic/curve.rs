@@ -214,7 +214,8 @@ pub(super) fn curve_study(
     // a branch that turns back at a fold and leaves through its start does not
     // cover the range: a second branch is traced from the other end
     let reached = branches[0].points.iter().map(|p| (p.lambda - range.0).abs()).fold(0.0, f64::max);
-    if reached < 0.999 * (range.1 - range.0).abs() {
+    let short = reached < 0.999 * (range.1 - range.0).abs();
+    if short {
         let guess2 = if parameter == ModelParam::Omega {
             None
         } else {
@@ -245,6 +246,13 @@ pub(super) fn curve_study(
             format!("ends short of the far end (stop {:?})", branches[0].stop)
         };
         let _ = writeln!(md, "The branch from the start {why}; branch 1 is traced from the other end.\n");
+    } else if short {
+        let _ = writeln!(
+            md,
+            "The branch from the start does not reach {pname} = {} (stop {:?}), and no branch could be traced \
+             from there (the solve at that end or its continuation failed): the range beyond it is not covered.\n",
+            range.1, branches[0].stop
+        );
     }
     if parameter != ModelParam::Omega {
         let _ = writeln!(md, "At Omega = {omega}.\n");

@@ -463,11 +463,11 @@ mod tests {
     }
 
     /// Two steps at a time give the one-step factors and pivots bit for bit:
-    /// orders 1 .. 33 (odd and even), dense matrices, ones with many zero
-    /// entries (the skipped updates) and with zero columns (zero pivots).
+    /// every order the unblocked LU serves (odd and even), dense matrices, ones
+    /// with many zero entries (the skipped updates) and with zero columns (zero pivots).
     #[test]
     fn two_step_elimination_equals_one_step_bit_for_bit() {
-        for n in 1..34 {
+        for n in 1..=SMALL_ORDER {
             for variant in 0..3 {
                 let mut a = uniform(n * n);
                 if variant >= 1 {

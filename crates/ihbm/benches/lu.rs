@@ -1,7 +1,9 @@
 //! `DenseLu` (its own unblocked LU up to `dense::SMALL_ORDER`, faer's above)
 //! against faer's partial-pivot LU called directly, factor and solve of one
-//! right-hand side, at the orders the harmonic-balance systems have: the
-//! crossover that sets `SMALL_ORDER` (BENCHMARKS.md, fourteenth pass).
+//! right-hand side, at orders the harmonic-balance systems have: below
+//! `SMALL_ORDER` the two factorisations side by side, above it `DenseLu`'s
+//! checks on top of faer (BENCHMARKS.md, fourteenth pass, has the unblocked
+//! LU beyond `SMALL_ORDER` too, from a timing loop that is not kept).
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -9,14 +11,16 @@ use faer::perm::PermRef;
 use faer::{MatMut, MatRef, Par};
 use ihbm::dense::DenseLu;
 
-/// A well-conditioned random `n x n` matrix (column-major): entries in
-/// `[-0.5, 0.5)` plus 3 on the diagonal.
+/// A random `n x n` matrix (column-major), diagonally dominant enough to be
+/// well conditioned at every order here: entries in `[-0.5, 0.5)` plus
+/// `3 + sqrt(n)` on the diagonal.
 fn matrix(n: usize) -> Vec<f64> {
     let mut state = 11u64;
     (0..n * n)
         .map(|k| {
             state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 + if k % (n + 1) == 0 { 3.0 } else { 0.0 }
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                + if k % (n + 1) == 0 { 3.0 + (n as f64).sqrt() } else { 0.0 }
         })
         .collect()
 }

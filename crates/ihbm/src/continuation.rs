@@ -910,7 +910,10 @@ impl Continuation {
     /// `slope`, the test's slope there), every one a trial point corrected
     /// onto the branch, until a step is below [`POLISH_TOL`] and the precise
     /// test has fallen below [`POLISH_RESIDUAL`] of its value at `located` (a
-    /// jump of the precise test shrinks the steps too, but not the value).
+    /// jump of the precise test shrinks the steps too, but not the value). A
+    /// step below `POLISH_TOL` before the value has fallen is taken once (the
+    /// first slope, a chord across the trial points, may be a few per cent
+    /// off), on the slope before it.
     /// The polished trial with its precise tests; `None` (keep `located`)
     /// where the monitor has no precise test, where the precise test at
     /// `located` exceeds [`POLISH_DISAGREEMENT`] of the step's end values (it
@@ -943,24 +946,33 @@ impl Continuation {
             return None;
         }
         let (mut s0, mut f0) = (sigma, first);
-        let mut last = None;
+        let (mut last, mut stepped_on) = (None, false);
         for _ in 0..POLISH_STEPS {
             let s1 = s0 - f0 / slope;
             if !(s1 > 0.0 && s1 < h) {
                 return None;
             }
-            if (s1 - s0).abs() <= tol {
+            let short = (s1 - s0).abs() <= tol;
+            if short {
                 // the precise zero within `tol` of the located one: keep that
                 last.as_ref()?;
                 if f0.abs() <= POLISH_RESIDUAL * first.abs() {
                     return last;
                 }
-                // not fallen yet (a first slope too rough to land it, or a jump): step on
+                // not fallen after a step on: a jump, whose steps shrink but not its value
+                if stepped_on {
+                    return None;
+                }
+                // not fallen yet (a first slope too rough to land it): one step on
+                stepped_on = true;
             }
             let trial = self.trial_at(sys, from, to, s1)?;
             let tests = precise(mon, &trial.0, &trial.1)?;
             let f1 = tests[k];
-            slope = (f1 - f0) / (s1 - s0);
+            // a chord shorter than `tol` is within the test's noise: the last slope stands
+            if !short {
+                slope = (f1 - f0) / (s1 - s0);
+            }
             (s0, f0) = (s1, f1);
             last = Some((s1, trial, tests));
         }
@@ -1169,10 +1181,28 @@ mod tests {
         }
     }
 
+    /// The same branch's test with a precise one that jumps across zero at
+    /// `.0` (a contact change), counting its evaluations in `.1`.
+    struct Jump(f64, usize);
+    impl BranchMonitor for Jump {
+        fn count(&self) -> usize {
+            1
+        }
+        fn tests(&mut self, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) {
+            out[0] = lambda - 0.5;
+        }
+        fn precise_tests(&mut self, _k: usize, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) -> bool {
+            self.1 += 1;
+            out[0] = if lambda < self.0 { -2e-9 } else { 2e-9 };
+            true
+        }
+    }
+
     /// A polish whose first secant step, on a slope a few per cent off, leaves
     /// more than [`POLISH_RESIDUAL`] of the precise test steps on to its zero
     /// (it gave up there and kept the unpolished zero, 2e-9 away); a
-    /// precise zero within [`POLISH_TOL`] of the located one keeps that.
+    /// precise zero within [`POLISH_TOL`] of the located one keeps that; a
+    /// jump of the precise test is not polished.
     #[test]
     fn a_polish_on_a_rough_first_slope_steps_on_to_the_precise_zero() {
         let diag = std::f64::consts::FRAC_1_SQRT_2;
@@ -1198,6 +1228,17 @@ mod tests {
                 assert!((yp[1] - zero).abs() < 1e-12, "polished to {} for the zero at {zero}", yp[1]);
                 assert!(tests[0].abs() < 1e-12, "precise test {} there", tests[0]);
             }
+        }
+        // a jump of the precise test: its steps shrink, its value does not
+        // fall. Here the secant bounces until the steps run out; with the
+        // jump 5e-11 past the located zero (a first step of 1.5e-10 across
+        // it), the next step is below `POLISH_TOL`, is taken once, and the
+        // polish stops at the one after: three precise evaluations.
+        for (at, slope, evaluations) in [(1.3e-9, diag, POLISH_STEPS + 1), (5e-11, 2e-9 / 1.5e-10, 3)] {
+            let mut jump = Jump(0.5 + at, 0);
+            let got = c.polish(&mut Line, &mut jump, (&from, &to, 0), (sigma, &y, &to.tangent), slope);
+            assert!(got.is_none(), "a jump polished to {:?}", got.map(|g| g.1 .0));
+            assert_eq!(jump.1, evaluations, "precise evaluations on the jump {at} away");
         }
     }
 

@@ -546,10 +546,11 @@ mod tests {
         assert!(out.iter().all(|v| v.to_bits() == want.to_bits()), "{out:?} vs {want:?}");
     }
 
-    /// Both factorisations: the unblocked one (order 23, 32) and faer's (80).
+    /// Both factorisations: the unblocked one (order 23 and `SMALL_ORDER`) and
+    /// faer's (the order after it, and 80).
     #[test]
     fn solves_a_random_system_and_detects_singularity() {
-        for n in [23, SMALL_ORDER, 80] {
+        for n in [23, SMALL_ORDER, SMALL_ORDER + 1, 80] {
             check(n, 3.0);
             check(n, 0.0);
         }

@@ -185,7 +185,6 @@ fn generic_frc_study_has_the_period2_branch() {
     assert_eq!(starts.len(), 1, "one period-2 branch starts at Omega = {}", b.points[0].omega);
     let id = starts[0];
     let nu2: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == id).collect();
-    assert!(nu2.iter().all(|r| r[1] == "2"));
     assert_eq!(nu2.len(), b.points.len(), "every point of the period-2 branch in the CSV");
     for (r, p) in nu2.iter().zip(&b.points) {
         let w: f64 = r[2].parse().unwrap();

@@ -247,11 +247,18 @@ pub(super) fn curve_study(
         };
         let _ = writeln!(md, "The branch from the start {why}; branch 1 is traced from the other end.\n");
     } else if short {
+        let farthest = branches[0].points.iter().map(|p| p.lambda).fold(range.0, |f, l| {
+            if (l - range.0).abs() > (f - range.0).abs() {
+                l
+            } else {
+                f
+            }
+        });
         let _ = writeln!(
             md,
-            "The branch from the start does not reach {pname} = {} (stop {:?}), and no branch could be traced \
-             from there (the solve at that end or its continuation failed): the range beyond it is not covered.\n",
-            range.1, branches[0].stop
+            "The branch from the start reaches {pname} = {farthest:.6} at the farthest (stop {:?}), and no branch \
+             could be traced from {pname} = {}: the range between them is not covered.\n",
+            branches[0].stop, range.1
         );
     }
     if parameter != ModelParam::Omega {

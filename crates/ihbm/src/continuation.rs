@@ -1144,9 +1144,7 @@ mod tests {
         assert_eq!(signs, [1.0, -1.0, -1.0, 1.0]);
     }
 
-    /// The branch `a = lambda` (one unknown); its test is `lambda - 0.5`, the
-    /// precise one the curved `(lambda - z)(1 + 20 (lambda - z))` with its zero
-    /// `z` a little away.
+    /// The branch `a = lambda` (one unknown).
     struct Line;
     impl HbSystem for Line {
         fn dim(&self) -> usize {
@@ -1166,8 +1164,14 @@ mod tests {
             Ok(())
         }
     }
-    struct Curved(f64);
-    impl BranchMonitor for Curved {
+
+    /// The test `lambda - 0.5` on [`Line`], its precise test `precise(lambda)`,
+    /// whose evaluations it counts.
+    struct Precise<F: Fn(f64) -> f64> {
+        precise: F,
+        evaluations: usize,
+    }
+    impl<F: Fn(f64) -> f64> BranchMonitor for Precise<F> {
         fn count(&self) -> usize {
             1
         }
@@ -1175,27 +1179,21 @@ mod tests {
             out[0] = lambda - 0.5;
         }
         fn precise_tests(&mut self, _k: usize, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) -> bool {
-            let d = lambda - self.0;
-            out[0] = d * (1.0 + 20.0 * d);
+            self.evaluations += 1;
+            out[0] = (self.precise)(lambda);
             true
         }
     }
 
-    /// The same branch's test with a precise one that jumps across zero at
-    /// `.0` (a contact change), counting its evaluations in `.1`.
-    struct Jump(f64, usize);
-    impl BranchMonitor for Jump {
-        fn count(&self) -> usize {
-            1
-        }
-        fn tests(&mut self, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) {
-            out[0] = lambda - 0.5;
-        }
-        fn precise_tests(&mut self, _k: usize, _a: &[f64], lambda: f64, _t: &[f64], out: &mut [f64]) -> bool {
-            self.1 += 1;
-            out[0] = if lambda < self.0 { -2e-9 } else { 2e-9 };
-            true
-        }
+    /// A curved precise test, `(lambda - z)(1 + 20 (lambda - z))`, its zero `z`
+    /// a little away from the test's.
+    fn curved(z: f64) -> Precise<impl Fn(f64) -> f64> {
+        Precise { precise: move |l| (l - z) * (1.0 + 20.0 * (l - z)), evaluations: 0 }
+    }
+
+    /// A precise test that jumps across zero at `z` (a contact change).
+    fn jump(z: f64) -> Precise<impl Fn(f64) -> f64> {
+        Precise { precise: move |l| if l < z { -2e-9 } else { 2e-9 }, evaluations: 0 }
     }
 
     /// A polish whose first secant step, on a slope a few per cent off, leaves
@@ -1222,7 +1220,7 @@ mod tests {
             [(0.5 + 2e-9, 1.03, true), (0.5 + 1e-12, 1.03, false), (0.5 + 4e-9, 1.0, true)]
         {
             let slope = diag * slope_error;
-            let got = c.polish(&mut Line, &mut Curved(zero), (&from, &to, 0), (sigma, &y, &to.tangent), slope);
+            let got = c.polish(&mut Line, &mut curved(zero), (&from, &to, 0), (sigma, &y, &to.tangent), slope);
             assert_eq!(got.is_some(), polished, "zero {zero}, slope off by {slope_error}");
             if let Some((_, (yp, _, _), tests)) = got {
                 assert!((yp[1] - zero).abs() < 1e-12, "polished to {} for the zero at {zero}", yp[1]);
@@ -1235,10 +1233,10 @@ mod tests {
         // it), the next step is below `POLISH_TOL`, is taken once, and the
         // polish stops at the one after: three precise evaluations.
         for (at, slope, evaluations) in [(1.3e-9, diag, POLISH_STEPS + 1), (5e-11, 2e-9 / 1.5e-10, 3)] {
-            let mut jump = Jump(0.5 + at, 0);
-            let got = c.polish(&mut Line, &mut jump, (&from, &to, 0), (sigma, &y, &to.tangent), slope);
+            let mut mon = jump(0.5 + at);
+            let got = c.polish(&mut Line, &mut mon, (&from, &to, 0), (sigma, &y, &to.tangent), slope);
             assert!(got.is_none(), "a jump polished to {:?}", got.map(|g| g.1 .0));
-            assert_eq!(jump.1, evaluations, "precise evaluations on the jump {at} away");
+            assert_eq!(mon.evaluations, evaluations, "precise evaluations on the jump {at} away");
         }
     }
 

@@ -213,8 +213,14 @@ pub(super) fn curve_study(
     let mut branches = vec![first];
     // a branch that turns back at a fold and leaves through its start does not
     // cover the range: a second branch is traced from the other end
-    let reached = branches[0].points.iter().map(|p| (p.lambda - range.0).abs()).fold(0.0, f64::max);
-    let short = reached < 0.999 * (range.1 - range.0).abs();
+    let farthest = branches[0].points.iter().map(|p| p.lambda).fold(range.0, |f, l| {
+        if (l - range.0).abs() > (f - range.0).abs() {
+            l
+        } else {
+            f
+        }
+    });
+    let short = (farthest - range.0).abs() < 0.999 * (range.1 - range.0).abs();
     if short {
         let guess2 = if parameter == ModelParam::Omega {
             None
@@ -247,13 +253,6 @@ pub(super) fn curve_study(
         };
         let _ = writeln!(md, "The branch from the start {why}; branch 1 is traced from the other end.\n");
     } else if short {
-        let farthest = branches[0].points.iter().map(|p| p.lambda).fold(range.0, |f, l| {
-            if (l - range.0).abs() > (f - range.0).abs() {
-                l
-            } else {
-                f
-            }
-        });
         let _ = writeln!(
             md,
             "The branch from the start reaches {pname} = {farthest:.6} at the farthest (stop {:?}), and no branch \

@@ -23,10 +23,14 @@
 //! (`sigma_k = +1` at a drive-flank switch, `-1` at a back-flank one) by Newton
 //! from the harmonic-balance orbit, `t0` the middle of the longest piece. The
 //! flow of a piece is that of the augmented linear system of `(y, 1)` in
-//! Magnus-4 steps (the steps of the monodromy), so the refined switching times
-//! are those of the piecewise-linear orbit to the accuracy of those steps, and
-//! the monodromy on them gives its multipliers (along a curve, the monodromy
-//! from `t0` that Newton's last Jacobian holds). The orbit's mode sequence is
+//! Magnus-4 steps on a grid of cells fixed in time (at most the monodromy's
+//! step; partial steps from a switching time to the grid and back), so the
+//! refined switching times are those of the piecewise-linear orbit to the
+//! accuracy of those steps, and the monodromy on them gives its multipliers
+//! (along a curve, the monodromy from `t0` that Newton's last Jacobian holds).
+//! Newton's passes after the first reuse the flows of the whole cells of the
+//! pass before: after its first step the switching times move within their
+//! cells. The orbit's mode sequence is
 //! kept: where the refined times would reorder (a contact interval vanishing
 //! at grazing) the refinement reports it instead of guessing. Along a curve,
 //! Newton starts from the series' start moved by the last refinement's
@@ -129,9 +133,12 @@ struct Plan {
     period: f64,
     switches: Vec<Switch>,
     pieces: Vec<Piece>,
-    /// Magnus steps of each piece, fixed from the series' piece lengths so that
-    /// the discrete flow (and the residual) is smooth in the switching times.
+    /// Magnus steps of each piece for the extrema, fixed from the series'
+    /// piece lengths.
     steps: Vec<usize>,
+    /// The Newton passes' grid of Magnus steps, `t0 + j cell` (`j = 0 .. T / cell`):
+    /// the largest step that divides the period ([`AffineFlow::piece_flow`]).
+    cell: f64,
 }
 
 /// A harmonic-balance orbit: stacked coefficients (`[a_0, a_1..a_N, b_1..b_N]`
@@ -396,7 +403,8 @@ fn plan(model: &Model, w: f64, ivs: &[&[ContactInterval]], max_step: f64) -> Res
         })
         .collect();
     let steps = cuts.windows(2).map(|c| ((c[1] - c[0]) / max_step).ceil().max(1.0) as usize).collect();
-    Ok(Plan { t0, period, switches, pieces, steps })
+    let cell = period / (period / max_step).ceil().max(1.0);
+    Ok(Plan { t0, period, switches, pieces, steps, cell })
 }
 
 /// The contact state of an element at slow time `tau` (drive for a spring).
@@ -470,6 +478,17 @@ struct AffineFlow<'a> {
     /// The stiffness, STE and forcing at one time (`gearmodel::Phasors`).
     waves: gearmodel::Phasors,
     z: Vec<f64>,
+    /// Of every piece of the (one) plan of this flow, its whole grid cells
+    /// and their flow from the last pass ([`AffineFlow::piece_flow`]).
+    runs: Vec<Option<CellRun>>,
+}
+
+/// The grid cells `first .. last` (grid points `t0 + first cell` to
+/// `t0 + last cell`) inside a piece, and the product of their flows.
+struct CellRun {
+    first: usize,
+    last: usize,
+    flow: Vec<f64>,
 }
 
 impl<'a> AffineFlow<'a> {
@@ -489,6 +508,7 @@ impl<'a> AffineFlow<'a> {
             stiffness: z(model.elements.len()),
             waves: gearmodel::Phasors::new(model),
             z: z(big),
+            runs: Vec::new(),
         }
     }
 
@@ -547,13 +567,15 @@ impl<'a> AffineFlow<'a> {
 
     /// Advance `y` (length `2n + 1`, last entry 1) from `t0` to `t1` in
     /// `steps` Magnus steps with the contact set of `piece`, and multiply `phi`
-    /// (order `2n + 1`) by the step flows when given.
+    /// (order `2n + 1`) by the step flows, each when given. `t1 < t0` flows
+    /// backward: a Magnus-4 step of `-h` is the inverse of the step of `h`
+    /// (its Gauss points are the same).
     fn advance(
         &mut self,
         (t0, t1): (f64, f64),
         piece: &Piece,
         steps: usize,
-        y: &mut [f64],
+        mut y: Option<&mut [f64]>,
         mut phi: Option<&mut [f64]>,
     ) {
         let big = 2 * self.n + 1;
@@ -569,8 +591,10 @@ impl<'a> AffineFlow<'a> {
             self.augmented_at((cs * c1 - sn * s1, sn * c1 + cs * s1), piece, false);
             self.augmented_at((cs * c2 - sn * s2, sn * c2 + cs * s2), piece, true);
             self.w.magnus_step(h, big);
-            mat_vec(&self.w.e, y, &mut self.z);
-            y.copy_from_slice(&self.z);
+            if let Some(y) = y.as_deref_mut() {
+                mat_vec(&self.w.e, y, &mut self.z);
+                y.copy_from_slice(&self.z);
+            }
             if let Some(phi) = phi.as_deref_mut() {
                 self.w.apply_exp(phi, big);
             }
@@ -609,14 +633,13 @@ impl<'a> AffineFlow<'a> {
         let (d, big, m) = (2 * self.n, 2 * self.n + 1, plan.switches.len());
         Self::check_order(plan, x, d)?;
         let cuts = Self::cuts(plan, x, d);
+        let flows: Vec<Vec<f64>> = (0..=m).map(|k| self.piece_flow(plan, k, (cuts[k], cuts[k + 1]))).collect();
         let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
-        // the state at every cut, the flow of every piece, the flow from t0 to every cut
-        let (mut at_cut, mut flows, mut upto) = (vec![y.clone()], Vec::with_capacity(m + 1), vec![identity(big)]);
-        for k in 0..=m {
-            let mut e = identity(big);
-            self.advance((cuts[k], cuts[k + 1]), &plan.pieces[k], plan.steps[k], &mut y, Some(&mut e));
-            upto.push(matmul_new(&e, &upto[k], big));
-            flows.push(e);
+        // the state at every cut and the flow from t0 to every cut
+        let (mut at_cut, mut upto) = (vec![y.clone()], vec![identity(big)]);
+        for (k, e) in flows.iter().enumerate() {
+            mat_vec(e, &at_cut[k], &mut y);
+            upto.push(matmul_new(e, &upto[k], big));
             at_cut.push(y.clone());
             if let Some(s) = plan.switches.get(k) {
                 r[d + k] = self.deflection(s, cuts[k + 1], &y).0 - s.surface;
@@ -655,6 +678,66 @@ impl<'a> AffineFlow<'a> {
         Ok(())
     }
 
+    /// The flow of piece `k` over `(a, b)` (augmented, order `2n + 1`), in
+    /// Magnus steps on the plan's grid of cells: a partial step from `a` to the
+    /// first grid point after it, the whole cells up to the last grid point
+    /// before `b`, a partial step to `b`.
+    ///
+    /// The discrete flow is a function of the cuts alone (Newton from any start
+    /// solves the same discrete equations), continuous in them, and its whole
+    /// cells do not move with them: after Newton's first step the switching
+    /// times move by far less than a cell, so a pass reuses each piece's run of
+    /// whole cells from the pass before and takes the two partial steps only.
+    fn piece_flow(&mut self, plan: &Plan, k: usize, (a, b): (f64, f64)) -> Vec<f64> {
+        let big = 2 * self.n + 1;
+        let grid = |j: usize| plan.t0 + j as f64 * plan.cell;
+        // the first grid point after a and the last before b
+        let mut first = ((a - plan.t0) / plan.cell).floor().max(0.0) as usize + 1;
+        while first > 1 && grid(first - 1) > a {
+            first -= 1;
+        }
+        while grid(first) <= a {
+            first += 1;
+        }
+        let mut last = ((b - plan.t0) / plan.cell).ceil().max(1.0) as usize - 1;
+        while grid(last + 1) < b {
+            last += 1;
+        }
+        while last > 0 && grid(last) >= b {
+            last -= 1;
+        }
+        let piece = &plan.pieces[k];
+        if first > last {
+            return self.flow_between((a, b), piece, 1);
+        }
+        if self.runs.len() != plan.pieces.len() {
+            self.runs = (0..plan.pieces.len()).map(|_| None).collect();
+        }
+        let run = match self.runs[k].take() {
+            Some(run) if (run.first, run.last) == (first, last) => run,
+            _ => {
+                let flow = if first == last {
+                    identity(big)
+                } else {
+                    self.flow_between((grid(first), grid(last)), piece, last - first)
+                };
+                CellRun { first, last, flow }
+            }
+        };
+        let into = self.flow_between((a, grid(first)), piece, 1);
+        let out = self.flow_between((grid(last), b), piece, 1);
+        let flow = matmul_new(&out, &matmul_new(&run.flow, &into, big), big);
+        self.runs[k] = Some(run);
+        flow
+    }
+
+    /// The flow from `t0` to `t1` in `steps` Magnus steps with the contact set of `piece`.
+    fn flow_between(&mut self, span: (f64, f64), piece: &Piece, steps: usize) -> Vec<f64> {
+        let mut e = identity(2 * self.n + 1);
+        self.advance(span, piece, steps, None, Some(&mut e));
+        e
+    }
+
     /// `(B_before(t) - B_after(t)) y` at switch `j`: the derivative of the end
     /// state's flow with respect to moving the switch.
     fn field_jump(&mut self, plan: &Plan, j: usize, t: f64, y: &[f64]) -> Vec<f64> {
@@ -682,7 +765,7 @@ impl<'a> AffineFlow<'a> {
             for s in 0..plan.steps[k] {
                 let ta = c[0] + h * s as f64;
                 let start = y.clone();
-                self.advance((ta, ta + h), piece, 1, &mut y, None);
+                self.advance((ta, ta + h), piece, 1, Some(&mut y), None);
                 for (e, ex) in ex.iter_mut().enumerate() {
                     let (ua, dua) = self.element_deflection(e, ta, &start);
                     let (ub, dub) = self.element_deflection(e, ta + h, &y);
@@ -703,7 +786,7 @@ impl<'a> AffineFlow<'a> {
     fn extremum_in_step(&mut self, e: usize, (ta, h): (f64, f64), piece: &Piece, start: &[f64], du: (f64, f64)) -> f64 {
         let at = |flow: &mut Self, tau: f64| {
             let mut y = start.to_vec();
-            flow.advance((ta, ta + tau), piece, 1, &mut y, None);
+            flow.advance((ta, ta + tau), piece, 1, Some(&mut y), None);
             flow.element_deflection(e, ta + tau, &y)
         };
         let (mut lo, mut hi, mut flo, mut fhi) = (0.0, h, du.0, du.1);
@@ -752,11 +835,11 @@ impl<'a> AffineFlow<'a> {
             let steps = |a: f64, b: f64| ((b - a) / max_step).ceil().max(1.0) as usize;
             let t = plan.period;
             if c[0] < t && t < c[1] {
-                self.advance((c[0], t), piece, steps(c[0], t), &mut y, Some(&mut p1));
-                self.advance((t, c[1]), piece, steps(t, c[1]), &mut y, Some(&mut p2));
+                self.advance((c[0], t), piece, steps(c[0], t), Some(&mut y), Some(&mut p1));
+                self.advance((t, c[1]), piece, steps(t, c[1]), Some(&mut y), Some(&mut p2));
             } else {
                 let phi = if c[1] <= t { &mut p1 } else { &mut p2 };
-                self.advance((c[0], c[1]), piece, steps(c[0], c[1]), &mut y, Some(phi));
+                self.advance((c[0], c[1]), piece, steps(c[0], c[1]), Some(&mut y), Some(phi));
             }
         }
         let prod = matmul_new(&p1, &p2, big);
@@ -850,21 +933,29 @@ mod tests {
     /// The pass's Jacobian (vector-field jumps carried through the later
     /// pieces, the switch rates on the diagonal) against central differences
     /// of its residual, away from an orbit so that every jump is nonzero.
-    #[test]
-    fn jacobian_matches_central_differences() {
+    /// The mesh (drive, back and separated) and a bearing with a clearance:
+    /// the plan of their six switches at `omega` (steps of 0.02), and a start
+    /// `x` off the series' switching times.
+    fn six_switches(model: &Model, omega: f64) -> (Plan, Vec<f64>) {
         use ContactState::{Back, Drive, Separated};
-        let model = model();
         let two_pi = fourier::TWO_PI;
         let mesh = [iv(0.0, 1.0, Drive), iv(1.0, 2.2, Separated), iv(2.2, 4.0, Back), iv(4.0, 5.1, Separated)];
         let mesh: Vec<_> = mesh.into_iter().chain([iv(5.1, two_pi, Drive)]).collect();
         let bearing = [iv(0.0, 0.7, Separated), iv(0.7, 3.1, Drive), iv(3.1, two_pi, Separated)];
         let ivs: Vec<&[ContactInterval]> = vec![&mesh, &bearing];
-        let (omega, nu) = (0.9, 1);
-        let plan = plan(&model, omega / nu as f64, &ivs, 0.02).unwrap();
+        let plan = plan(model, omega, &ivs, 0.02).unwrap();
         assert_eq!(plan.switches.len(), 6);
-        let mut flow = AffineFlow::new(&model, omega, MonodromyOptions { max_step: 0.02 });
         let mut x = vec![0.2, -0.1, 0.05, 0.3];
         x.extend(plan.switches.iter().map(|s| s.time + 0.01));
+        (plan, x)
+    }
+
+    #[test]
+    fn jacobian_matches_central_differences() {
+        let model = model();
+        let omega = 0.9;
+        let (plan, x) = six_switches(&model, omega);
+        let mut flow = AffineFlow::new(&model, omega, MonodromyOptions { max_step: 0.02 });
         let dim = x.len();
         let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
         flow.pass(&plan, &x, &mut r, &mut jac).unwrap();
@@ -887,6 +978,59 @@ mod tests {
         // the jumps are really exercised: a switching-time column has entries off its diagonal
         assert!((0..dim).any(|i| i != 4 && jac[4 * dim + i].abs() > 1e-3));
         assert!(worst < 1e-7);
+    }
+
+    /// A pass reuses the whole grid cells of the pass before: a pass after
+    /// others gives, bit for bit, the residual and Jacobian of the same pass
+    /// on a fresh flow, where the switching times moved within their cells
+    /// and where they moved across grid points. And the flow is continuous
+    /// where a switching time crosses a grid point (a cell lost or counted
+    /// twice at a piece's end would leave a jump of the order of the cell).
+    #[test]
+    fn passes_reuse_their_cells_and_stay_continuous_across_grid_points() {
+        let model = model();
+        let omega = 0.9;
+        let (plan, x) = six_switches(&model, omega);
+        let opts = MonodromyOptions { max_step: 0.02 };
+        let dim = x.len();
+        let pass = |flow: &mut AffineFlow, x: &[f64]| {
+            let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
+            flow.pass(&plan, x, &mut r, &mut jac).unwrap();
+            (r, jac)
+        };
+        let mut warm = AffineFlow::new(&model, omega, opts);
+        pass(&mut warm, &x);
+        let within = |x: &[f64], dt: f64| -> Vec<f64> {
+            x.iter().enumerate().map(|(i, v)| if i >= 4 { v + dt * (i as f64 - 6.5) } else { *v }).collect()
+        };
+        let cells = |flow: &AffineFlow| -> Vec<(usize, usize)> {
+            flow.runs.iter().flatten().map(|r| (r.first, r.last)).collect()
+        };
+        // within their cells, across grid points, and back
+        for (moved, across) in [(within(&x, 1e-7), false), (within(&x, 3e-3), true), (within(&x, 1e-7), true)] {
+            let before = cells(&warm);
+            assert_eq!(before.len(), plan.pieces.len(), "every piece here has whole cells");
+            let again = pass(&mut warm, &moved);
+            assert_eq!(cells(&warm) != before, across, "cells before {before:?}, after {:?}", cells(&warm));
+            let fresh = pass(&mut AffineFlow::new(&model, omega, opts), &moved);
+            assert!(again == fresh, "a reused pass differs from a fresh one");
+        }
+        // switch 2 put on a grid point, then just before and after it
+        let k = 2;
+        let j = ((x[4 + k] - plan.t0) / plan.cell).round();
+        let on = plan.t0 + j * plan.cell;
+        let residual_at = |t: f64| {
+            let mut at = x.clone();
+            at[4 + k] = t;
+            pass(&mut AffineFlow::new(&model, omega, opts), &at).0
+        };
+        let (before, after) = (residual_at(on - 1e-12), residual_at(on + 1e-12));
+        let jump = before.iter().zip(&after).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(jump < 1e-10, "the residual jumps by {jump:e} across a grid point");
+        // the residual does move with the switching time at this rate
+        let far = residual_at(on + 1e-6);
+        let moved = far.iter().zip(&after).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(moved > 1e-8, "the residual hardly moves: {moved:e}");
     }
 
     /// A correction moves the series' start of a plan with the same switches

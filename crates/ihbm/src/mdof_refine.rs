@@ -24,13 +24,14 @@
 //! from the harmonic-balance orbit, `t0` the middle of the longest piece. The
 //! flow of a piece is that of the augmented linear system of `(y, 1)` in
 //! Magnus-4 steps on a grid of cells fixed in time (at most the monodromy's
-//! step; partial steps from a switching time to the grid and back), so the
+//! step; partial steps between a switching time and its nearest grid
+//! points), so the
 //! refined switching times are those of the piecewise-linear orbit to the
 //! accuracy of those steps, and the monodromy on them gives its multipliers
 //! (along a curve, the monodromy from `t0` that Newton's last Jacobian holds).
 //! Newton's passes after the first reuse the flows of the whole cells of the
-//! pass before: after its first step the switching times move within their
-//! cells. The orbit's mode sequence is
+//! pass before: after its first step the switching times usually move within
+//! their cells. The orbit's mode sequence is
 //! kept: where the refined times would reorder (a contact interval vanishing
 //! at grazing) the refinement reports it instead of guessing. Along a curve,
 //! Newton starts from the series' start moved by the last refinement's
@@ -137,7 +138,8 @@ struct Plan {
     /// piece lengths.
     steps: Vec<usize>,
     /// The Newton passes' grid of Magnus steps, `t0 + j cell` (`j = 0 .. T / cell`):
-    /// the largest step that divides the period ([`AffineFlow::piece_flow`]).
+    /// the largest step not above the monodromy's that divides the period
+    /// ([`AffineFlow::piece_flow`]).
     cell: f64,
 }
 
@@ -272,7 +274,7 @@ fn refine(
     let n = model.dof();
     let d = 2 * n;
     let y0 = series_state(orbit.coeffs, n, orbit.harmonics, w, plan.t0);
-    let mut flow = AffineFlow::new(model, orbit.omega, opts);
+    let mut flow = AffineFlow::new(model, orbit.omega);
     let cold: Vec<f64> = y0.iter().copied().chain(plan.switches.iter().map(|s| s.time)).collect();
     let mut solve = |start: &[f64]| -> Result<_, RefineError> {
         let mut x = start.to_vec();
@@ -469,7 +471,6 @@ struct AffineFlow<'a> {
     n: usize,
     /// `M^-1`, row-major `n x n`.
     minv: Vec<f64>,
-    max_step: f64,
     /// The Magnus scratch of order `2n + 1`: `a1`, `a2` hold the augmented matrices.
     w: FlowScratch,
     force: Vec<f64>,
@@ -478,9 +479,9 @@ struct AffineFlow<'a> {
     /// The stiffness, STE and forcing at one time (`gearmodel::Phasors`).
     waves: gearmodel::Phasors,
     z: Vec<f64>,
-    /// Of every piece of the (one) plan of this flow, its whole grid cells
-    /// and their flow from the last pass ([`AffineFlow::piece_flow`]).
-    runs: Vec<Option<CellRun>>,
+    /// Of every piece, its whole grid cells and their flow from the last pass
+    /// ([`AffineFlow::piece_flow`]), for the plan of this `(t0, cell, pieces)`.
+    runs: ((f64, f64, usize), Vec<Option<CellRun>>),
 }
 
 /// The grid cells `first .. last` (grid points `t0 + first cell` to
@@ -492,7 +493,7 @@ struct CellRun {
 }
 
 impl<'a> AffineFlow<'a> {
-    fn new(model: &'a Model, omega: f64, opts: MonodromyOptions) -> Self {
+    fn new(model: &'a Model, omega: f64) -> Self {
         let n = model.dof();
         let big = 2 * n + 1;
         let z = |k: usize| vec![0.0; k];
@@ -502,13 +503,12 @@ impl<'a> AffineFlow<'a> {
             omega,
             n,
             minv: crate::mdof_floquet::mass_inverse(model),
-            max_step: opts.max_step,
             w: FlowScratch::new(big),
             force: z(n),
             stiffness: z(model.elements.len()),
             waves: gearmodel::Phasors::new(model),
             z: z(big),
-            runs: Vec::new(),
+            runs: ((f64::NAN, f64::NAN, 0), Vec::new()),
         }
     }
 
@@ -567,9 +567,7 @@ impl<'a> AffineFlow<'a> {
 
     /// Advance `y` (length `2n + 1`, last entry 1) from `t0` to `t1` in
     /// `steps` Magnus steps with the contact set of `piece`, and multiply `phi`
-    /// (order `2n + 1`) by the step flows, each when given. `t1 < t0` flows
-    /// backward: a Magnus-4 step of `-h` is the inverse of the step of `h`
-    /// (its Gauss points are the same).
+    /// (order `2n + 1`) by the step flows, each when given.
     fn advance(
         &mut self,
         (t0, t1): (f64, f64),
@@ -633,7 +631,7 @@ impl<'a> AffineFlow<'a> {
         let (d, big, m) = (2 * self.n, 2 * self.n + 1, plan.switches.len());
         Self::check_order(plan, x, d)?;
         let cuts = Self::cuts(plan, x, d);
-        let flows: Vec<Vec<f64>> = (0..=m).map(|k| self.piece_flow(plan, k, (cuts[k], cuts[k + 1]))).collect();
+        let flows: Vec<Vec<f64>> = (0..=m).map(|k| self.piece_flow(plan, k, (cuts[k], cuts[k + 1]), true)).collect();
         let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
         // the state at every cut and the flow from t0 to every cut
         let (mut at_cut, mut upto) = (vec![y.clone()], vec![identity(big)]);
@@ -679,55 +677,48 @@ impl<'a> AffineFlow<'a> {
     }
 
     /// The flow of piece `k` over `(a, b)` (augmented, order `2n + 1`), in
-    /// Magnus steps on the plan's grid of cells: a partial step from `a` to the
-    /// first grid point after it, the whole cells up to the last grid point
-    /// before `b`, a partial step to `b`.
+    /// Magnus steps on the plan's grid of cells ([`cells_inside`]): a partial
+    /// step from `a` to the first grid point, the whole cells up to the last
+    /// grid point, a partial step from there to `b`.
     ///
     /// The discrete flow is a function of the cuts alone (Newton from any start
     /// solves the same discrete equations), continuous in them, and its whole
     /// cells do not move with them: after Newton's first step the switching
-    /// times move by far less than a cell, so a pass reuses each piece's run of
-    /// whole cells from the pass before and takes the two partial steps only.
-    fn piece_flow(&mut self, plan: &Plan, k: usize, (a, b): (f64, f64)) -> Vec<f64> {
+    /// times usually move by far less than a cell, so a pass reuses each
+    /// piece's run of whole cells from the pass before (`reuse`) and takes the
+    /// two partial steps only.
+    fn piece_flow(&mut self, plan: &Plan, k: usize, (a, b): (f64, f64), reuse: bool) -> Vec<f64> {
         let big = 2 * self.n + 1;
-        let grid = |j: usize| plan.t0 + j as f64 * plan.cell;
-        // the first grid point after a and the last before b
-        let mut first = ((a - plan.t0) / plan.cell).floor().max(0.0) as usize + 1;
-        while first > 1 && grid(first - 1) > a {
-            first -= 1;
-        }
-        while grid(first) <= a {
-            first += 1;
-        }
-        let mut last = ((b - plan.t0) / plan.cell).ceil().max(1.0) as usize - 1;
-        while grid(last + 1) < b {
-            last += 1;
-        }
-        while last > 0 && grid(last) >= b {
-            last -= 1;
-        }
         let piece = &plan.pieces[k];
-        if first > last {
+        let Some((first, last)) = cells_inside(plan, a, b) else {
             return self.flow_between((a, b), piece, 1);
+        };
+        let grid = |j: usize| plan.t0 + j as f64 * plan.cell;
+        let key = (plan.t0, plan.cell, plan.pieces.len());
+        if self.runs.0 != key {
+            self.runs = (key, (0..plan.pieces.len()).map(|_| None).collect());
         }
-        if self.runs.len() != plan.pieces.len() {
-            self.runs = (0..plan.pieces.len()).map(|_| None).collect();
-        }
-        let run = match self.runs[k].take() {
+        let kept = if reuse { self.runs.1[k].take() } else { None };
+        let run = match kept {
             Some(run) if (run.first, run.last) == (first, last) => run,
             _ => {
-                let flow = if first == last {
-                    identity(big)
-                } else {
-                    self.flow_between((grid(first), grid(last)), piece, last - first)
+                let flow = match last - first {
+                    0 => identity(big),
+                    cells => self.flow_between((grid(first), grid(last)), piece, cells),
                 };
                 CellRun { first, last, flow }
             }
         };
-        let into = self.flow_between((a, grid(first)), piece, 1);
-        let out = self.flow_between((grid(last), b), piece, 1);
-        let flow = matmul_new(&out, &matmul_new(&run.flow, &into, big), big);
-        self.runs[k] = Some(run);
+        let mut flow = run.flow.clone();
+        if a < grid(first) {
+            flow = matmul_new(&flow, &self.flow_between((a, grid(first)), piece, 1), big);
+        }
+        if grid(last) < b {
+            flow = matmul_new(&self.flow_between((grid(last), b), piece, 1), &flow, big);
+        }
+        if reuse {
+            self.runs.1[k] = Some(run);
+        }
         flow
     }
 
@@ -822,29 +813,52 @@ impl<'a> AffineFlow<'a> {
 
     /// `Phi(T, 0)` (row-major `2n x 2n`) of the orbit `x`: with the pieces cut
     /// at `t = T` as well, `P1 = Phi(T, t0)`, `P2 = Phi(t0 + T, T) = Phi(t0, 0)`
-    /// and `Phi(T, 0) = P1 P2`.
+    /// and `Phi(T, 0) = P1 P2`. On the passes' cells (whose grid repeats with
+    /// the period), so `P2 P1` is Newton's monodromy `Phi(t0 + T, t0)` with the
+    /// one cell that holds `T` taken in two steps: the same multipliers to the
+    /// Magnus error of that cell.
     fn monodromy(&mut self, plan: &Plan, x: &[f64]) -> Result<Vec<f64>, RefineError> {
         let (d, big) = (2 * self.n, 2 * self.n + 1);
         Self::check_order(plan, x, d)?;
         let cuts = Self::cuts(plan, x, d);
-        let mut y: Vec<f64> = x[..d].iter().copied().chain([1.0]).collect();
         let (mut p1, mut p2) = (identity(big), identity(big));
+        let t = plan.period;
         for (k, c) in cuts.windows(2).enumerate() {
-            let piece = &plan.pieces[k];
-            let max_step = self.max_step;
-            let steps = |a: f64, b: f64| ((b - a) / max_step).ceil().max(1.0) as usize;
-            let t = plan.period;
+            // on the passes' cells, the piece cut at T taking its own
             if c[0] < t && t < c[1] {
-                self.advance((c[0], t), piece, steps(c[0], t), Some(&mut y), Some(&mut p1));
-                self.advance((t, c[1]), piece, steps(t, c[1]), Some(&mut y), Some(&mut p2));
+                p1 = matmul_new(&self.piece_flow(plan, k, (c[0], t), false), &p1, big);
+                p2 = matmul_new(&self.piece_flow(plan, k, (t, c[1]), false), &p2, big);
             } else {
                 let phi = if c[1] <= t { &mut p1 } else { &mut p2 };
-                self.advance((c[0], c[1]), piece, steps(c[0], c[1]), Some(&mut y), Some(phi));
+                *phi = matmul_new(&self.piece_flow(plan, k, (c[0], c[1]), true), phi, big);
             }
         }
         let prod = matmul_new(&p1, &p2, big);
         Ok((0..d * d).map(|k| prod[(k / d) * big + k % d]).collect())
     }
+}
+
+/// The grid points `t0 + j cell` inside `[a, b]`: `(first, last)`, the
+/// smallest and the largest `j` with `a <= t0 + j cell <= b`; `None` when
+/// there is none. A piece shorter than a cell may hold none.
+fn cells_inside(plan: &Plan, a: f64, b: f64) -> Option<(usize, usize)> {
+    let grid = |j: usize| plan.t0 + j as f64 * plan.cell;
+    // estimates, then corrected where rounding put them one off
+    let mut first = ((a - plan.t0) / plan.cell).ceil().max(0.0) as usize;
+    while first > 0 && grid(first - 1) >= a {
+        first -= 1;
+    }
+    while grid(first) < a {
+        first += 1;
+    }
+    let mut last = ((b - plan.t0) / plan.cell).floor().max(0.0) as usize;
+    while grid(last + 1) <= b {
+        last += 1;
+    }
+    while last > 0 && grid(last) > b {
+        last -= 1;
+    }
+    (first <= last && grid(last) <= b).then_some((first, last))
 }
 
 /// `Phi(t0 + T, t0)` (row-major `d x d`) from the Jacobian `jac` (column-major,
@@ -930,9 +944,6 @@ mod tests {
         ContactInterval { start, end, state }
     }
 
-    /// The pass's Jacobian (vector-field jumps carried through the later
-    /// pieces, the switch rates on the diagonal) against central differences
-    /// of its residual, away from an orbit so that every jump is nonzero.
     /// The mesh (drive, back and separated) and a bearing with a clearance:
     /// the plan of their six switches at `omega` (steps of 0.02), and a start
     /// `x` off the series' switching times.
@@ -950,12 +961,15 @@ mod tests {
         (plan, x)
     }
 
+    /// The pass's Jacobian (vector-field jumps carried through the later
+    /// pieces, the switch rates on the diagonal) against central differences
+    /// of its residual, away from an orbit so that every jump is nonzero.
     #[test]
     fn jacobian_matches_central_differences() {
         let model = model();
         let omega = 0.9;
         let (plan, x) = six_switches(&model, omega);
-        let mut flow = AffineFlow::new(&model, omega, MonodromyOptions { max_step: 0.02 });
+        let mut flow = AffineFlow::new(&model, omega);
         let dim = x.len();
         let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
         flow.pass(&plan, &x, &mut r, &mut jac).unwrap();
@@ -991,28 +1005,27 @@ mod tests {
         let model = model();
         let omega = 0.9;
         let (plan, x) = six_switches(&model, omega);
-        let opts = MonodromyOptions { max_step: 0.02 };
         let dim = x.len();
         let pass = |flow: &mut AffineFlow, x: &[f64]| {
             let (mut r, mut jac) = (vec![0.0; dim], vec![0.0; dim * dim]);
             flow.pass(&plan, x, &mut r, &mut jac).unwrap();
             (r, jac)
         };
-        let mut warm = AffineFlow::new(&model, omega, opts);
+        let mut warm = AffineFlow::new(&model, omega);
         pass(&mut warm, &x);
-        let within = |x: &[f64], dt: f64| -> Vec<f64> {
+        let shifted = |x: &[f64], dt: f64| -> Vec<f64> {
             x.iter().enumerate().map(|(i, v)| if i >= 4 { v + dt * (i as f64 - 6.5) } else { *v }).collect()
         };
         let cells = |flow: &AffineFlow| -> Vec<(usize, usize)> {
-            flow.runs.iter().flatten().map(|r| (r.first, r.last)).collect()
+            flow.runs.1.iter().flatten().map(|r| (r.first, r.last)).collect()
         };
         // within their cells, across grid points, and back
-        for (moved, across) in [(within(&x, 1e-7), false), (within(&x, 3e-3), true), (within(&x, 1e-7), true)] {
+        for (moved, across) in [(shifted(&x, 1e-7), false), (shifted(&x, 3e-3), true), (shifted(&x, 1e-7), true)] {
             let before = cells(&warm);
             assert_eq!(before.len(), plan.pieces.len(), "every piece here has whole cells");
             let again = pass(&mut warm, &moved);
             assert_eq!(cells(&warm) != before, across, "cells before {before:?}, after {:?}", cells(&warm));
-            let fresh = pass(&mut AffineFlow::new(&model, omega, opts), &moved);
+            let fresh = pass(&mut AffineFlow::new(&model, omega), &moved);
             assert!(again == fresh, "a reused pass differs from a fresh one");
         }
         // switch 2 put on a grid point, then just before and after it
@@ -1022,7 +1035,7 @@ mod tests {
         let residual_at = |t: f64| {
             let mut at = x.clone();
             at[4 + k] = t;
-            pass(&mut AffineFlow::new(&model, omega, opts), &at).0
+            pass(&mut AffineFlow::new(&model, omega), &at).0
         };
         let (before, after) = (residual_at(on - 1e-12), residual_at(on + 1e-12));
         let jump = before.iter().zip(&after).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -1031,6 +1044,43 @@ mod tests {
         let far = residual_at(on + 1e-6);
         let moved = far.iter().zip(&after).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(moved > 1e-8, "the residual hardly moves: {moved:e}");
+    }
+
+    /// The grid points inside an interval: at grid points, inside one cell,
+    /// at the period's end. And a piece's flow on the cells (many cells, one
+    /// grid point, none, from a grid point) is its flow in steps 20x shorter
+    /// to the Magnus error of the cells; whole cells taken as one step, or a
+    /// partial step left out, are off by far more.
+    #[test]
+    fn a_piece_flow_on_the_cells_is_the_flow_of_the_piece() {
+        let model = model();
+        let omega = 0.9;
+        let (plan, _) = six_switches(&model, omega);
+        let g = |j: f64| plan.t0 + j * plan.cell;
+        assert_eq!(cells_inside(&plan, g(0.0), g(3.0)), Some((0, 3)));
+        assert_eq!(cells_inside(&plan, g(0.5), g(3.5)), Some((1, 3)));
+        assert_eq!(cells_inside(&plan, g(1.5), g(2.5)), Some((2, 2)));
+        assert_eq!(cells_inside(&plan, g(2.2), g(2.7)), None);
+        let k = (plan.period / plan.cell).round();
+        let (first, last) = cells_inside(&plan, g(k - 1.5), plan.t0 + plan.period).expect("one grid point at least");
+        assert!(first == k as usize - 1 && (last == first || last == first + 1), "{first}, {last} of {k}");
+        let mut flow = AffineFlow::new(&model, omega);
+        let gap = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        for (a, b) in [(g(0.3), g(7.6)), (g(2.4), g(3.3)), (g(4.2), g(4.9)), (g(0.0), g(5.5))] {
+            let cells = flow.piece_flow(&plan, 0, (a, b), false);
+            let fine = flow.flow_between((a, b), &plan.pieces[0], (20.0 * (b - a) / plan.cell).ceil() as usize);
+            let one_step = flow.flow_between((a, b), &plan.pieces[0], 1);
+            let (err, coarse) = (gap(&cells, &fine), gap(&one_step, &fine));
+            assert!(err < 1e-10, "({a}, {b}): {err:e} off the fine flow");
+            if b - a > 1.5 * plan.cell {
+                assert!(coarse > 100.0 * err, "({a}, {b}): one step {coarse:e} against the cells' {err:e}");
+            }
+            // a partial step left out: the flow of the whole cells alone
+            if let Some((first, last)) = cells_inside(&plan, a, b).filter(|_| a < g(1.0)) {
+                let whole = flow.flow_between((g(first as f64), g(last as f64)), &plan.pieces[0], last - first);
+                assert!(gap(&whole, &fine) > 1e3 * err, "({a}, {b})");
+            }
+        }
     }
 
     /// A correction moves the series' start of a plan with the same switches

@@ -25,15 +25,14 @@
 //! flow of a piece is that of the augmented linear system of `(y, 1)` in
 //! Magnus-4 steps on a grid of cells fixed in time (at most the monodromy's
 //! step; partial steps between a switching time and its nearest grid
-//! points), so the
-//! refined switching times are those of the piecewise-linear orbit to the
-//! accuracy of those steps, and the monodromy on them gives its multipliers
-//! (along a curve, the monodromy from `t0` that Newton's last Jacobian holds).
-//! Newton's passes after the first reuse the flows of the whole cells of the
-//! pass before: after its first step the switching times usually move within
-//! their cells. The orbit's mode sequence is
-//! kept: where the refined times would reorder (a contact interval vanishing
-//! at grazing) the refinement reports it instead of guessing. Along a curve,
+//! points), so the refined switching times are those of the piecewise-linear
+//! orbit to the accuracy of those steps, and the monodromy on them gives its
+//! multipliers (along a curve, the monodromy from `t0` that Newton's last
+//! Jacobian holds). Newton's passes after the first reuse the flows of the
+//! whole cells of the pass before: after its first step the switching times
+//! usually move within their cells. The orbit's mode sequence is kept: where
+//! the refined times would reorder (a contact interval vanishing at grazing)
+//! the refinement reports it instead of guessing. Along a curve,
 //! Newton starts from the series' start moved by the last refinement's
 //! [`Correction`] where the switches are the same and the start times `t0`
 //! within 0.05 of slow time (the series' error is smooth along the branch),
@@ -824,7 +823,7 @@ impl<'a> AffineFlow<'a> {
         let (mut p1, mut p2) = (identity(big), identity(big));
         let t = plan.period;
         for (k, c) in cuts.windows(2).enumerate() {
-            // on the passes' cells, the piece cut at T taking its own
+            // the piece that holds T in two parts, whose cells are not kept
             if c[0] < t && t < c[1] {
                 p1 = matmul_new(&self.piece_flow(plan, k, (c[0], t), false), &p1, big);
                 p2 = matmul_new(&self.piece_flow(plan, k, (t, c[1]), false), &p2, big);

@@ -204,7 +204,7 @@ pub enum RefineSwitching {
     /// Point solves (`point`, `validate` studies); curves keep the series'.
     Points,
     /// Points, and every point and event trial of `frc` and `param` curves
-    /// (about 4x the time of a curve whose points impact).
+    /// (about 2.4x the time of a curve whose points impact).
     #[default]
     Curves,
     /// Also the rows of `map` studies.

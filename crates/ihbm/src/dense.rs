@@ -287,25 +287,115 @@ fn eliminate_two(c: &mut [f64], k: usize, lk: &[f64], lk1: Option<&[f64]>) {
 
 fourier::avx2_build! {
     /// `x = A^-1 b` in place from [`unblocked_lu`]'s factors.
+    ///
+    /// Both substitutions take four columns at a time: the four unknowns of a
+    /// block are resolved among themselves, then every entry outside the block
+    /// gets the block's four updates in one sweep (loaded and stored once for
+    /// four). Every entry sees the same subtractions in the same order as one
+    /// column at a time ([`unit_lower_step`], [`upper_step`]), so the result is
+    /// the same bit for bit.
     fn unblocked_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) => unblocked_solve_body;
 }
+
+/// Columns the substitutions of [`unblocked_solve`] take in one sweep.
+const SOLVE_BLOCK: usize = 4;
 
 #[inline(always)]
 fn unblocked_solve_body(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
     for (k, &p) in pivots.iter().enumerate() {
         x.swap(k, p);
     }
-    for k in 0..n {
-        let xk = x[k];
-        if xk != 0.0 {
-            x[k + 1..].iter_mut().zip(&lu[k * n + k + 1..(k + 1) * n]).for_each(|(v, l)| *v -= l * xk);
+    let mut k = 0;
+    while k + SOLVE_BLOCK <= n {
+        unit_lower_block(lu, n, k, x);
+        let xs = [x[k], x[k + 1], x[k + 2], x[k + 3]];
+        let start = k + SOLVE_BLOCK;
+        if xs.iter().all(|v| *v != 0.0) {
+            let col = |j: usize| &lu[j * n + start..(j + 1) * n];
+            let (c0, c1, c2, c3) = (col(k), col(k + 1), col(k + 2), col(k + 3));
+            for ((((v, a0), a1), a2), a3) in x[start..].iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                *v -= a0 * xs[0];
+                *v -= a1 * xs[1];
+                *v -= a2 * xs[2];
+                *v -= a3 * xs[3];
+            }
+        } else {
+            (k..start).for_each(|j| unit_lower_step(lu, n, j, start..n, x));
+        }
+        k = start;
+    }
+    (k..n).for_each(|j| unit_lower_step(lu, n, j, j + 1..n, x));
+    let mut end = n;
+    while end >= SOLVE_BLOCK {
+        let k = end - SOLVE_BLOCK;
+        upper_block(lu, n, k, x);
+        let xs = [x[k + 3], x[k + 2], x[k + 1], x[k]];
+        let col = |j: usize| &lu[j * n..j * n + k];
+        let (c0, c1, c2, c3) = (col(k + 3), col(k + 2), col(k + 1), col(k));
+        for ((((v, a0), a1), a2), a3) in x[..k].iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *v -= a0 * xs[0];
+            *v -= a1 * xs[1];
+            *v -= a2 * xs[2];
+            *v -= a3 * xs[3];
+        }
+        end = k;
+    }
+    for j in (0..end).rev() {
+        upper_step(lu, n, j, 0, x);
+    }
+}
+
+/// Forward substitution's step `j` on `rows` (below `j`): minus the unit
+/// lower factor's column `j` times `x_j` (skipped when `x_j` is 0).
+#[inline(always)]
+fn unit_lower_step(lu: &[f64], n: usize, j: usize, rows: std::ops::Range<usize>, x: &mut [f64]) {
+    let xj = x[j];
+    if xj != 0.0 {
+        let col = &lu[j * n + rows.start..j * n + rows.end];
+        x[rows].iter_mut().zip(col).for_each(|(v, l)| *v -= l * xj);
+    }
+}
+
+/// Forward substitution inside the block of rows and columns `k .. k + 4`:
+/// [`unit_lower_step`] for its first three columns, on the block's rows only.
+#[inline(always)]
+fn unit_lower_block(lu: &[f64], n: usize, k: usize, x: &mut [f64]) {
+    let xb: &mut [f64; SOLVE_BLOCK] = (&mut x[k..k + SOLVE_BLOCK]).try_into().expect("a block of four");
+    for j in 0..SOLVE_BLOCK - 1 {
+        let col: &[f64; SOLVE_BLOCK] =
+            lu[(k + j) * n + k..(k + j) * n + k + SOLVE_BLOCK].try_into().expect("a block of four");
+        let xj = xb[j];
+        if xj != 0.0 {
+            for i in j + 1..SOLVE_BLOCK {
+                xb[i] -= col[i] * xj;
+            }
         }
     }
-    for k in (0..n).rev() {
-        x[k] /= lu[k * n + k];
-        let xk = x[k];
-        x[..k].iter_mut().zip(&lu[k * n..k * n + k]).for_each(|(v, u)| *v -= u * xk);
+}
+
+/// Back substitution inside the block of rows and columns `k .. k + 4`:
+/// [`upper_step`] for its four columns, on the block's rows only.
+#[inline(always)]
+fn upper_block(lu: &[f64], n: usize, k: usize, x: &mut [f64]) {
+    let xb: &mut [f64; SOLVE_BLOCK] = (&mut x[k..k + SOLVE_BLOCK]).try_into().expect("a block of four");
+    for j in (0..SOLVE_BLOCK).rev() {
+        let col: &[f64; SOLVE_BLOCK] =
+            lu[(k + j) * n + k..(k + j) * n + k + SOLVE_BLOCK].try_into().expect("a block of four");
+        xb[j] /= col[j];
+        let xj = xb[j];
+        for i in 0..j {
+            xb[i] -= col[i] * xj;
+        }
     }
+}
+
+/// Back substitution's step `j`: `x_j` divided by its pivot, then rows
+/// `from .. j` minus the upper factor's column `j` times `x_j`.
+#[inline(always)]
+fn upper_step(lu: &[f64], n: usize, j: usize, from: usize, x: &mut [f64]) {
+    x[j] /= lu[j * n + j];
+    let xj = x[j];
+    x[from..j].iter_mut().zip(&lu[j * n + from..j * n + j]).for_each(|(v, u)| *v -= u * xj);
 }
 
 fourier::avx2_build! {
@@ -484,6 +574,48 @@ mod tests {
                 assert_eq!(pg, pw, "order {n}, variant {variant}: pivots");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&got), bits(&want), "order {n}, variant {variant}: factors");
+            }
+        }
+    }
+
+    /// Both substitutions one column at a time, as the reference.
+    fn one_column_solve(lu: &[f64], n: usize, pivots: &[usize], x: &mut [f64]) {
+        for (k, &p) in pivots.iter().enumerate() {
+            x.swap(k, p);
+        }
+        for k in 0..n {
+            let xk = x[k];
+            if xk != 0.0 {
+                x[k + 1..].iter_mut().zip(&lu[k * n + k + 1..(k + 1) * n]).for_each(|(v, l)| *v -= l * xk);
+            }
+        }
+        for k in (0..n).rev() {
+            x[k] /= lu[k * n + k];
+            let xk = x[k];
+            x[..k].iter_mut().zip(&lu[k * n..k * n + k]).for_each(|(v, u)| *v -= u * xk);
+        }
+    }
+
+    /// Four columns at a time give the one-column solution bit for bit: every
+    /// order the unblocked solve serves, right-hand sides with zeros (which
+    /// skip forward steps, in a block and in the remainder), and signed zeros.
+    #[test]
+    fn blocked_substitutions_equal_one_column_at_a_time_bit_for_bit() {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for n in 1..=SMALL_ORDER {
+            let mut a = uniform(n * n);
+            a.iter_mut().enumerate().filter(|(k, _)| k % 5 == 2).for_each(|(_, v)| *v = 0.0);
+            let mut pivots = vec![0; n];
+            unblocked_lu(&mut a, n, &mut pivots);
+            let dense = uniform(n + 7)[7..].to_vec();
+            let sparse: Vec<f64> = dense.iter().enumerate().map(|(i, v)| if i % 3 == 0 { 0.0 } else { *v }).collect();
+            let signed: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { -0.0 } else { 0.0 }).collect();
+            let unit_last: Vec<f64> = (0..n).map(|i| if i + 1 == n { 1.0 } else { 0.0 }).collect();
+            for (name, rhs) in [("dense", dense), ("sparse", sparse), ("signed zeros", signed), ("e_n", unit_last)] {
+                let (mut got, mut want) = (rhs.clone(), rhs);
+                unblocked_solve_body(&a, n, &pivots, &mut got);
+                one_column_solve(&a, n, &pivots, &mut want);
+                assert_eq!(bits(&got), bits(&want), "order {n}, {name} right-hand side");
             }
         }
     }

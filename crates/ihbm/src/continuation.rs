@@ -149,8 +149,12 @@ const POLISH_TOL: f64 = 1e-10;
 const PAIR_PROBES: usize = 3;
 
 /// A parabola through a test's samples whose vertex value is below this
-/// fraction of the smallest sample is probed ([`nearest_dip`]).
-const DIP_RATIO: f64 = 0.25;
+/// fraction of the smallest sample is probed ([`nearest_dip`]): 1, every
+/// parabola that turns back nearer zero than the samples came. (It was 0.25,
+/// a vertex four times nearer, until the idler's Neimark-Sacker pair, a dip
+/// of 0.043 in Omega, was found to come and go with the curve's first
+/// frequency and largest step; BENCHMARKS.md, sixteenth pass.)
+const DIP_RATIO: f64 = 1.0;
 
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
@@ -819,9 +823,14 @@ impl Continuation {
     /// sign change to see. The parabola through the three samples nearest
     /// the smallest `|value|` ([`nearest_dip`]) predicts where the test turns back;
     /// a trial point there (corrected onto the branch) is probed, up to
-    /// [`PAIR_PROBES`] times, until one has the other sign. Both zeros are
-    /// then located as sign changes on either side of it. Empty when no
-    /// parabola comes near zero inside the step or no probe finds the other sign.
+    /// [`PAIR_PROBES`] times, until one has the other sign. Where no parabola
+    /// turns back inside the step but the test comes within one step's change
+    /// of zero ([`within_a_step_of_zero`]), the step's midpoint is probed
+    /// first: a dip narrower than the step lies wherever the samples leave
+    /// room, and the parabola through samples a step apart may put its vertex
+    /// on the wrong side of the nearest one. Both zeros are then located as
+    /// sign changes on either side of the probe with the other sign. Empty
+    /// when neither rule calls for a probe or no probe finds the other sign.
     fn probe_pair<S: HbSystem + ?Sized, M: BranchMonitor + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -837,8 +846,14 @@ impl Continuation {
         if samples.iter().any(|&(_, f)| !(f * f0 > 0.0) || f.abs() <= resolution) {
             return Vec::new();
         }
+        let mut midpoint = within_a_step_of_zero(f0, to.tests[k]);
         for _ in 0..PAIR_PROBES {
-            let Some(sigma) = nearest_dip(&samples).filter(|&v| v > 0.0 && v < h) else { return Vec::new() };
+            let sigma = match nearest_dip(&samples).filter(|&v| v > 0.0 && v < h) {
+                Some(v) => v,
+                None if midpoint => 0.5 * h,
+                None => return Vec::new(),
+            };
+            midpoint = false;
             if samples.iter().any(|&(s, _)| (s - sigma).abs() <= self.opts.event_tol) {
                 return Vec::new();
             }
@@ -1017,6 +1032,12 @@ fn nearest_dip(samples: &[(f64, f64)]) -> Option<f64> {
     let (vertex, value) = parabola_vertex(&samples[first..first + 3])?;
     let least = samples[smallest].1;
     (value / least < DIP_RATIO).then_some(vertex)
+}
+
+/// Whether a test with values `f0` and `f1` (one sign) at a step's ends comes
+/// within one step's change of zero: `min(|f0|, |f1|) < |f1 - f0|`.
+fn within_a_step_of_zero(f0: f64, f1: f64) -> bool {
+    f0.abs().min(f1.abs()) < (f1 - f0).abs()
 }
 
 /// The vertex `(sigma, q)` of the parabola `q` through three samples

@@ -235,12 +235,12 @@ fn a_progress_of_another_monitor_is_refused() {
 
 /// `((lambda - centre)^2 - half^2) exp(skew (lambda - centre))`: two zeros
 /// `2 half` apart at `centre -+ half` (none for `half^2 < 0`, written as a
-/// negative `half`: a dip that stays positive), and the counted test calls.
+/// negative `half`: a dip that stays positive), and `lambda` of every test call.
 struct Pair {
     centre: f64,
     half: f64,
     skew: f64,
-    calls: usize,
+    seen: Vec<f64>,
 }
 
 impl BranchMonitor for Pair {
@@ -249,7 +249,7 @@ impl BranchMonitor for Pair {
     }
 
     fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
-        self.calls += 1;
+        self.seen.push(lambda);
         let (d, w2) = (lambda - self.centre, self.half * self.half.abs());
         out[0] = (d * d - w2) * (self.skew * d).exp();
     }
@@ -271,7 +271,7 @@ fn a_pair_of_zeros_within_one_step_is_located() {
         let (centre, half) = (lo + at * width, 0.5 * width * at.min(1.0 - at));
         let case = format!("pair at {centre} -+ {half} in ({lo}, {}), skew {skew}", lo + width);
         for threads in [0, 1, 2] {
-            let monitor = || (Cubic::default(), Pair { centre, half, skew, calls: 0 });
+            let monitor = || (Cubic::default(), Pair { centre, half, skew, seen: Vec::new() });
             let start = RunStart::At { a0: &[0.0, 0.0], lambda0: 0.0, direction: 1.0 };
             let branch =
                 Continuation::new(2, options()).run_monitored(&mut Cubic::default(), &monitor, threads, start, |_| {});
@@ -305,30 +305,45 @@ impl BranchMonitor for Quartic {
 }
 
 /// Test calls beyond one per accepted point (the probes, the trial beyond
-/// the range end that the bound point replaces) and the events of `mon`.
-fn extra_calls(mut mon: Pair) -> (usize, usize) {
+/// the range end that the bound point replaces), the events of `mon`, and
+/// `lambda` of every test call.
+fn extra_calls(mut mon: Pair) -> (usize, usize, Vec<f64>) {
     let branch = Continuation::new(2, options()).run(&mut Cubic::default(), &mut mon, &[0.0, 0.0], 0.0, 1.0);
     let branch = branch.expect("branch");
-    (mon.calls - branch.points.len(), branch.events.len())
+    (mon.seen.len() - branch.points.len(), branch.events.len(), mon.seen)
 }
 
 /// A dip that comes near zero and stays positive is probed and gives no
-/// event: one probe where the test is the parabola itself (the second
-/// parabola's vertex is the probe), up to three where it is skewed, exactly
-/// three (the cap) at a flat dip that every parabola predicts deeper than it is;
-/// a test with no dip is not probed at all.
+/// event: in its own step one probe where the test is the parabola itself
+/// (the second parabola's vertex is the probe), up to three where it is
+/// skewed; in the two steps on either side, which come within a step's
+/// change of zero (a parabola does so up to 2.4 steps from its vertex), a
+/// midpoint probe each; none farther away on the parabola (the skewed test
+/// grows by more than twice over a step beyond the dip, which counts as
+/// within a step's change of zero too), at most three in any step. Exactly
+/// three (the cap) at a flat dip that every parabola predicts deeper than it
+/// is; a test with no dip is not probed at all.
 #[test]
 fn a_dip_that_stays_on_one_sign_costs_at_most_three_probes() {
     let placed = Continuation::new(2, options()).run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0);
     let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
-    let none = extra_calls(Pair { centre: 10.0, half: 0.5, skew: 0.0, calls: 0 });
+    let none = extra_calls(Pair { centre: 10.0, half: 0.5, skew: 0.0, seen: Vec::new() });
     assert_eq!(none.1, 0);
+    let inside = |seen: &[f64], k: usize| seen.iter().filter(|&&l| l > lambdas[k] && l < lambdas[k + 1]).count();
     for (skew, probes) in [(0.0, 1..=1), (3.0, 1..=3), (-3.0, 1..=3)] {
         let centre = 0.5 * (lambdas[20] + lambdas[21]);
-        let dip = extra_calls(Pair { centre, half: -1e-4, skew, calls: 0 });
+        let dip = extra_calls(Pair { centre, half: -1e-4, skew, seen: Vec::new() });
         assert_eq!(dip.1, 0, "skew {skew}");
-        let taken = dip.0 - none.0;
-        assert!(probes.contains(&taken), "skew {skew}: {taken} probes");
+        let in_step = inside(&dip.2, 20);
+        assert!(probes.contains(&in_step), "skew {skew}: {in_step} probes in the dip's step");
+        let beside = [18, 19, 21, 22].map(|k| inside(&dip.2, k));
+        assert!(beside.iter().all(|p| (1..=3).contains(p)), "skew {skew}: {beside:?} probes beside the dip");
+        let most = (0..lambdas.len() - 1).map(|k| inside(&dip.2, k)).max().unwrap_or(0);
+        assert!(most <= 3, "skew {skew}: {most} probes in one step");
+        // the unskewed parabola: no step farther away comes within a step's change of zero
+        if skew == 0.0 {
+            assert_eq!(dip.0 - none.0, in_step + beside.iter().sum::<usize>(), "probes farther from the dip");
+        }
     }
     // a flat dip: the probes close in on it and stop at the cap
     let mut flat = Quartic { centre: lambdas[20] + 0.3 * (lambdas[21] - lambdas[20]), seen: Vec::new() };
@@ -337,6 +352,103 @@ fn a_dip_that_stays_on_one_sign_costs_at_most_three_probes() {
     let inside = |k: usize| flat.seen.iter().filter(|&&l| l > lambdas[k] && l < lambdas[k + 1]).count();
     assert_eq!(inside(20), 3, "probes in the dip's step");
     assert!(inside(21) <= 3, "{} probes in the step after", inside(21));
+}
+
+/// `zero - lambda` (or `|lambda - mid| + floor` with a `floor`), minus a
+/// narrow dip `depth exp(-((lambda - mid) / width)^2)` across zero at `mid`:
+/// a test falling towards its zero near `zero`, or a V turning back at `mid`.
+#[derive(Clone, Copy)]
+struct FallWithDip {
+    zero: f64,
+    floor: Option<f64>,
+    mid: f64,
+    width: f64,
+    depth: f64,
+}
+
+impl FallWithDip {
+    fn value(&self, lambda: f64) -> f64 {
+        let base = match self.floor {
+            Some(floor) => (lambda - self.mid).abs() + floor,
+            None => self.zero - lambda,
+        };
+        base - self.depth * (-((lambda - self.mid) / self.width).powi(2)).exp()
+    }
+
+    /// The zero in `(lo, hi)` by bisection (the value changes sign there).
+    fn zero_in(&self, (mut lo, mut hi): (f64, f64)) -> f64 {
+        let negative_at_lo = self.value(lo) < 0.0;
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if (self.value(m) < 0.0) == negative_at_lo {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+impl BranchMonitor for FallWithDip {
+    fn count(&self) -> usize {
+        1
+    }
+
+    fn tests(&mut self, _a: &[f64], lambda: f64, _tangent: &[f64], out: &mut [f64]) {
+        out[0] = self.value(lambda);
+    }
+}
+
+/// A narrow dip across zero in the middle of a step, found by the rule the
+/// shape of the test leaves: on a test that falls linearly towards zero over
+/// the steps before, the parabola through the three values (a line)
+/// predicts no turn, but the test comes within a step's change of zero, so
+/// the step's midpoint is probed; on a V turning back in the middle of the
+/// step (equal values at its ends: no change to come within), the parabola's
+/// vertex comes nearer zero than the samples, but not four times nearer.
+/// Both zeros of the dip are located (to 1e-10 against bisection on the
+/// test), besides the falling test's own zero in the next step;
+/// sequentially and on one and two monitor threads.
+#[test]
+fn a_dip_narrower_than_its_step_is_found_by_the_midpoint_or_the_parabola() {
+    let placed = Continuation::new(2, options()).run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0);
+    let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
+    let (lo, hi) = (lambdas[19], lambdas[20]);
+    let h = hi - lo;
+    let falling =
+        FallWithDip { zero: hi + 0.8 * h, floor: None, mid: 0.5 * (lo + hi), width: 0.15 * h, depth: 3.0 * h };
+    let vee = FallWithDip { floor: Some(0.1 * h), depth: 0.5 * h, ..falling };
+    for (name, test) in [("falling", falling), ("vee", vee)] {
+        let mut want = vec![test.zero_in((lo + 0.05 * h, test.mid)), test.zero_in((test.mid, hi - 0.05 * h))];
+        let mut steps = vec![19, 19];
+        if test.floor.is_none() {
+            want.push(test.zero_in((hi, lambdas[21])));
+            steps.push(20);
+        }
+        check_dip_events(name, test, &want, &steps);
+    }
+}
+
+/// The events of `test` on the [`Cubic`] branch: at `want` (to 1e-10), in the
+/// steps after the points `steps`, no jumps; sequentially and on one and two
+/// monitor threads.
+fn check_dip_events(name: &str, test: FallWithDip, want: &[f64], steps: &[usize]) {
+    for threads in [0, 1, 2] {
+        let monitor = || (Cubic::default(), test);
+        let start = RunStart::At { a0: &[0.0, 0.0], lambda0: 0.0, direction: 1.0 };
+        let branch =
+            Continuation::new(2, options()).run_monitored(&mut Cubic::default(), &monitor, threads, start, |_| {});
+        let branch = branch.expect("branch");
+        let zeros: Vec<f64> = branch.events.iter().map(|e| e.point.lambda).collect();
+        assert_eq!(zeros.len(), want.len(), "{name}, {threads} threads: {zeros:?}, want {want:?}");
+        for (got, want) in zeros.iter().zip(want) {
+            assert!((got - want).abs() < 1e-10, "{name}, {threads} threads: {zeros:?}, want {want:?}");
+        }
+        let after: Vec<usize> = branch.events.iter().map(|e| e.after_point).collect();
+        assert_eq!(after, steps, "{name}, {threads} threads");
+        assert!(branch.events.iter().all(|e| !e.jump), "{name}");
+    }
 }
 
 /// A run resumed from the progress that ends at the first point of the
@@ -349,7 +461,7 @@ fn a_resumed_run_finds_the_pair_in_its_first_step() {
     let lambdas: Vec<f64> = placed.expect("branch").points.iter().map(|p| p.lambda).collect();
     let step = 20;
     let (centre, half) = (0.5 * (lambdas[step] + lambdas[step + 1]), 0.2 * (lambdas[step + 1] - lambdas[step]));
-    let monitor = || (Cubic::default(), Pair { centre, half, skew: 3.0, calls: 0 });
+    let monitor = || (Cubic::default(), Pair { centre, half, skew: 3.0, seen: Vec::new() });
     let mut saved = None;
     let start = RunStart::At { a0: &[0.0, 0.0], lambda0: 0.0, direction: 1.0 };
     let whole = Continuation::new(2, options()).run_monitored(&mut Cubic::default(), &monitor, 0, start, |p| {

@@ -316,7 +316,8 @@ def _curve(d: Dict[str, Any]) -> Curve:
 
 
 def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, nu: int = 1,
-        guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None) -> Curve:
+        guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None,
+        max_step: Optional[float] = None) -> Curve:
     """The frequency-response curve over ``[omega_from, omega_to]`` by continuation.
 
     Folds, period doublings, Neimark-Sacker points (general models) and grazing
@@ -331,13 +332,17 @@ def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, n
     model's refined multipliers; ``0`` traces sequentially, for a notebook on
     one core). The same points either way, multipliers and events to rounding.
 
+    ``max_step``: the largest continuation step, in 0.001..=1 (default 0.1, as
+    ``[solver] max_step``). Two zeros of a test closer than a step can hide
+    between the points; a shorter step resolves narrower windows.
+
     Raises:
-        InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``/``monitor_threads``;
+        InputError: a frequency out of 0.01..=100, an empty range, bad ``harmonics``/``nu``/``monitor_threads``/``max_step``;
         ConvergenceError: the start point did not converge.
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, "omega", float("nan"), float(omega_from), float(omega_to), int(harmonics),
-                            int(nu), g, _threads(monitor_threads))
+                            int(nu), g, _threads(monitor_threads), _step(max_step))
     return _curve(d)
 
 
@@ -353,19 +358,25 @@ def _threads(monitor_threads: Optional[int]) -> Optional[int]:
     return t
 
 
+def _step(max_step: Optional[float]) -> Optional[float]:
+    """``max_step`` for the binding: ``None`` or a float (the binding checks its range)."""
+    return None if max_step is None else float(max_step)
+
+
 def param(model: Model, parameter: str, omega: float, from_: float, to: float, harmonics: int = 11,
-          nu: int = 1, guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None) -> Curve:
+          nu: int = 1, guess: Optional[Sequence[float]] = None, monitor_threads: Optional[int] = None,
+          max_step: Optional[float] = None) -> Curve:
     """Continuation in a model parameter from ``from_`` to ``to`` at fixed ``omega``.
 
     ``parameter``: for a ``SpurPair`` ``mu``, ``f0``, ``eps``, ``backlash``,
     ``ste1``..; for a ``GeneralModel`` any addressable name (``load[0]``,
     ``mesh1.gap``, ``mass[0][1]``, ``ste.mesh.cos1``, ...). Both range ends must
     be valid values (``InputError`` naming ``from_`` or ``to`` otherwise). Ctrl-C stops the
-    continuation at its next point. ``monitor_threads`` as for ``frc``.
+    continuation at its next point. ``monitor_threads`` and ``max_step`` as for ``frc``.
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, str(parameter), float(omega), float(from_), float(to), int(harmonics),
-                            int(nu), g, _threads(monitor_threads))
+                            int(nu), g, _threads(monitor_threads), _step(max_step))
     return _curve(d)
 
 

@@ -45,6 +45,14 @@ def test_monitor_threads_change_nothing_but_rounding():
         assert np.allclose([e.omega for e in c.events], [e.omega for e in base.events], rtol=0, atol=1e-12)
 
 
+def test_a_shorter_max_step_keeps_the_events():
+    base = spurgear.frc(spurgear.SpurPair(), 0.85, 1.1)
+    short = spurgear.frc(spurgear.SpurPair(), 0.85, 1.1, max_step=0.05)
+    assert len(short.omega) > len(base.omega) + 10
+    assert base.events and [e.kind for e in short.events] == [e.kind for e in base.events]
+    assert np.allclose([e.omega for e in short.events], [e.omega for e in base.events], rtol=0, atol=1e-9)
+
+
 def test_param_curve_in_mu():
     c = spurgear.param(spurgear.SpurPair(), "mu", 0.85, 0.3, 0.05)
     assert c.parameter == "mu"

@@ -27,6 +27,10 @@ pub fn check_omega(field: &str, v: f64) -> Result<(), Failure> {
 }
 
 /// Check `harmonics` and `nu` as the CLI does.
+/// Accepted `max_step` of a curve (as `[solver] max_step`).
+const MAX_STEP_LOW: f64 = 1e-3;
+const MAX_STEP_HIGH: f64 = 1.0;
+
 /// Largest `monitor_threads` of a curve (as `[solver] monitor_threads`).
 const MAX_MONITOR_THREADS: usize = 16;
 
@@ -246,7 +250,7 @@ fn trace_job(job: TraceJob, cancel: &Cancel) -> Result<Traced, Failure> {
 
 /// `frc` / `param`: a curve by continuation in `parameter` (`omega` for an FRC) as a dict of columns.
 #[pyfunction]
-#[pyo3(signature = (model, parameter, omega, from_, to, harmonics=11, nu=1, guess=None, monitor_threads=None))]
+#[pyo3(signature = (model, parameter, omega, from_, to, harmonics=11, nu=1, guess=None, monitor_threads=None, max_step=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn trace_raw<'py>(
     py: Python<'py>,
@@ -259,9 +263,16 @@ pub fn trace_raw<'py>(
     nu: usize,
     guess: Option<Vec<f64>>,
     monitor_threads: Option<usize>,
+    max_step: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let job = call(py, || {
         check_orders(harmonics, nu)?;
+        if let Some(m) = max_step.filter(|m| !(MAX_STEP_LOW..=MAX_STEP_HIGH).contains(m)) {
+            return Err(Failure::input(
+                "max_step",
+                format!("max_step = {m}: must be in {MAX_STEP_LOW}..={MAX_STEP_HIGH}"),
+            ));
+        }
         if let Some(t) = monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
             return Err(Failure::input(
                 "monitor_threads",
@@ -270,7 +281,13 @@ pub fn trace_raw<'py>(
         }
         let m = AnyModel::from_py(model)?;
         // general models: multipliers on refined switching times, as the studies' default
-        let opts = CurveOptions { harmonics, nu, refine_switching: true, monitor_threads, ..Default::default() };
+        let defaults = ihbm::ContinuationOptions::default();
+        let continuation = match max_step {
+            Some(m) => ihbm::ContinuationOptions { ds_max: m, ds_initial: defaults.ds_initial.min(m), ..defaults },
+            None => defaults,
+        };
+        let opts =
+            CurveOptions { harmonics, nu, refine_switching: true, monitor_threads, continuation, ..Default::default() };
         resolve_trace(m, parameter, omega, from_, to, opts, guess)
     })?;
     match interruptible(py, move |c| trace_job(job, c))? {

@@ -124,6 +124,9 @@ pub enum Cmd {
         /// Last frequency Omega of the curve, dimensionless, 0.01..=100 (required).
         #[arg(long)]
         to: f64,
+        /// Largest continuation step, 0.001..=1; shorter steps resolve events closer together (default: `[solver] max_step` of --config, else 0.1).
+        #[arg(long)]
+        max_step: Option<f64>,
         /// Also write the curve points to this CSV file (default: none).
         #[arg(long)]
         csv: Option<PathBuf>,
@@ -270,6 +273,13 @@ impl ModelArgs {
         let mut o = v.solve;
         self.apply_solver_flags(&mut o)?;
         Ok(Some((g, o)))
+    }
+
+    /// `[solver] max_step` of `--config`, if any.
+    fn config_max_step(&self) -> Result<Option<f64>, Fail> {
+        let Some(path) = &self.config else { return Ok(None) };
+        let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
+        Ok(v.config.solver.max_step)
     }
 
     fn apply_solver_flags(&self, o: &mut SolveOptions) -> Result<(), Fail> {
@@ -506,7 +516,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             run_cmd(config, out, quiet, shard, shard_from_env, resume)
         }
         Cmd::Solve { model, omega, json } => solve_cmd(model, omega, json),
-        Cmd::Frc { model, from, to, csv, json } => frc_cmd(model, from, to, csv, json),
+        Cmd::Frc { model, from, to, max_step, csv, json } => frc_cmd(model, from, to, max_step, csv, json),
         Cmd::Merge { config, out, name, shards } => merge_cmd(config, out, name, shards),
         Cmd::Slurm { config, shards, out, partition, time, cpus_per_task, mem, submit } => {
             slurm_cmd(&config, shards, &out, partition, time, cpus_per_task, mem, submit)
@@ -621,18 +631,32 @@ fn solve_cmd(model: ModelArgs, omega: f64, json: bool) -> Result<u8, Fail> {
 }
 
 /// `spurgear frc`: a frequency-response curve.
-fn frc_cmd(model: ModelArgs, from: f64, to: f64, csv: Option<PathBuf>, json: bool) -> Result<u8, Fail> {
+fn frc_cmd(
+    model: ModelArgs,
+    from: f64,
+    to: f64,
+    max_step: Option<f64>,
+    csv: Option<PathBuf>,
+    json: bool,
+) -> Result<u8, Fail> {
     frequency("from", from)?;
     frequency("to", to)?;
     if from == to {
         return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
     }
+    if let Some(m) = max_step.filter(|m| !crate::config::MAX_STEP_RANGE.contains(m)) {
+        return Err(Fail::Input(format!("--max-step {m}: must be in 0.001..=1")));
+    }
     csv_target(csv.as_deref())?;
+    let continuation = crate::config::continuation_options(match max_step {
+        Some(m) => Some(m),
+        None => model.config_max_step()?,
+    });
     if let Some((g, o)) = model.generic()? {
-        return crate::cli_generic::frc(&g, &o, from, to, csv.as_deref(), json);
+        return crate::cli_generic::frc(&g, &o, continuation, (from, to), csv.as_deref(), json);
     }
     let (p, o) = model.resolve()?;
-    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..Default::default() };
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, continuation, ..Default::default() };
     let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {
         let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);

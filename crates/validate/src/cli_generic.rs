@@ -120,12 +120,18 @@ pub(crate) fn solve(g: &GenericModel, o: &SolveOptions, omega: f64, json: bool) 
 pub(crate) fn frc(
     g: &GenericModel,
     o: &SolveOptions,
-    from: f64,
-    to: f64,
+    continuation: ihbm::ContinuationOptions,
+    (from, to): (f64, f64),
     csv: Option<&Path>,
     json: bool,
 ) -> Result<u8, Fail> {
-    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, refine_switching: true, ..Default::default() };
+    let co = ihbm::CurveOptions {
+        harmonics: o.harmonics,
+        nu: o.nu,
+        refine_switching: true,
+        continuation,
+        ..Default::default()
+    };
     let c = trace_model(&g.model, ModelParam::Omega, f64::NAN, from, to, None, &co)
         .map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {

@@ -188,10 +188,31 @@ pub struct SolverConfig {
     /// one core); default one, two for refined generic curves.
     #[serde(default)]
     pub monitor_threads: Option<usize>,
+    /// Largest continuation step of `frc`, `param` and `map` curves (in the
+    /// arclength of the coefficients and the parameter; default 0.1). Two
+    /// zeros of a test function closer than a step can hide between its
+    /// points (docs/theory.md 4.1.4); shorter steps resolve narrower
+    /// windows, at the cost of more points.
+    #[serde(default)]
+    pub max_step: Option<f64>,
 }
 
 /// Largest `[solver] monitor_threads`.
 const MAX_MONITOR_THREADS: usize = 16;
+
+/// Accepted `[solver] max_step` (and `spurgear frc --max-step`): below the
+/// lower end a curve over the frequency range runs into the point limit.
+pub const MAX_STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1.0;
+
+/// The continuation options of a curve with the largest step `max_step`
+/// (`None`: the default 0.1); the first step is no longer than the largest.
+pub fn continuation_options(max_step: Option<f64>) -> ihbm::ContinuationOptions {
+    let d = ihbm::ContinuationOptions::default();
+    match max_step {
+        Some(m) => ihbm::ContinuationOptions { ds_max: m, ds_initial: d.ds_initial.min(m), ..d },
+        None => d,
+    }
+}
 
 /// `[solver] refine_switching`: which orbits of a generic model get their
 /// multipliers on refined switching times (the series' are off by `O(N^-3)`
@@ -275,6 +296,7 @@ impl Default for SolverConfig {
             amplitude_limit: None,
             refine_switching: RefineSwitching::Curves,
             monitor_threads: None,
+            max_step: None,
         }
     }
 }
@@ -509,6 +531,9 @@ impl Config {
         }
         if let Some(t) = s.monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
             return Err(invalid(file, "solver.monitor_threads", t, "must be in 0..=16"));
+        }
+        if let Some(m) = s.max_step.filter(|m| !MAX_STEP_RANGE.contains(m)) {
+            return Err(invalid(file, "solver.max_step", m, "must be in 0.001..=1"));
         }
         if s.max_iter == 0 || s.max_iter > 10_000 {
             return Err(invalid(file, "solver.max_iter", s.max_iter, "must be in 1..=10000"));

@@ -99,6 +99,7 @@ fn bad_configs_exit_two_naming_the_field() {
         ("ste too long", format!("[model]\nste = [{}]\n{study}", vec!["0.001"; 65].join(", ")), "model.ste"),
         ("inf tolerance", format!("[model]\n[solver]\nresidual_tol = inf\n{study}"), "solver.residual_tol"),
         ("monitor threads", format!("[model]\n[solver]\nmonitor_threads = 17\n{study}"), "solver.monitor_threads"),
+        ("zero max step", format!("[model]\n[solver]\nmax_step = 0.0\n{study}"), "solver.max_step"),
         ("nan physical", format!("[model.physical]\ninertia_a = 1.0\ninertia_b = 1.0\nradius_a = 0.05\nradius_b = 0.08\nmesh_stiffness = 1e8\nstiffness_variation = 1e7\ndamping = nan\ntorque_a = 100.0\nbacklash = 1e-5\n{study}"), "damping"),
         ("frequency far too large", "[model]\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.5\nto = 1e308\n".into(), "study[0].to"),
         ("reversed map range", "[model]\n[[study]]\nkind = \"map\"\nname = \"m\"\nparameter = \"mu\"\nfrom = 0.1\nto = 0.5\nrows = 3\nomega_from = 1.2\nomega_to = 0.6\ncolumns = 5\n".into(), "omega_from/omega_to"),
@@ -106,7 +107,7 @@ fn bad_configs_exit_two_naming_the_field() {
         ("duplicate study names", format!("[model]\n{study}{study}"), "study[1].name"),
         ("too many period-2 branches", "[model]\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.5\nto = 1.0\nperiod2_branches = 51\n".into(), "study[0].period2_branches"),
     ];
-    assert_eq!(cases.len(), 26, "the catalogue in the closing note counts these");
+    assert_eq!(cases.len(), 27, "the catalogue in the closing note counts these");
     for (what, text, needle) in &cases {
         let cfg = write(&d, "bad.toml", text);
         let out = bin()
@@ -151,11 +152,51 @@ fn solve_json_matches_the_library() {
         // found by the argv fuzz: an unbounded continuation range
         vec!["frc", "--from", "1e-300", "--to", "1e308"],
         vec!["simulate", "--omega", "1", "--periods", "0"],
+        vec!["frc", "--from", "0.8", "--to", "1.2", "--max-step", "0"],
+        vec!["frc", "--from", "0.8", "--to", "1.2", "--max-step", "NaN"],
+        vec!["frc", "--from", "0.8", "--to", "1.2", "--max-step", "2"],
     ] {
         let o = bin().args(&args).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
     }
+}
+
+/// `--max-step` halved: more points, the same events (kind and Omega to 1e-9).
+#[test]
+fn a_shorter_max_step_keeps_the_events_of_the_curve() {
+    let curve = |extra: &[&str]| {
+        let out = bin().args(["frc", "--from", "0.85", "--to", "1.1", "--json"]).args(extra).output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let (default, short) = (curve(&[]), curve(&["--max-step", "0.05"]));
+    let points = |v: &serde_json::Value| v["points"].as_array().unwrap().len();
+    assert!(points(&short) > points(&default) + 10, "{} against {} points", points(&short), points(&default));
+    let events = |v: &serde_json::Value| -> Vec<(String, f64)> {
+        let list = v["events"].as_array().unwrap();
+        list.iter().map(|e| (e["kind"].as_str().unwrap().to_string(), e["omega"].as_f64().unwrap())).collect()
+    };
+    let (a, b) = (events(&default), events(&short));
+    assert!(!a.is_empty());
+    assert_eq!(a.len(), b.len(), "{a:?} against {b:?}");
+    for ((ka, wa), (kb, wb)) in a.iter().zip(&b) {
+        assert!(ka == kb && (wa - wb).abs() < 1e-9, "{a:?} against {b:?}");
+    }
+    let out = bin().args(["frc", "--from", "0.8", "--to", "1.2", "--max-step", "0"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--max-step"));
+    // `[solver] max_step` of a config: its `frc` study, and `spurgear frc --config` (the flag overrides it)
+    let d = tmpdir("max-step");
+    let text = "[model]\n[solver]\nmax_step = 0.05\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.85\nto = 1.1\n";
+    let cfg = write(&d, "m.toml", text);
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--quiet"]).status();
+    assert_eq!(st.unwrap().code(), Some(0));
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o").join("c.json")).unwrap()).unwrap();
+    assert_eq!(points(&study), points(&short));
+    let cfg = cfg.to_str().unwrap();
+    assert_eq!(points(&curve(&["--config", cfg])), points(&short));
+    assert_eq!(points(&curve(&["--config", cfg, "--max-step", "0.1"])), points(&default));
 }
 
 #[test]

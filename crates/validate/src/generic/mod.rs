@@ -48,6 +48,7 @@ pub(crate) fn curve_opts(v: &Validated, harmonics: Option<usize>, map_row: bool)
         amplitude_limit: v.config.solver.amplitude_limit,
         refine_switching: v.config.solver.refine_switching.curves(map_row),
         monitor_threads: v.config.solver.monitor_threads,
+        continuation: crate::config::continuation_options(v.config.solver.max_step),
         ..Default::default()
     }
 }

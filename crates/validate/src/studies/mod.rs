@@ -143,7 +143,7 @@ impl Runner<'_> {
     }
 }
 
-/// Continuation options carrying the solver's N, nu, monodromy settings and amplitude limit.
+/// Continuation options carrying the solver's N, nu, monodromy settings, amplitude limit and largest step.
 fn curve_options(v: &Validated) -> CurveOptions {
     let opts = &v.solve;
     CurveOptions {
@@ -152,6 +152,7 @@ fn curve_options(v: &Validated) -> CurveOptions {
         monodromy: opts.monodromy,
         amplitude_limit: v.config.solver.amplitude_limit,
         monitor_threads: v.config.solver.monitor_threads,
+        continuation: crate::config::continuation_options(v.config.solver.max_step),
         ..Default::default()
     }
 }

@@ -31,6 +31,13 @@
 //!   factors of the last full step (`x += B_{k-1}^-1 (e_n - B_k x)`) instead
 //!   of factoring `B_k`, falling back to the factorisation when the sweeps do
 //!   not contract.
+//! * An estimated step above `step_tol` whose successor the contraction
+//!   predicts below a tenth of it (`|d|^2 / previous`) is taken as a chord
+//!   step on the same factors instead of a factorisation at `y_k`; the next
+//!   iteration's estimate on those factors then accepts the point. The
+//!   iteration still costs one evaluation, so the counts stay those of
+//!   Newton where it takes as many steps; at points that need four
+//!   iterations, one factorisation of three is saved.
 //! * An event's trial points start from the cubic Hermite interpolant of the
 //!   two bracketing points and their tangents (error `O(h^4)` instead of the
 //!   tangent predictor's `O(h^2)`), and only the bracketed test function is
@@ -263,6 +270,11 @@ const REFINEMENT_SWEEPS: usize = 4;
 /// final (below the rounding of a factorised solve).
 const REFINED: f64 = 1e-15;
 
+/// A step estimated on the previous factors whose successor is predicted
+/// below this fraction of `step_tol` is taken as a chord step
+/// ([`Continuation::chord_step`]).
+const CHORD_RTOL: f64 = 0.1;
+
 /// A continuation run: the driver owning the bordered-system workspace.
 pub struct Continuation {
     pub opts: ContinuationOptions,
@@ -285,6 +297,9 @@ pub struct Continuation {
     /// step (normally the corrector's last full Newton step), on which the
     /// tangent may be refined.
     factors_current: bool,
+    /// Chord steps and factorisations the corrector took ([`Continuation::correct`]).
+    chord_steps: usize,
+    factorizations: usize,
 }
 
 /// Where a continuation run stands: everything its next step depends on, so a
@@ -323,6 +338,8 @@ impl Continuation {
             fresh_y: vec![0.0; m],
             fresh_border: vec![0.0; m],
             factors_current: false,
+            chord_steps: 0,
+            factorizations: 0,
         }
     }
 
@@ -449,7 +466,15 @@ impl Continuation {
                     self.fresh_y.copy_from_slice(y);
                     return Some(it + 1);
                 }
+                if let Some(step) = self.chord_step(previous) {
+                    for (yi, d) in y.iter_mut().zip(&self.estimate) {
+                        *yi -= d;
+                    }
+                    last_step = Some(step);
+                    continue;
+                }
             }
+            self.factorizations += 1;
             if self.lu.solve(&self.big, &mut self.rhs, 1e-15).is_err() {
                 self.factors_current = false;
                 return None;
@@ -475,6 +500,30 @@ impl Continuation {
         }
         let step = max_abs(&self.estimate);
         step < self.opts.step_tol && res * (step / previous).min(1.0) < self.opts.residual_tol
+    }
+
+    /// The estimated step in `estimate` (not converged yet) as a chord step
+    /// on the previous factors, when the step after it, predicted from the
+    /// contraction as `step * step / previous`, is below [`CHORD_RTOL`] of
+    /// `step_tol`: the next iteration then accepts on the same factors, and a
+    /// factorisation is saved. Its size, or `None` (a full Newton step follows).
+    fn chord_step(&mut self, previous: f64) -> Option<f64> {
+        let step = max_abs(&self.estimate);
+        (step.is_finite() && step * (step / previous) < CHORD_RTOL * self.opts.step_tol).then(|| {
+            self.chord_steps += 1;
+            step
+        })
+    }
+
+    /// Chord steps the corrector took in this workspace's runs ([`Continuation::chord_step`]).
+    pub fn chord_steps(&self) -> usize {
+        self.chord_steps
+    }
+
+    /// Factorisations the corrector took in this workspace's runs (its full
+    /// Newton steps; the tangent's and the other solvers' not counted).
+    pub fn corrector_factorizations(&self) -> usize {
+        self.factorizations
     }
 
     pub(crate) fn make_point<M: BranchMonitor + ?Sized>(

@@ -89,6 +89,30 @@ fn accepted_points_are_exact_and_cost_one_evaluation_per_iteration() {
     assert!(extra <= 15, "{extra} Jacobian evaluations beyond one per iteration ({} points)", points.len());
 }
 
+/// Where the contraction predicts convergence one step after an estimated
+/// step, the corrector takes that step on the factors it has (a chord step)
+/// instead of factoring again: every iteration costs one evaluation, every
+/// iteration after the first of a point one factorisation except the chord
+/// steps, and the accepted points stay on the branch to rounding.
+#[test]
+fn chord_steps_save_factorisations_and_keep_the_points_exact() {
+    for ds_max in [0.05, 0.2] {
+        let mut cont = Continuation::new(2, ContinuationOptions { ds_max, ..options() });
+        let branch = cont.run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+        let stepped = &branch.points[1..branch.points.len() - 1];
+        let newton_steps: usize = stepped.iter().map(|p| p.corrector_iterations - 1).sum();
+        assert!(cont.chord_steps() > 0, "ds_max {ds_max}: no chord step in {} points", stepped.len());
+        // the trial beyond the range end that the bound point replaces took full steps too
+        let beyond = cont.corrector_factorizations() - (newton_steps - cont.chord_steps());
+        assert!((1..=3).contains(&beyond), "ds_max {ds_max}: {beyond} factorisations beyond the points' Newton steps");
+        for p in &branch.points {
+            let (a, l) = (p.a[0], p.lambda);
+            let (r0, r1) = (a.powi(3) + a - l, p.a[1] - a * a);
+            assert!(r0.abs().max(r1.abs()) < 1e-14 * (1.0 + l.abs()), "lambda {l}: residual {r0:e}, {r1:e}");
+        }
+    }
+}
+
 /// The crossing `a = 0.5` is located at `lambda = 0.625` from Hermite trials,
 /// and the located point is on the branch.
 #[test]

@@ -616,13 +616,14 @@ class DesignMap:
 
 
 def map(model: Model, parameter: str, from_: float, to: float, rows: int, omega_from: float, omega_to: float,
-        columns: int, harmonics: int = 11, nu: int = 1, amplitude_limit: Optional[float] = None) -> DesignMap:
+        columns: int, harmonics: int = 11, nu: int = 1, amplitude_limit: Optional[float] = None,
+        max_step: Optional[float] = None) -> DesignMap:
     """A design map: impact regimes over ``rows`` values of ``parameter`` (from
     ``from_`` to ``to``) and ``columns`` frequencies (``omega_from`` to ``omega_to``).
 
     The ``map`` study of ``spurgear run`` computed by the same library code:
     the cells equal its ``NAME_cells.csv`` (``[solver] harmonics``, ``nu``,
-    ``amplitude_limit`` are the arguments here). The rows run in parallel;
+    ``amplitude_limit``, ``max_step`` are the arguments here). The rows run in parallel;
     Ctrl-C stops the map before its next row. The boundary curves of the CLI's
     map (two-parameter continuation) are not computed here.
 
@@ -631,11 +632,11 @@ def map(model: Model, parameter: str, from_: float, to: float, rows: int, omega_
 
     Raises:
         InputError: bad ``rows`` (1..=1000), ``columns`` (2..=4000), frequencies,
-        range ends (``from_``, ``to``), ``parameter``, ``harmonics``/``nu``.
+        range ends (``from_``, ``to``), ``parameter``, ``harmonics``/``nu``, ``max_step``.
     """
     d = _spurgear.map_raw(model, str(parameter), float(from_), float(to), int(rows), float(omega_from),
                           float(omega_to), int(columns), int(harmonics), int(nu),
-                          None if amplitude_limit is None else float(amplitude_limit))
+                          None if amplitude_limit is None else float(amplitude_limit), _step(max_step))
     r, c = d["stable_count"].shape
     worst = np.array(d["worst"], dtype=str).reshape(r, c)
     ne = len(d["element_names"])

@@ -59,6 +59,7 @@ def test_from_physical_names_the_field():
         (lambda p: spurgear.frc(p, 0.5, 1.5, monitor_threads=-1), "monitor_threads"),
         (lambda p: spurgear.frc(p, 0.5, 1.5, max_step=0.0), "max_step"),
         (lambda p: spurgear.frc(p, 0.5, 1.5, max_step=float("nan")), "max_step"),
+        (lambda p: spurgear.map(p, "mu", 0.1, 0.3, 2, 0.8, 1.2, 3, max_step=2.0), "max_step"),
         (lambda p: spurgear.simulate(p, 1.0, periods=0), "periods"),
         (lambda p: spurgear.simulate(p, 1.0, rtol=-1.0), "rtol"),
         (lambda p: spurgear.simulate(p, 1.0, y0=[1.0]), "y0"),

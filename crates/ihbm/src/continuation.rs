@@ -9,35 +9,38 @@
 //! between branches). Test functions from a [`BranchMonitor`] are evaluated at
 //! every point; a sign change is an event, located by the Illinois method on
 //! the arclength with every trial point corrected onto the branch. Where a
-//! test keeps its sign over a step, the parabola through its last three
-//! values tells whether it may cross zero and back inside the step; trial
-//! points probe there for the other sign. A located zero of a test the
+//! test keeps its sign over a step, trial points probe the step for the other
+//! sign where the parabola through its last three values turns back inside
+//! the step, or at the step's midpoint where the test comes within one
+//! step's change of zero. A located zero of a test the
 //! monitor can evaluate more precisely (multiplier tests on a finer
 //! monodromy) is polished by secant steps on that precise test (docs/theory.md 4.1.4).
 //!
-//! Two economies keep the work per point near the linear algebra it needs:
+//! Three economies keep the work per point near the linear algebra it needs:
 //!
 //! * The corrector's convergence test at a new iterate `y_k` is the Newton
-//!   step there, estimated with the LU factors of the previous iterate (one
-//!   triangular solve instead of a factorisation): `J_{k-1}^-1 r(y_k)` differs
-//!   from `J_k^-1 r(y_k)` by a relative `O(|y_k - y_{k-1}|)`. When the
-//!   estimate is below `step_tol` (and the residual after it, predicted from
-//!   the contraction, below `residual_tol`) it is taken and the point
-//!   accepted; the Jacobian at `y_k` (within `step_tol` of the point) serves
-//!   the tangent.
-//!   This is the step the full test would have taken and then confirmed with
-//!   one more evaluation, so the iteration counts and with them the step
-//!   control are those of the full test. The tangent there is refined on the
-//!   factors of the last full step (`x += B_{k-1}^-1 (e_n - B_k x)`) instead
-//!   of factoring `B_k`, falling back to the factorisation when the sweeps do
-//!   not contract.
-//! * An estimated step above `step_tol` whose successor the contraction
-//!   predicts below a tenth of it (`|d|^2 / previous`) is taken as a chord
-//!   step on the same factors instead of a factorisation at `y_k`; the next
-//!   iteration's estimate on those factors then accepts the point. The
-//!   iteration still costs one evaluation, so the counts stay those of
-//!   Newton where it takes as many steps; at points that need four
-//!   iterations, one factorisation of three is saved.
+//!   step there, estimated with the LU factors held, those of the last full
+//!   Newton step's iterate (one triangular solve instead of a
+//!   factorisation): `J_j^-1 r(y_k)` differs from `J_k^-1 r(y_k)` by a
+//!   relative `O(|y_k - y_j|)`. When the estimate is below `step_tol` (and
+//!   the residual after it, predicted from the contraction, below
+//!   `residual_tol`) it is taken and the point accepted; the Jacobian at
+//!   `y_k` (within `step_tol` of the point) serves the tangent. Without the
+//!   chord steps below, this is the step the full test would have taken and
+//!   then confirmed with one more evaluation, so the iteration counts are
+//!   those of the full test. The tangent there is refined on the factors
+//!   held (`x += B_j^-1 (e_n - B_k x)`) instead of factoring `B_k`, falling
+//!   back to the factorisation when the sweeps do not contract.
+//! * An estimated step that does not accept the point, but whose successor
+//!   the contraction predicts below a tenth of `step_tol`
+//!   (`|d|^2 / previous`), is taken as a chord step on the same factors
+//!   instead of a factorisation at `y_k`; the next iteration's estimate on
+//!   those factors then accepts the point. Each iteration still costs one
+//!   evaluation, and Newton would mostly have needed as many; where it would
+//!   not, the count differs by one, and with it the step control, so the
+//!   points move within the corrector's tolerance and the placement can
+//!   change. At points that need four iterations, one factorisation of three
+//!   is saved.
 //! * An event's trial points start from the cubic Hermite interpolant of the
 //!   two bracketing points and their tangents (error `O(h^4)` instead of the
 //!   tangent predictor's `O(h^2)`), and only the bracketed test function is
@@ -155,14 +158,6 @@ const POLISH_TOL: f64 = 1e-10;
 /// Trial points [`Continuation::probe_pair`] may take in one step for one test.
 const PAIR_PROBES: usize = 3;
 
-/// A parabola through a test's samples whose vertex value is below this
-/// fraction of the smallest sample is probed ([`nearest_dip`]): 1, every
-/// parabola that turns back nearer zero than the samples came. (It was 0.25,
-/// a vertex four times nearer, until the idler's Neimark-Sacker pair, a dip
-/// of 0.043 in Omega, was found to come and go with the curve's first
-/// frequency and largest step; BENCHMARKS.md, sixteenth pass.)
-const DIP_RATIO: f64 = 1.0;
-
 /// A branch the monitor ends is stepped up to its end again with steps cut by 4
 /// until they are this many times the minimal step.
 const REJOIN_STEPS: f64 = 16.0;
@@ -272,7 +267,7 @@ const REFINED: f64 = 1e-15;
 
 /// A step estimated on the previous factors whose successor is predicted
 /// below this fraction of `step_tol` is taken as a chord step
-/// ([`Continuation::chord_step`]).
+/// ([`Continuation::chord_step_pays`]).
 const CHORD_RTOL: f64 = 0.1;
 
 /// A continuation run: the driver owning the bordered-system workspace.
@@ -440,12 +435,13 @@ impl Continuation {
         false
     }
 
-    /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`. Returns the
-    /// iterations (Newton steps, the accepting one counted; module docs).
+    /// Newton on `r(y) = 0, t . (y - y_pred) = 0` from `y_pred`, with chord
+    /// steps where they pay (module docs). Returns the iterations (one
+    /// evaluation each, the accepting one counted).
     fn correct<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], t: &[f64]) -> Option<usize> {
         let n = self.n;
         let pred = y.to_vec();
-        // the size of the last full Newton step (none taken yet: no factors to estimate with)
+        // the size of the last step taken (none yet: no factors to estimate with)
         let mut last_step = None;
         for it in 0..self.opts.max_corrector_iter {
             if self.bordered(sys, y, t).is_err() {
@@ -457,19 +453,18 @@ impl Continuation {
             }
             self.rhs[..n].copy_from_slice(&self.r);
             self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
-            if let Some(previous) = last_step {
-                if self.estimated_step_converges(res, previous) {
+            if let Some((previous, step)) = last_step.zip(self.estimated_step()) {
+                let converged = self.estimate_converges(step, res, previous);
+                if converged || self.chord_step_pays(step, previous) {
                     for (yi, d) in y.iter_mut().zip(&self.estimate) {
                         *yi -= d;
                     }
-                    // the evaluation at the last iterate stands for the accepted point
-                    self.fresh_y.copy_from_slice(y);
-                    return Some(it + 1);
-                }
-                if let Some(step) = self.chord_step(previous) {
-                    for (yi, d) in y.iter_mut().zip(&self.estimate) {
-                        *yi -= d;
+                    if converged {
+                        // the evaluation at the last iterate stands for the accepted point
+                        self.fresh_y.copy_from_slice(y);
+                        return Some(it + 1);
                     }
+                    self.chord_steps += 1;
                     last_step = Some(step);
                     continue;
                 }
@@ -488,34 +483,34 @@ impl Continuation {
         None
     }
 
-    /// The Newton step for the right-hand side in `rhs` with the factors of
-    /// the previous iterate into `estimate`: is it below `step_tol`, and the
-    /// residual after it below `residual_tol`? That residual is predicted from
-    /// the contraction `|estimate| / previous` (the step before) times the
-    /// residual `res` now, as the full test measured it after the step.
-    fn estimated_step_converges(&mut self, res: f64, previous: f64) -> bool {
+    /// The Newton step for the right-hand side in `rhs` on the factors held
+    /// (those of the last full Newton step's iterate) into `estimate`: its
+    /// size, `None` when the solve fails (a factorisation follows).
+    fn estimated_step(&mut self) -> Option<f64> {
         self.estimate.copy_from_slice(&self.rhs);
-        if self.lu.solve_factored(&mut self.estimate, false).is_err() {
-            return false;
-        }
-        let step = max_abs(&self.estimate);
+        self.lu.solve_factored(&mut self.estimate, false).ok()?;
+        Some(max_abs(&self.estimate))
+    }
+
+    /// Does the estimated step of size `step` accept the point: below
+    /// `step_tol`, and the residual after it below `residual_tol`? That
+    /// residual is predicted from the contraction `step / previous` (the step
+    /// before) times the residual `res` now, as the full test measured it
+    /// after the step.
+    fn estimate_converges(&self, step: f64, res: f64, previous: f64) -> bool {
         step < self.opts.step_tol && res * (step / previous).min(1.0) < self.opts.residual_tol
     }
 
-    /// The estimated step in `estimate` (not converged yet) as a chord step
-    /// on the previous factors, when the step after it, predicted from the
-    /// contraction as `step * step / previous`, is below [`CHORD_RTOL`] of
-    /// `step_tol`: the next iteration then accepts on the same factors, and a
-    /// factorisation is saved. Its size, or `None` (a full Newton step follows).
-    fn chord_step(&mut self, previous: f64) -> Option<f64> {
-        let step = max_abs(&self.estimate);
-        (step.is_finite() && step * (step / previous) < CHORD_RTOL * self.opts.step_tol).then(|| {
-            self.chord_steps += 1;
-            step
-        })
+    /// Does the estimated step (not accepting) pay as a chord step on the
+    /// factors held: the step after it, predicted from the contraction as
+    /// `step * step / previous`, below [`CHORD_RTOL`] of `step_tol`, so that
+    /// the next iteration accepts on the same factors and a factorisation is
+    /// saved? Otherwise a full Newton step follows.
+    fn chord_step_pays(&self, step: f64, previous: f64) -> bool {
+        step * (step / previous) < CHORD_RTOL * self.opts.step_tol
     }
 
-    /// Chord steps the corrector took in this workspace's runs ([`Continuation::chord_step`]).
+    /// Chord steps the corrector took in this workspace's runs ([`Continuation::chord_step_pays`]).
     pub fn chord_steps(&self) -> usize {
         self.chord_steps
     }
@@ -1069,18 +1064,20 @@ fn is_jump(samples: &mut [(f64, f64)], ends: [(f64, f64); 2]) -> bool {
 
 /// Where the test may turn back across zero between `samples` (sorted by
 /// `sigma`, all of one sign): the vertex of the parabola through the sample
-/// with the smallest `|f|` and its two neighbours, when the parabola turns
-/// back there (curvature of the samples' sign) below [`DIP_RATIO`] of that
-/// smallest `|f|`. A parabola that dips to the other sign predicts a pair of
-/// zeros; one that only comes close is probed too, since the test's higher
-/// derivatives over the samples' span (two steps) can lift a narrow dip's
-/// parabola above zero.
+/// with the smallest `|f|` and its two neighbours, whenever the parabola
+/// turns back there (curvature of the samples' sign). A parabola that dips
+/// to the other sign predicts a pair of zeros; one that only comes nearer
+/// zero than the samples (as every such vertex does) is probed too, since
+/// the test's higher derivatives over the samples' span (two steps) can
+/// lift a narrow dip's parabola above zero. (Until 2026-12-25 only a vertex
+/// below a quarter of the smallest `|f|` was probed; the idler's
+/// Neimark-Sacker pair at Omega 1.6135 / 1.6562, a dip of 0.043, then came
+/// and went with the curve's first frequency and largest step; BENCHMARKS.md,
+/// sixteenth pass.)
 fn nearest_dip(samples: &[(f64, f64)]) -> Option<f64> {
     let smallest = (0..samples.len()).min_by(|&i, &j| samples[i].1.abs().total_cmp(&samples[j].1.abs()))?;
     let first = smallest.saturating_sub(1).min(samples.len().checked_sub(3)?);
-    let (vertex, value) = parabola_vertex(&samples[first..first + 3])?;
-    let least = samples[smallest].1;
-    (value / least < DIP_RATIO).then_some(vertex)
+    parabola_vertex(&samples[first..first + 3])
 }
 
 /// Whether a test with values `f0` and `f1` (one sign) at a step's ends comes
@@ -1089,18 +1086,17 @@ fn within_a_step_of_zero(f0: f64, f1: f64) -> bool {
     f0.abs().min(f1.abs()) < (f1 - f0).abs()
 }
 
-/// The vertex `(sigma, q)` of the parabola `q` through three samples
+/// The vertex `sigma` of the parabola `q` through three samples
 /// `(sigma, f)` of one sign, when it turns back towards that sign there.
 /// Newton's form: `q = f0 + d01 (s - s0) + c (s - s0)(s - s1)`, vertex where `q' = 0`.
-fn parabola_vertex(p: &[(f64, f64)]) -> Option<(f64, f64)> {
+fn parabola_vertex(p: &[(f64, f64)]) -> Option<f64> {
     let [(s0, f0), (s1, f1), (s2, f2)] = [p[0], p[1], p[2]];
     let (d01, d12) = ((f1 - f0) / (s1 - s0), (f2 - f1) / (s2 - s1));
     let c = (d12 - d01) / (s2 - s0);
     if !(c * f1 > 0.0) {
         return None;
     }
-    let vertex = 0.5 * (s0 + s1) - d01 / (2.0 * c);
-    Some((vertex, f0 + d01 * (vertex - s0) + c * (vertex - s0) * (vertex - s1)))
+    Some(0.5 * (s0 + s1) - d01 / (2.0 * c))
 }
 
 /// The sign of test `ev.index` just before the event `ev` among `events`:

@@ -26,14 +26,21 @@ pub fn check_omega(field: &str, v: f64) -> Result<(), Failure> {
     }
 }
 
-/// Check `harmonics` and `nu` as the CLI does.
-/// Accepted `max_step` of a curve (as `[solver] max_step`).
-const MAX_STEP_LOW: f64 = 1e-3;
-const MAX_STEP_HIGH: f64 = 1.0;
-
 /// Largest `monitor_threads` of a curve (as `[solver] monitor_threads`).
 const MAX_MONITOR_THREADS: usize = 16;
 
+/// The continuation options of a curve with the largest step `max_step`,
+/// checked as `[solver] max_step` is.
+pub fn continuation_options(max_step: Option<f64>) -> Result<ihbm::ContinuationOptions, Failure> {
+    let range = validate::config::MAX_STEP_RANGE;
+    if let Some(m) = max_step.filter(|m| !range.contains(m)) {
+        let (lo, hi) = (range.start(), range.end());
+        return Err(Failure::input("max_step", format!("max_step = {m}: must be in {lo}..={hi}")));
+    }
+    Ok(validate::config::continuation_options(max_step))
+}
+
+/// Check `harmonics` and `nu` as the CLI does.
 pub fn check_orders(harmonics: usize, nu: usize) -> Result<(), Failure> {
     if harmonics == 0 || harmonics > MAX_HARMONICS {
         return Err(Failure::input("harmonics", format!("harmonics = {harmonics}: must be in 1..={MAX_HARMONICS}")));
@@ -267,12 +274,7 @@ pub fn trace_raw<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let job = call(py, || {
         check_orders(harmonics, nu)?;
-        if let Some(m) = max_step.filter(|m| !(MAX_STEP_LOW..=MAX_STEP_HIGH).contains(m)) {
-            return Err(Failure::input(
-                "max_step",
-                format!("max_step = {m}: must be in {MAX_STEP_LOW}..={MAX_STEP_HIGH}"),
-            ));
-        }
+        let continuation = continuation_options(max_step)?;
         if let Some(t) = monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
             return Err(Failure::input(
                 "monitor_threads",
@@ -281,11 +283,6 @@ pub fn trace_raw<'py>(
         }
         let m = AnyModel::from_py(model)?;
         // general models: multipliers on refined switching times, as the studies' default
-        let defaults = ihbm::ContinuationOptions::default();
-        let continuation = match max_step {
-            Some(m) => ihbm::ContinuationOptions { ds_max: m, ds_initial: defaults.ds_initial.min(m), ..defaults },
-            None => defaults,
-        };
         let opts =
             CurveOptions { harmonics, nu, refine_switching: true, monitor_threads, continuation, ..Default::default() };
         resolve_trace(m, parameter, omega, from_, to, opts, guess)

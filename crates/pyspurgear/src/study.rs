@@ -17,7 +17,7 @@ use crate::errors::{model_error, Failure};
 use crate::models::{spur_parameter, AnyModel};
 use crate::run::{call, interruptible, Cancel};
 use crate::sim::steady_state_model;
-use crate::solve::{check_model_value, check_omega, check_orders, check_spur_value};
+use crate::solve::{check_model_value, check_omega, check_orders, check_spur_value, continuation_options};
 use gearmodel::{Model, ModelParam};
 use gearsim::{ModelPeriodicError, SimOptions, SteadyOptions};
 use ihbm::{CurveOptions, Parameter};
@@ -133,7 +133,7 @@ fn map_job(job: MapJob, cancel: &Cancel) -> Result<(MapJob, MapRows), Failure> {
 
 /// `map`: a design map (regime cells over `(parameter, omega)`) as a dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (model, parameter, from_, to, rows, omega_from, omega_to, columns, harmonics=11, nu=1, amplitude_limit=None))]
+#[pyo3(signature = (model, parameter, from_, to, rows, omega_from, omega_to, columns, harmonics=11, nu=1, amplitude_limit=None, max_step=None))]
 pub fn map_raw<'py>(
     py: Python<'py>,
     model: &Bound<'py, PyAny>,
@@ -147,9 +147,11 @@ pub fn map_raw<'py>(
     harmonics: usize,
     nu: usize,
     amplitude_limit: Option<f64>,
+    max_step: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let job = call(py, || {
         check_orders(harmonics, nu)?;
+        let continuation = continuation_options(max_step)?;
         if let Some(a) = amplitude_limit {
             if !(a.is_finite() && a > 0.0) {
                 return Err(Failure::input(
@@ -159,8 +161,8 @@ pub fn map_raw<'py>(
             }
         }
         let m = AnyModel::from_py(model)?;
-        // the options of the CLI's map study ([solver] harmonics, nu, amplitude_limit)
-        let opts = CurveOptions { harmonics, nu, amplitude_limit, ..Default::default() };
+        // the options of the CLI's map study ([solver] harmonics, nu, amplitude_limit, max_step)
+        let opts = CurveOptions { harmonics, nu, amplitude_limit, continuation, ..Default::default() };
         check_map(m, parameter, from_, to, rows, omega_from, omega_to, columns, opts)
     })?;
     let (job, rows) = interruptible(py, move |c| map_job(job, c))?;

@@ -644,8 +644,9 @@ fn frc_cmd(
     if from == to {
         return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
     }
-    if let Some(m) = max_step.filter(|m| !crate::config::MAX_STEP_RANGE.contains(m)) {
-        return Err(Fail::Input(format!("--max-step {m}: must be in 0.001..=1")));
+    let range = crate::config::MAX_STEP_RANGE;
+    if let Some(m) = max_step.filter(|m| !range.contains(m)) {
+        return Err(Fail::Input(format!("--max-step {m}: must be in {}..={}", range.start(), range.end())));
     }
     csv_target(csv.as_deref())?;
     let continuation = crate::config::continuation_options(match max_step {

@@ -200,8 +200,10 @@ pub struct SolverConfig {
 /// Largest `[solver] monitor_threads`.
 const MAX_MONITOR_THREADS: usize = 16;
 
-/// Accepted `[solver] max_step` (and `spurgear frc --max-step`): below the
-/// lower end a curve over the frequency range runs into the point limit.
+/// Accepted `[solver] max_step` (and `spurgear frc --max-step`, Python
+/// `max_step`). Shorter steps mean proportionally more points: a curve stops
+/// at its point limit (20 000; a generic period-2 branch at 1000 times
+/// `0.1 / max_step`), which its report states as the branch's stop.
 pub const MAX_STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1.0;
 
 /// The continuation options of a curve with the largest step `max_step`
@@ -533,7 +535,8 @@ impl Config {
             return Err(invalid(file, "solver.monitor_threads", t, "must be in 0..=16"));
         }
         if let Some(m) = s.max_step.filter(|m| !MAX_STEP_RANGE.contains(m)) {
-            return Err(invalid(file, "solver.max_step", m, "must be in 0.001..=1"));
+            let expected = format!("must be in {}..={}", MAX_STEP_RANGE.start(), MAX_STEP_RANGE.end());
+            return Err(invalid(file, "solver.max_step", m, &expected));
         }
         if s.max_iter == 0 || s.max_iter > 10_000 {
             return Err(invalid(file, "solver.max_iter", s.max_iter, "must be in 1..=10000"));

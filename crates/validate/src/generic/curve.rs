@@ -302,8 +302,10 @@ pub(super) fn curve_study(
     Ok(output(name, md, files, None))
 }
 
-/// Points per period-2 branch at most (each is a continuation with twice the
-/// harmonics; near grazing a period-2 branch can crawl in tiny steps).
+/// Points per period-2 branch at most at the default largest step (each is a
+/// continuation with twice the harmonics; near grazing a period-2 branch can
+/// crawl in tiny steps); a shorter `[solver] max_step` raises it in
+/// proportion, up to the curve's own point limit.
 const MAX_PERIOD2_POINTS: usize = 1000;
 
 /// The report line of period-2 branch number `index`, switched at `at`.
@@ -425,7 +427,8 @@ fn period2_branches_of(
         return Vec::new();
     }
     let mut co2 = *co;
-    co2.continuation.max_points = co2.continuation.max_points.min(MAX_PERIOD2_POINTS);
+    let per_step = (ihbm::ContinuationOptions::default().ds_max / co.continuation.ds_max).max(1.0);
+    co2.continuation.max_points = co2.continuation.max_points.min((MAX_PERIOD2_POINTS as f64 * per_step) as usize);
     let switch = |i: usize| {
         let (c, pd) = pds[i];
         switch_model_at_period_doubling(model, ModelParam::Omega, f64::NAN, pd, c.nu, lo, hi, &co2)

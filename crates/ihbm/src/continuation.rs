@@ -453,7 +453,9 @@ impl Continuation {
             }
             self.rhs[..n].copy_from_slice(&self.r);
             self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
-            if let Some((previous, step)) = last_step.zip(self.estimated_step()) {
+            // no estimate before the first full step (the factors held are another point's)
+            let estimate = last_step.and_then(|previous| Some((previous, self.estimated_step()?)));
+            if let Some((previous, step)) = estimate {
                 let converged = self.estimate_converges(step, res, previous);
                 if converged || self.chord_step_pays(step, previous) {
                     for (yi, d) in y.iter_mut().zip(&self.estimate) {

@@ -228,6 +228,9 @@ pub struct ModelArgs {
     /// Take the model (and solver N, nu) from this TOML config; the flags below override it (default: baseline).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// `config` read and validated, once for all the questions a command asks of it.
+    #[arg(skip)]
+    loaded: std::cell::OnceCell<crate::config::Validated>,
     /// Mesh stiffness variation eps, dimensionless, |eps| < 1/2 (default: 0.05).
     #[arg(long, allow_negative_numbers = true)]
     eps: Option<f64>,
@@ -257,11 +260,20 @@ pub(crate) enum Fail {
 }
 
 impl ModelArgs {
+    /// `--config`, read and validated on the first call; `None` without one.
+    fn loaded_config(&self) -> Result<Option<&crate::config::Validated>, Fail> {
+        let Some(path) = &self.config else { return Ok(None) };
+        if let Some(v) = self.loaded.get() {
+            return Ok(Some(v));
+        }
+        let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
+        Ok(Some(self.loaded.get_or_init(|| v)))
+    }
+
     /// The generic model of `--config` when it is not the spur pair (spur-pair flags are then refused).
     fn generic(&self) -> Result<Option<(crate::config::GenericModel, SolveOptions)>, Fail> {
-        let Some(path) = &self.config else { return Ok(None) };
-        let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
-        let Some(g) = v.generic else { return Ok(None) };
+        let (Some(path), Some(v)) = (&self.config, self.loaded_config()?) else { return Ok(None) };
+        let Some(g) = v.generic.clone() else { return Ok(None) };
         let spur_flag = [self.eps, self.mu, self.f0, self.backlash].iter().any(Option::is_some) || self.ste.is_some();
         if spur_flag {
             return Err(Fail::Input(format!(
@@ -270,16 +282,14 @@ impl ModelArgs {
                 g.kind
             )));
         }
-        let mut o = v.solve;
+        let mut o = v.solve.clone();
         self.apply_solver_flags(&mut o)?;
         Ok(Some((g, o)))
     }
 
     /// `[solver] max_step` of `--config`, if any.
     fn config_max_step(&self) -> Result<Option<f64>, Fail> {
-        let Some(path) = &self.config else { return Ok(None) };
-        let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
-        Ok(v.config.solver.max_step)
+        Ok(self.loaded_config()?.and_then(|v| v.config.solver.max_step))
     }
 
     fn apply_solver_flags(&self, o: &mut SolveOptions) -> Result<(), Fail> {
@@ -299,11 +309,8 @@ impl ModelArgs {
     }
 
     fn resolve(&self) -> Result<(GearParams, SolveOptions), Fail> {
-        let (mut p, mut o) = match &self.config {
-            Some(path) => {
-                let v = Config::load(path).map_err(|e| Fail::Input(e.to_string()))?;
-                (v.params, v.solve)
-            }
+        let (mut p, mut o) = match self.loaded_config()? {
+            Some(v) => (v.params.clone(), v.solve.clone()),
             None => (GearParams::baseline(), SolveOptions::default()),
         };
         if let Some(v) = self.eps {

@@ -62,6 +62,15 @@ fn options() -> ContinuationOptions {
     ContinuationOptions { lambda_min: 0.0, lambda_max: 3.0, ds_max: 0.05, ..Default::default() }
 }
 
+/// Every point's residual on [`Cubic`] is below `1e-14 (1 + |lambda|)`.
+fn assert_on_the_branch(points: &[ihbm::continuation::BranchPoint]) {
+    for p in points {
+        let (a, l) = (p.a[0], p.lambda);
+        let (r0, r1) = (a.powi(3) + a - l, p.a[1] - a * a);
+        assert!(r0.abs().max(r1.abs()) < 1e-14 * (1.0 + l.abs()), "lambda {l}: residual {r0:e}, {r1:e}");
+    }
+}
+
 /// Every accepted point is on the branch to rounding (the estimated step is
 /// taken, so the point is a Newton step beyond the last evaluation), and the
 /// corrector evaluates the Jacobian once per reported iteration: no
@@ -74,11 +83,9 @@ fn accepted_points_are_exact_and_cost_one_evaluation_per_iteration() {
     assert_eq!(branch.stop, StopReason::RangeEnd);
     let points = &branch.points;
     assert!(points.len() > 30, "{} points", points.len());
+    assert_on_the_branch(points);
     for p in points {
-        let (a, l) = (p.a[0], p.lambda);
-        let (r0, r1) = (a.powi(3) + a - l, p.a[1] - a * a);
-        assert!(r0.abs().max(r1.abs()) < 1e-14 * (1.0 + l.abs()), "lambda {l}: residual {r0:e}, {r1:e}");
-        assert!(p.corrector_iterations <= 4, "lambda {l}: {} iterations", p.corrector_iterations);
+        assert!(p.corrector_iterations <= 4, "lambda {}: {} iterations", p.lambda, p.corrector_iterations);
     }
     // the stepped points (not the start, not the point moved onto the bound)
     let stepped: usize = points[1..points.len() - 1].iter().map(|p| p.corrector_iterations).sum();
@@ -105,11 +112,7 @@ fn chord_steps_save_factorisations_and_keep_the_points_exact() {
         // the trial beyond the range end that the bound point replaces took full steps too
         let beyond = cont.corrector_factorizations() - (newton_steps - cont.chord_steps());
         assert!((1..=3).contains(&beyond), "ds_max {ds_max}: {beyond} factorisations beyond the points' Newton steps");
-        for p in &branch.points {
-            let (a, l) = (p.a[0], p.lambda);
-            let (r0, r1) = (a.powi(3) + a - l, p.a[1] - a * a);
-            assert!(r0.abs().max(r1.abs()) < 1e-14 * (1.0 + l.abs()), "lambda {l}: residual {r0:e}, {r1:e}");
-        }
+        assert_on_the_branch(&branch.points);
     }
 }
 

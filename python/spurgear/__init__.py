@@ -342,7 +342,7 @@ def frc(model: Model, omega_from: float, omega_to: float, harmonics: int = 11, n
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, "omega", float("nan"), float(omega_from), float(omega_to), int(harmonics),
-                            int(nu), g, _threads(monitor_threads), _step(max_step))
+                            int(nu), g, _threads(monitor_threads), _optional_float(max_step))
     return _curve(d)
 
 
@@ -358,9 +358,9 @@ def _threads(monitor_threads: Optional[int]) -> Optional[int]:
     return t
 
 
-def _step(max_step: Optional[float]) -> Optional[float]:
-    """``max_step`` for the binding: ``None`` or a float (the binding checks its range)."""
-    return None if max_step is None else float(max_step)
+def _optional_float(v: Optional[float]) -> Optional[float]:
+    """An optional number for the binding: ``None`` or a float (the binding checks its range)."""
+    return None if v is None else float(v)
 
 
 def param(model: Model, parameter: str, omega: float, from_: float, to: float, harmonics: int = 11,
@@ -376,7 +376,7 @@ def param(model: Model, parameter: str, omega: float, from_: float, to: float, h
     """
     g = None if guess is None else [float(v) for v in np.ravel(guess)]
     d = _spurgear.trace_raw(model, str(parameter), float(omega), float(from_), float(to), int(harmonics),
-                            int(nu), g, _threads(monitor_threads), _step(max_step))
+                            int(nu), g, _threads(monitor_threads), _optional_float(max_step))
     return _curve(d)
 
 
@@ -636,7 +636,7 @@ def map(model: Model, parameter: str, from_: float, to: float, rows: int, omega_
     """
     d = _spurgear.map_raw(model, str(parameter), float(from_), float(to), int(rows), float(omega_from),
                           float(omega_to), int(columns), int(harmonics), int(nu),
-                          None if amplitude_limit is None else float(amplitude_limit), _step(max_step))
+                          _optional_float(amplitude_limit), _optional_float(max_step))
     r, c = d["stable_count"].shape
     worst = np.array(d["worst"], dtype=str).reshape(r, c)
     ne = len(d["element_names"])

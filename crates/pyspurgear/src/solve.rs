@@ -32,10 +32,8 @@ const MAX_MONITOR_THREADS: usize = 16;
 /// The continuation options of a curve with the largest step `max_step`,
 /// checked as `[solver] max_step` is.
 pub fn continuation_options(max_step: Option<f64>) -> Result<ihbm::ContinuationOptions, Failure> {
-    let range = validate::config::MAX_STEP_RANGE;
-    if let Some(m) = max_step.filter(|m| !range.contains(m)) {
-        let (lo, hi) = (range.start(), range.end());
-        return Err(Failure::input("max_step", format!("max_step = {m}: must be in {lo}..={hi}")));
+    if let Some((m, expected)) = max_step.zip(validate::config::max_step_outside(max_step)) {
+        return Err(Failure::input("max_step", format!("max_step = {m}: {expected}")));
     }
     Ok(validate::config::continuation_options(max_step))
 }

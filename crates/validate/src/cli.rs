@@ -651,9 +651,8 @@ fn frc_cmd(
     if from == to {
         return Err(Fail::Input(format!("--from {from} --to {to}: the range is empty")));
     }
-    let range = crate::config::MAX_STEP_RANGE;
-    if let Some(m) = max_step.filter(|m| !range.contains(m)) {
-        return Err(Fail::Input(format!("--max-step {m}: must be in {}..={}", range.start(), range.end())));
+    if let Some((m, expected)) = max_step.zip(crate::config::max_step_outside(max_step)) {
+        return Err(Fail::Input(format!("--max-step {m}: {expected}")));
     }
     csv_target(csv.as_deref())?;
     let continuation = crate::config::continuation_options(match max_step {

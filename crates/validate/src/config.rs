@@ -206,6 +206,12 @@ const MAX_MONITOR_THREADS: usize = 16;
 /// `0.1 / max_step`), which its report states as the branch's stop.
 pub const MAX_STEP_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1.0;
 
+/// A largest step outside [`MAX_STEP_RANGE`] (NaN included): what it must be.
+pub fn max_step_outside(max_step: Option<f64>) -> Option<String> {
+    let (lo, hi) = (MAX_STEP_RANGE.start(), MAX_STEP_RANGE.end());
+    max_step.filter(|m| !MAX_STEP_RANGE.contains(m)).map(|_| format!("must be in {lo}..={hi}"))
+}
+
 /// The continuation options of a curve with the largest step `max_step`
 /// (`None`: the default 0.1); the first step is no longer than the largest.
 pub fn continuation_options(max_step: Option<f64>) -> ihbm::ContinuationOptions {
@@ -534,8 +540,7 @@ impl Config {
         if let Some(t) = s.monitor_threads.filter(|&t| t > MAX_MONITOR_THREADS) {
             return Err(invalid(file, "solver.monitor_threads", t, "must be in 0..=16"));
         }
-        if let Some(m) = s.max_step.filter(|m| !MAX_STEP_RANGE.contains(m)) {
-            let expected = format!("must be in {}..={}", MAX_STEP_RANGE.start(), MAX_STEP_RANGE.end());
+        if let Some((m, expected)) = s.max_step.zip(max_step_outside(s.max_step)) {
             return Err(invalid(file, "solver.max_step", m, &expected));
         }
         if s.max_iter == 0 || s.max_iter > 10_000 {

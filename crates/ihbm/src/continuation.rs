@@ -3,7 +3,11 @@
 //! Unknown `y = (a, lambda)`. Each step: tangent `t` from the bordered system
 //! `[J r_l; t_prev^T] t = [0; 1]` (normalised, so its orientation is kept through
 //! folds), predictor `y + ds t`, and a Newton corrector on
-//! `r(y) = 0, t . (y - y_pred) = 0` (Keller). The step grows after easy
+//! `r(y) = 0, t . (y - y_pred) = 0` (Keller), started (after the first step)
+//! from the cubic Hermite extrapolation of the last two points and their
+//! tangents to `s + ds`, projected onto that hyperplane: the same equations
+//! and the same point within the corrector's tolerance, from a start
+//! `O(ds^4)` instead of `O(ds^2)` off the branch. The step grows after easy
 //! corrections, is cut and retried after failures, and steps that turn the
 //! tangent by more than a set angle are retried shorter (no silent jumps
 //! between branches). Test functions from a [`BranchMonitor`] are evaluated at
@@ -16,7 +20,8 @@
 //! monitor can evaluate more precisely (multiplier tests on a finer
 //! monodromy) is polished by secant steps on that precise test (docs/theory.md 4.1.4).
 //!
-//! Three economies keep the work per point near the linear algebra it needs:
+//! Besides that start, three economies keep the work per point near the
+//! linear algebra it needs:
 //!
 //! * The corrector's convergence test at a new iterate `y_k` is the Newton
 //!   step there, estimated with the LU factors held, those of the last full
@@ -439,8 +444,20 @@ impl Continuation {
     /// steps where they pay (module docs). Returns the iterations (one
     /// evaluation each, the accepting one counted).
     fn correct<S: HbSystem + ?Sized>(&mut self, sys: &mut S, y: &mut [f64], t: &[f64]) -> Option<usize> {
-        let n = self.n;
         let pred = y.to_vec();
+        self.correct_from(sys, y, &pred, t)
+    }
+
+    /// [`Continuation::correct`] in the hyperplane through `pred` normal to
+    /// `t`, from the start `y` (in that hyperplane or near it).
+    fn correct_from<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        y: &mut [f64],
+        pred: &[f64],
+        t: &[f64],
+    ) -> Option<usize> {
+        let n = self.n;
         // the size of the last step taken (none yet: no factors to estimate with)
         let mut last_step = None;
         for it in 0..self.opts.max_corrector_iter {
@@ -452,7 +469,7 @@ impl Continuation {
                 return None;
             }
             self.rhs[..n].copy_from_slice(&self.r);
-            self.rhs[n] = t.iter().zip(y.iter()).zip(&pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
+            self.rhs[n] = t.iter().zip(y.iter()).zip(pred).map(|((ti, yi), pi)| ti * (yi - pi)).sum();
             // no estimate before the first full step (the factors held are another point's)
             let estimate = last_step.and_then(|previous| Some((previous, self.estimated_step()?)));
             if let Some((previous, step)) = estimate {
@@ -708,7 +725,8 @@ impl Continuation {
                 break;
             }
             let last = points.last().expect("non-empty").clone();
-            let Some((yn, tn, iters)) = self.next_point(sys, &last, &mut ds) else {
+            let before = points.len().checked_sub(2).map(|i| &points[i]);
+            let Some((yn, tn, iters)) = self.next_point(sys, before, &last, &mut ds) else {
                 stop = StopReason::StepBelowMinimum;
                 break;
             };
@@ -751,14 +769,16 @@ impl Continuation {
     pub(crate) fn next_point<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
+        before: Option<&BranchPoint>,
         last: &BranchPoint,
         ds: &mut f64,
     ) -> Option<Trial> {
         let o = self.opts;
         let yl = point_y(last);
         while *ds >= o.ds_min {
-            let mut trial: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + *ds * t).collect();
-            if let Some(iters) = self.correct(sys, &mut trial, &last.tangent) {
+            let pred: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + *ds * t).collect();
+            let mut trial = before.map_or_else(|| pred.clone(), |b| hermite_start(b, last, *ds, &pred));
+            if let Some(iters) = self.correct_from(sys, &mut trial, &pred, &last.tangent) {
                 if let Ok(t) = self.tangent(sys, &trial, &last.tangent) {
                     let cos = t.iter().zip(&last.tangent).map(|(a, b)| a * b).sum::<f64>();
                     if cos > o.max_turn.cos() {
@@ -822,14 +842,7 @@ impl Continuation {
         to: &BranchPoint,
         sigma: f64,
     ) -> Option<Trial> {
-        let h = to.s - from.s;
-        let th = sigma / h;
-        let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));
-        let (h01, h11) = (th * th * (3.0 - 2.0 * th), th * th * (th - 1.0));
-        let (y0, y1) = (point_y(from), point_y(to));
-        let mut y: Vec<f64> = (0..y0.len())
-            .map(|i| h00 * y0[i] + h10 * h * from.tangent[i] + h01 * y1[i] + h11 * h * to.tangent[i])
-            .collect();
+        let mut y = hermite(from, to, sigma);
         let iters = self.correct(sys, &mut y, &from.tangent)?;
         let t = self.tangent(sys, &y, &from.tangent).ok()?;
         Some((y, t, iters))
@@ -1179,6 +1192,29 @@ pub(crate) fn fill_tests<M: BranchMonitor + ?Sized>(mon: &mut M, point: &mut Bra
 }
 
 /// `y = (a, lambda)` of a branch point.
+/// The cubic Hermite interpolant of `from` and `to` (their `y` and unit
+/// tangents, `h = to.s - from.s`) at arclength offset `sigma` from `from`;
+/// beyond `h` its extrapolation.
+fn hermite(from: &BranchPoint, to: &BranchPoint, sigma: f64) -> Vec<f64> {
+    let h = to.s - from.s;
+    let th = sigma / h;
+    let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));
+    let (h01, h11) = (th * th * (3.0 - 2.0 * th), th * th * (th - 1.0));
+    let (y0, y1) = (point_y(from), point_y(to));
+    (0..y0.len()).map(|i| h00 * y0[i] + h10 * h * from.tangent[i] + h01 * y1[i] + h11 * h * to.tangent[i]).collect()
+}
+
+/// The corrector's start for a step `ds` from `last`: the cubic Hermite
+/// extrapolation of `before` and `last` to `last.s + ds`, projected onto
+/// the corrector's hyperplane through the tangent predictor `pred` normal to
+/// `last`'s tangent.
+fn hermite_start(before: &BranchPoint, last: &BranchPoint, ds: f64, pred: &[f64]) -> Vec<f64> {
+    let mut y = hermite(before, last, last.s - before.s + ds);
+    let off: f64 = last.tangent.iter().zip(&y).zip(pred).map(|((t, yi), p)| t * (yi - p)).sum();
+    y.iter_mut().zip(&last.tangent).for_each(|(yi, t)| *yi -= off * t);
+    y
+}
+
 fn point_y(p: &BranchPoint) -> Vec<f64> {
     p.a.iter().copied().chain(std::iter::once(p.lambda)).collect()
 }

@@ -12,7 +12,7 @@
 
 use crate::continuation::{
     sign_before, Branch, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError,
-    ContinuationOptions, StopReason,
+    ContinuationOptions, LocatedEvent, StopReason,
 };
 use crate::floquet::{floquet_multipliers, MonodromyOptions};
 use crate::gear::{resolve_parameter, GearHb, GearParams, Parameter};
@@ -163,11 +163,27 @@ struct GearMonitor {
 const TEST_FOLD: usize = 0;
 const TEST_PD: usize = 1;
 
-/// A fold test (`d lambda / ds`) below this is the rounding noise of a
-/// branch that is vertical identically (the linear family leaving a period
-/// doubling before contact is lost): a sign flip with such a value at either
-/// end of its step is no fold, and no pairs of zeros are probed there.
+/// No pairs of zeros of the fold test (`d lambda / ds`) are probed where it
+/// comes below this ([`BranchMonitor::resolution`]): a branch that nearly
+/// touches vertical without a sign change has no fold to find.
 pub(crate) const VERTICAL_TANGENT: f64 = 1e-6;
+
+/// A fold test below this is the rounding noise of a branch that is vertical
+/// identically (the linear family leaving a period doubling before contact
+/// is lost; its `d lambda / ds` measures 1e-17 .. 7e-15 on the shipped
+/// configs): a sign flip with such a value at either end of its step is no
+/// fold. A real fold's step can end much closer to it than
+/// [`VERTICAL_TANGENT`] (8e-8 .. 3e-6 seen), so the threshold for dropping
+/// one is this, far below.
+pub(crate) const VERTICAL_NOISE: f64 = 1e-10;
+
+/// Is the located fold `ev` a sign flip of rounding noise on a vertical
+/// family ([`VERTICAL_NOISE`] at either end of its step)?
+pub(crate) fn vertical_noise(points: &[BranchPoint], ev: &LocatedEvent) -> bool {
+    let dim = points[ev.after_point].tangent.len() - 1;
+    let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
+    around.iter().any(|&i| points[i].tangent[dim].abs() < VERTICAL_NOISE)
+}
 const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
 impl GearMonitor {
@@ -376,7 +392,6 @@ fn build_curve(
     branch: &Branch,
     norm_limit: f64,
 ) -> Curve {
-    let dim = 2 * opts.harmonics + 1;
     let points: Vec<CurvePoint> = branch.points.iter().map(|bp| curve_point(params, parameter, omega, bp)).collect();
     let mut events = Vec::new();
     // the spur pair's multipliers are closed form, so a jump of one of its
@@ -385,15 +400,9 @@ fn build_curve(
     for ev in &branch.events {
         let bp = &ev.point;
         let cp = curve_point(params, parameter, omega, bp);
-        if ev.index == TEST_FOLD {
-            // On the vertical linear family that leaves a period doubling before
-            // contact is lost, d lambda/ds vanishes identically: a sign flip with
-            // rounding noise on either side (where the family ends, the branch
-            // bends one way from a noise of either sign) is not a fold.
-            let around = [ev.after_point, (ev.after_point + 1).min(branch.points.len() - 1)];
-            if around.iter().any(|&i| branch.points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
-                continue;
-            }
+        // where a vertical family ends, the branch bends one way from a noise of either sign
+        if ev.index == TEST_FOLD && vertical_noise(&branch.points, ev) {
+            continue;
         }
         let (kind, detail) = match ev.index {
             TEST_FOLD => {

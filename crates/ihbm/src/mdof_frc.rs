@@ -20,7 +20,7 @@
 use crate::continuation::{
     sign_before, Branch, BranchMonitor, BranchPoint, Continuation, ContinuationError, LocatedEvent, StopReason,
 };
-use crate::frc::{fold_resolution, on_precise_monodromy, CurveOptions, VERTICAL_TANGENT};
+use crate::frc::{fold_resolution, on_precise_monodromy, vertical_noise, CurveOptions};
 use crate::mdof::{ElementRegime, ModelHb};
 use crate::mdof_floquet::{determinant, FloquetWorkspace};
 use crate::pipeline::RunStart;
@@ -161,7 +161,6 @@ impl ModelMonitor {
 
     /// The curve of a traced branch: points and classified events from the payloads.
     pub(crate) fn curve(&self, branch: &crate::continuation::Branch, parameter: String) -> ModelCurve {
-        let dim = self.sys.borrow().dim();
         // each point's regimes against its own gaps (the system holds the last evaluation's parameter)
         let mut at = self.sys.borrow().model().clone();
         let points = branch.points.iter().map(|bp| self.curve_point(bp, &mut at)).collect();
@@ -169,7 +168,7 @@ impl ModelMonitor {
         // branch) still marks a turning point or a contact change
         let (jumps, located): (Vec<_>, Vec<_>) =
             branch.events.iter().partition(|ev| ev.jump && matches!(ev.index, TEST_PD | TEST_NS));
-        let events = located.iter().filter_map(|ev| classify_event(self, branch, ev, dim, &mut at)).collect();
+        let events = located.iter().filter_map(|ev| classify_event(self, branch, ev, &mut at)).collect();
         let test_jumps = jumps.into_iter().map(|ev| self.test_jump(ev, &mut at)).collect();
         let (nu, harmonics) = (self.sys.borrow().nu(), self.sys.borrow().harmonics());
         ModelCurve { parameter, nu, harmonics, points, events, stop: branch.stop, test_jumps }
@@ -413,22 +412,14 @@ pub fn trace_model_observed(
     Ok(build().1.curve(&branch, parameter.name(model)))
 }
 
-fn classify_event(
-    mon: &ModelMonitor,
-    branch: &Branch,
-    ev: &LocatedEvent,
-    dim: usize,
-    at: &mut Model,
-) -> Option<ModelCurveEvent> {
+fn classify_event(mon: &ModelMonitor, branch: &Branch, ev: &LocatedEvent, at: &mut Model) -> Option<ModelCurveEvent> {
     let cp = mon.curve_point(&ev.point, at);
     let (kind, element, detail) = match ev.index {
         TEST_FOLD => {
-            let points = &branch.points;
-            let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
-            if around.iter().any(|&i| points[i].tangent[dim].abs() < VERTICAL_TANGENT) {
+            if vertical_noise(&branch.points, ev) {
                 return None;
             }
-            let before = sign_before(points, &branch.events, ev);
+            let before = sign_before(&branch.points, &branch.events, ev);
             (ModelEventKind::Fold, None, if before > 0.0 { "jump_up" } else { "jump_down" }.to_string())
         }
         TEST_PD => (ModelEventKind::PeriodDoubling, None, "multiplier -1".to_string()),

@@ -239,7 +239,12 @@ impl Continuation {
                 let _ = work[0].send(Work { point, index: 0, keep: true });
             }
             let mut collector = Collector { points, events, pending: BTreeMap::new(), due: VecDeque::new(), on_point };
-            let stop = self.step_ahead(sys, &mut last, (count, creep), ds, &work, &done, &mut collector);
+            let before = if last_tested {
+                collector.points.len().checked_sub(2).map(|i| collector.points[i].clone())
+            } else {
+                None
+            };
+            let stop = self.step_ahead(sys, (before, &mut last), (count, creep), ds, &work, &done, &mut collector);
             drop(work);
             for tested in done.iter() {
                 collector.take(tested);
@@ -263,7 +268,7 @@ impl Continuation {
     fn step_ahead<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
-        last: &mut BranchPoint,
+        (mut before, last): (Option<BranchPoint>, &mut BranchPoint),
         (mut count, mut creep): (usize, Creep),
         mut ds: f64,
         work: &[Sender<Work>],
@@ -279,7 +284,7 @@ impl Continuation {
             if count >= o.max_points {
                 return StopReason::PointLimit;
             }
-            let Some((yn, tn, iters)) = self.next_point(sys, last, &mut ds) else {
+            let Some((yn, tn, iters)) = self.next_point(sys, before.as_ref(), last, &mut ds) else {
                 return StopReason::StepBelowMinimum;
             };
             let mut pt = untested(&yn, tn, last.s + ds, iters);
@@ -297,7 +302,7 @@ impl Continuation {
             if !send(pt.clone(), count, true) {
                 return StopReason::PointLimit;
             }
-            *last = pt;
+            before = Some(std::mem::replace(last, pt));
             count += 1;
             if let Some(reason) = stop_after(out_of_range, false, too_large, stalled) {
                 return reason;

@@ -50,9 +50,11 @@ fn stability_changes_exactly_at_folds() {
     let flips = c.points.windows(2).filter(|w| w[0].stable != w[1].stable).count();
     assert_eq!(flips, folds.len() + 1, "flips {flips}, folds {folds:?}");
     // between the first two folds (the middle branch) every point is unstable with a real multiplier > 1
-    let i1 = c.points.iter().position(|p| p.omega > folds[0] - 1e-3 && !p.stable).unwrap();
+    // (the curve is stable up to the first fold: its first unstable point is on it)
+    let i1 = c.points.iter().position(|p| !p.stable).unwrap();
     let mid = &c.points[i1 + 2];
     assert!(!mid.stable);
+    assert!(mid.omega > folds[1] && mid.omega < folds[0], "{} outside the folds {folds:?}", mid.omega);
     assert!(mid.multipliers[0].1 == 0.0 && mid.multipliers[0].0 > 1.0, "{:?}", mid.multipliers);
     // a stable single-valued point
     let p = c.points.iter().find(|p| (p.omega - 1.5).abs() < 0.05).unwrap();

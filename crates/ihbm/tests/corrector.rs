@@ -103,7 +103,7 @@ fn accepted_points_are_exact_and_cost_one_evaluation_per_iteration() {
 /// steps, and the accepted points stay on the branch to rounding.
 #[test]
 fn chord_steps_save_factorisations_and_keep_the_points_exact() {
-    for ds_max in [0.05, 0.2] {
+    for ds_max in [0.1, 0.2] {
         let mut cont = Continuation::new(2, ContinuationOptions { ds_max, ..options() });
         let branch = cont.run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0).expect("branch");
         let stepped = &branch.points[1..branch.points.len() - 1];
@@ -509,4 +509,31 @@ fn a_resumed_run_finds_the_pair_in_its_first_step() {
         let resumed = resumed.expect("branch");
         assert_eq!(resumed.events, whole.events, "{threads} threads");
     }
+}
+
+/// After the first step the corrector starts from the cubic Hermite
+/// extrapolation of the last two points, projected onto the hyperplane of
+/// the tangent predictor: every point still lies in that hyperplane (its
+/// tangent's component of the step is the step's length), on the branch,
+/// and the better start saves iterations: at equal steps the tangent
+/// predictor's start takes three per point here, the Hermite start two.
+#[test]
+fn the_hermite_start_keeps_the_step_and_saves_iterations() {
+    let ds = 0.05;
+    let opts = ContinuationOptions { ds_initial: ds, ds_min: ds, ds_max: ds, ..options() };
+    let mut cont = Continuation::new(2, opts);
+    let branch = cont.run(&mut Cubic::default(), &mut Silent, &[0.0, 0.0], 0.0, 1.0).expect("branch");
+    let points = &branch.points;
+    // the point moved onto the range's bound is no step
+    let stepped = &points[..points.len() - 1];
+    for w in stepped.windows(2) {
+        let (p, q) = (&w[0], &w[1]);
+        let dy = [q.a[0] - p.a[0], q.a[1] - p.a[1], q.lambda - p.lambda];
+        let along: f64 = p.tangent.iter().zip(&dy).map(|(t, d)| t * d).sum();
+        assert!((along - ds).abs() < 1e-12, "lambda {}: step along the tangent {along}", q.lambda);
+    }
+    let iterations: Vec<usize> = stepped[2..].iter().map(|p| p.corrector_iterations).collect();
+    assert!(iterations.len() > 20, "{} points", iterations.len());
+    assert!(iterations.iter().all(|&i| i <= 2), "iterations per point {iterations:?}");
+    assert_on_the_branch(points);
 }

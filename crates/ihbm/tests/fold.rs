@@ -103,3 +103,29 @@ fn null_vectors_annihilate_the_jacobian_at_the_fold() {
     let (right_off, left_off) = residuals(&off);
     assert!(right_off > 1e3 * right && left_off > 1e3 * left, "off the fold: {right_off:e}, {left_off:e}");
 }
+
+/// At mean load f0 = 2 the curve from Omega 0.2 to 2.0 has two hysteresis
+/// loops, folds at 0.8356, 0.8952, 0.9388 and 0.9491; it starts and ends
+/// rising in Omega, so it turns an even number of times. With steps of 0.01
+/// a point lands where `d lambda / ds` is 6e-7 next to the fold at 0.9491:
+/// a fold that close to a point is still a fold, not the rounding noise of
+/// a vertical family. Every step length finds all four at the same
+/// frequencies.
+#[test]
+fn a_fold_next_to_a_point_is_kept() {
+    let params = GearParams { f0: 2.0, ..GearParams::baseline() };
+    let mut reference: Option<Vec<f64>> = None;
+    for ds_max in [0.1, 0.05, 0.01] {
+        let mut opts = CurveOptions::default();
+        opts.continuation.ds_max = ds_max;
+        let c = frequency_response(&params, 0.2, 2.0, &opts).unwrap();
+        let mut at: Vec<f64> = folds(&c).iter().map(|e| e.omega).collect();
+        at.sort_by(f64::total_cmp);
+        assert_eq!(at.len(), 4, "ds_max {ds_max}: folds at {at:?}");
+        if let Some(r) = &reference {
+            let moved = r.iter().zip(&at).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(moved < 1e-9, "ds_max {ds_max}: folds at {at:?}, at 0.1 {r:?}");
+        }
+        reference.get_or_insert(at);
+    }
+}

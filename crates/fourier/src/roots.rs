@@ -133,6 +133,10 @@ impl GridTable {
             table.resize(n * points, 0.0);
         }
         for (j, &t) in self.taus.iter().enumerate() {
+            // the last point, 2 pi, is the first one a period on: its values
+            // are those at 0 (`sin(2 pi)` rounds to -2.4e-16, not 0), so a
+            // root on the wrap point shows one sign to the cells on both sides
+            let t = if j == cells { 0.0 } else { t };
             for (k, (c, s)) in HarmonicIter::new(t).take(n).enumerate() {
                 self.cos[k * points + j] = c;
                 self.sin[k * points + j] = s;
@@ -598,7 +602,7 @@ mod tests {
     use crate::FourierSeries;
 
     /// The grid table's `p, p', p''` are `eval_derivs`' bit for bit at every
-    /// grid point, on both grids (the finder's and the extrema's), for orders
+    /// grid point (the last, `2 pi`, as at `0`), on both grids (the finder's and the extrema's), for orders
     /// below and beyond the recurrence's reseeding (every 16 harmonics), and
     /// the table follows a change of order or grid.
     #[test]
@@ -624,7 +628,7 @@ mod tests {
                         (false, false) => TWO_PI / cells as f64 * j as f64,
                     };
                     assert_eq!(t.to_bits(), want_t.to_bits(), "N = {n}, point {j}, uniform {uniform}");
-                    let mut want = x.eval_derivs(t);
+                    let mut want = x.eval_derivs(if j == cells { 0.0 } else { t });
                     want[0] -= level;
                     assert_eq!(grid.at(j).map(f64::to_bits), want.map(f64::to_bits), "N = {n}, point {j}");
                 }

@@ -143,6 +143,40 @@ proptest! {
     }
 }
 
+/// A crossing on the wrap point, `tau = 0`, among eleven others (a pair
+/// 1e-5 apart at 4.853), the case the property test above shrank to: the
+/// values at 0 and at 2 pi differed by rounding (`sin(2 pi)` is -2.4e-16),
+/// so each cell next to the wrap point saw the crossing on the other side
+/// and neither reported it.
+#[test]
+fn a_crossing_on_the_wrap_point_is_found_once() {
+    let mut roots = vec![
+        4.8531466153169065,
+        1.2493646404198144,
+        2.403296382024514,
+        3.6100873748566276,
+        5.846428328434908,
+        0.0,
+        3.932733540023506,
+        1.6169222942271098,
+        0.7631622958639203,
+        5.293607146059127,
+        1.4046483289323326,
+    ];
+    roots.push(roots[0] + 1e-5);
+    roots.sort_by(f64::total_cmp);
+    let x = series_with_roots(&roots);
+    let found = find_roots(x.view(), 0.0);
+    assert_eq!(found.len(), roots.len(), "found {found:?}");
+    // to the conditioning bound of the property test
+    let scale = x.view().a0().abs() + x.view().derivative_bound(0);
+    for r in &roots {
+        let nearest = found.iter().map(|f| wrap_dist(f.tau, *r)).fold(f64::MAX, f64::min);
+        let bound = 64.0 * f64::EPSILON * scale / x.view().eval_derivs(*r)[1].abs() + 1e-14;
+        assert!(nearest < bound, "{r} missed by {nearest} (bound {bound})");
+    }
+}
+
 /// Degree 256 with a pair of roots 2.8e-6 apart: `(1 - cos(t - 4)) g(t) - delta`
 /// with `g > 0` oscillating at harmonics 150 and 255, `delta = 1e-12`.
 #[test]

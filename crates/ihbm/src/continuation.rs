@@ -1195,7 +1195,7 @@ pub(crate) fn fill_tests<M: BranchMonitor + ?Sized>(mon: &mut M, point: &mut Bra
 /// The cubic Hermite interpolant of `from` and `to` (their `y` and unit
 /// tangents, `h = to.s - from.s`) at arclength offset `sigma` from `from`;
 /// beyond `h` its extrapolation.
-fn hermite(from: &BranchPoint, to: &BranchPoint, sigma: f64) -> Vec<f64> {
+pub(crate) fn hermite(from: &BranchPoint, to: &BranchPoint, sigma: f64) -> Vec<f64> {
     let h = to.s - from.s;
     let th = sigma / h;
     let (h00, h10) = ((1.0 + 2.0 * th) * (1.0 - th).powi(2), th * (1.0 - th).powi(2));

@@ -10,7 +10,8 @@
 //! `Omega` as its last unknown.
 
 use crate::continuation::{
-    BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError, ContinuationOptions, StopReason,
+    hermite, BranchMonitor, BranchPoint, BranchProgress, Continuation, ContinuationError, ContinuationOptions,
+    StopReason,
 };
 use crate::frc::{CurveEvent, EventKind};
 use crate::gear::{GearParams, Parameter};
@@ -242,10 +243,8 @@ pub fn trace_closing<S: HbSystem>(
             // in the order met along the segment
             crossed.sort_by(|x, y| ((x.1 - prev.lambda).abs()).total_cmp(&(y.1 - prev.lambda).abs()));
             for (i, s) in crossed {
-                let t = (s - prev.lambda) / (bp.lambda - prev.lambda);
-                let mut y: Vec<f64> = prev.a.iter().zip(&bp.a).map(|(u, v)| u + t * (v - u)).collect();
-                if newton.solve(sys, &mut y, s).is_ok() {
-                    pts.push(PlanePoint { p: s, omega: y[last], station: Some(i) });
+                if let Some(omega) = onto_station(sys, &mut newton, prev, bp, s) {
+                    pts.push(PlanePoint { p: s, omega, station: Some(i) });
                 }
             }
         }
@@ -253,6 +252,30 @@ pub fn trace_closing<S: HbSystem>(
         pts.push(PlanePoint { p: bp.lambda, omega: bp.a[last], station });
     }
     Ok((pts, stop))
+}
+
+/// The curve's `Omega` at `p = s` between the consecutive points `prev` and
+/// `next` that bracket it: Newton at fixed `p` from the cubic Hermite
+/// interpolant of the two points and their tangents at the arclength where
+/// the chord meets `s` (`O(h^4)` off the curve), or from the chord itself
+/// where that fails. `None` when neither converges.
+fn onto_station<S: HbSystem>(
+    sys: &mut S,
+    newton: &mut NewtonSolver,
+    prev: &BranchPoint,
+    next: &BranchPoint,
+    s: f64,
+) -> Option<f64> {
+    let t = (s - prev.lambda) / (next.lambda - prev.lambda);
+    let n = prev.a.len();
+    let curved = hermite(prev, next, t * (next.s - prev.s));
+    let chord: Vec<f64> = prev.a.iter().zip(&next.a).map(|(u, v)| u + t * (v - u)).collect();
+    for mut y in [curved[..n].to_vec(), chord] {
+        if newton.solve(sys, &mut y, s).is_ok() {
+            return Some(y[n - 1]);
+        }
+    }
+    None
 }
 
 /// Trace the whole curve through `y0` at `p0` within `within`: both directions,

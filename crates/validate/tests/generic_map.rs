@@ -212,3 +212,42 @@ fn resumed_generic_map_loads_the_checkpointed_rows() {
     assert_ne!(file(&altered, "m_cells.csv"), file(&whole, "m_cells.csv"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every boundary curve of the shipped geared rotor's clearance map has a
+/// point exactly on every row it crosses: between two of the curve's own
+/// points on either side of a row's `p` lies a station point at that `p`.
+/// (From the chord of the two points alone, Newton at the row's `p` failed
+/// on two fold curves once the steps grew longer, and on one before.)
+#[test]
+fn rotor_boundary_curves_have_a_point_on_every_row_they_cross() {
+    let cfg = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../configs/geared_rotor.toml");
+    let v = validate::config::Config::load(&cfg).unwrap();
+    let map = v.config.studies.iter().find(|s| matches!(s, validate::config::Study::Map { .. })).unwrap();
+    let out = validate::studies::run_study(&v, map).unwrap();
+    let rows: Vec<Vec<String>> = file(&out, "rotor_clearance_map_curves.csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    // columns: curve, kind, element, detail, seed_row, start_stop, end_stop, row, p, omega
+    let p = |r: &Vec<String>| r[8].parse::<f64>().unwrap();
+    let mut row_p: Vec<f64> = rows.iter().filter(|r| !r[7].is_empty()).map(p).collect();
+    row_p.sort_by(f64::total_cmp);
+    row_p.dedup();
+    assert_eq!(row_p.len(), 8, "rows met by the curves: {row_p:?}");
+    let (mut crossings, mut curves) = (0, 0);
+    for curve in rows.chunk_by(|a, b| a[0] == b[0]) {
+        curves += 1;
+        let own: Vec<usize> = (0..curve.len()).filter(|&i| curve[i][7].is_empty()).collect();
+        for w in own.windows(2) {
+            let (pa, pb) = (p(&curve[w[0]]), p(&curve[w[1]]));
+            for &s in row_p.iter().filter(|&&s| (pa - s) * (pb - s) < 0.0) {
+                crossings += 1;
+                let station = curve[w[0] + 1..w[1]].iter().any(|r| !r[7].is_empty() && p(r) == s);
+                assert!(station, "curve {} crosses p = {s} between {pa} and {pb} without a point on it", curve[0][0]);
+            }
+        }
+    }
+    // measured: 44 curves, 234 crossings
+    assert!(curves >= 40 && crossings >= 200, "{curves} curves, {crossings} row crossings");
+}

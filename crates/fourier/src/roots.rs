@@ -91,8 +91,8 @@ pub struct RootFinder {
 /// `cos k tau_j`, `sin k tau_j` at the `2N + 3` ends `tau_j` of the `2N + 2`
 /// cells, from the rotation recurrence [`SeriesView::eval_derivs`] runs, so
 /// that the values of `p, p', p''` summed from it equal `eval_derivs` bit for
-/// bit, without a `sin_cos` and a chain of rotations per point (and with the
-/// points in independent lanes).
+/// bit (at the last point, `2 pi`, those at `0`), without a `sin_cos` and a
+/// chain of rotations per point (and with the points in independent lanes).
 #[derive(Debug, Default, Clone)]
 pub(crate) struct GridTable {
     harmonics: usize,

@@ -244,9 +244,9 @@ pub trait BranchMonitor {
     fn precise_tests(&mut self, _k: usize, _a: &[f64], _lambda: f64, _tangent: &[f64], _out: &mut [f64]) -> bool {
         false
     }
-    /// The size below which values of test `k` are rounding noise (the fold
-    /// test on a branch with `d lambda / ds = 0` identically): steps whose
-    /// values all stay below it are not probed for pairs of zeros. Default 0.
+    /// The size below which values of test `k` are too small to probe (the
+    /// fold test on a branch that is vertical or nearly so): steps with a
+    /// value below it are not probed for pairs of zeros. Default 0.
     fn resolution(&self, _k: usize) -> f64 {
         0.0
     }
@@ -762,10 +762,15 @@ impl Continuation {
         Ok(Branch { points, events, stop })
     }
 
-    /// The point after `last`: a predictor step `ds` along its tangent,
-    /// corrected, whose tangent turns by less than `max_turn`; `ds` is halved
-    /// after every failure. `(y, tangent, corrector iterations)`, or `None`
-    /// once `ds` is below `ds_min`.
+    /// The point after `last` (`before` the point before it, if any): a
+    /// predictor step `ds` along its tangent, corrected in the predictor's
+    /// hyperplane from the Hermite start ([`hermite_start`]; from the
+    /// predictor itself without `before`), whose tangent turns by less than
+    /// `max_turn`; `ds` is halved after every failure. A failure is not
+    /// retried from the predictor at the same `ds`: at a kink the halved
+    /// steps are what resolves the events there (a retry lost a fold pair
+    /// of the geared rotor's clearance map, seventeenth pass).
+    /// `(y, tangent, corrector iterations)`, or `None` once `ds` is below `ds_min`.
     pub(crate) fn next_point<S: HbSystem + ?Sized>(
         &mut self,
         sys: &mut S,
@@ -773,22 +778,32 @@ impl Continuation {
         last: &BranchPoint,
         ds: &mut f64,
     ) -> Option<Trial> {
-        let o = self.opts;
         let yl = point_y(last);
-        while *ds >= o.ds_min {
+        while *ds >= self.opts.ds_min {
             let pred: Vec<f64> = yl.iter().zip(&last.tangent).map(|(y, t)| y + *ds * t).collect();
-            let mut trial = before.map_or_else(|| pred.clone(), |b| hermite_start(b, last, *ds, &pred));
-            if let Some(iters) = self.correct_from(sys, &mut trial, &pred, &last.tangent) {
-                if let Ok(t) = self.tangent(sys, &trial, &last.tangent) {
-                    let cos = t.iter().zip(&last.tangent).map(|(a, b)| a * b).sum::<f64>();
-                    if cos > o.max_turn.cos() {
-                        return Some((trial, t, iters));
-                    }
-                }
+            let start =
+                before.filter(|b| last.s > b.s).map_or_else(|| pred.clone(), |b| hermite_start(b, last, *ds, &pred));
+            if let Some(found) = self.corrected(sys, start, &pred, &last.tangent) {
+                return Some(found);
             }
             *ds *= 0.5;
         }
         None
+    }
+
+    /// `start` corrected in the hyperplane through `pred` normal to
+    /// `tangent`, with its own tangent, where that turns by less than `max_turn`.
+    fn corrected<S: HbSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        mut y: Vec<f64>,
+        pred: &[f64],
+        tangent: &[f64],
+    ) -> Option<Trial> {
+        let iters = self.correct_from(sys, &mut y, pred, tangent)?;
+        let t = self.tangent(sys, &y, tangent).ok()?;
+        let cos = t.iter().zip(tangent).map(|(a, b)| a * b).sum::<f64>();
+        (cos > self.opts.max_turn.cos()).then_some((y, t, iters))
     }
 
     pub(crate) fn out_of_range(&self, lambda: f64) -> bool {
@@ -1191,7 +1206,6 @@ pub(crate) fn fill_tests<M: BranchMonitor + ?Sized>(mon: &mut M, point: &mut Bra
     point.tests = tests;
 }
 
-/// `y = (a, lambda)` of a branch point.
 /// The cubic Hermite interpolant of `from` and `to` (their `y` and unit
 /// tangents, `h = to.s - from.s`) at arclength offset `sigma` from `from`;
 /// beyond `h` its extrapolation.
@@ -1215,6 +1229,7 @@ fn hermite_start(before: &BranchPoint, last: &BranchPoint, ds: f64, pred: &[f64]
     y
 }
 
+/// `y = (a, lambda)` of a branch point.
 fn point_y(p: &BranchPoint) -> Vec<f64> {
     p.a.iter().copied().chain(std::iter::once(p.lambda)).collect()
 }

@@ -201,7 +201,7 @@ fn run_closing<S: HbSystem>(
 /// within `within = (p_lo, p_hi)` (the curve may turn back in `p`), stopping as
 /// [`StopReason::Closed`] when the curve comes back to its start ([`ClosureTest::default`]).
 /// Wherever the curve crosses one of `stations`, a point corrected at exactly that
-/// `p` (Newton at fixed `p` from the interpolated state) is inserted.
+/// `p` ([`onto_station`]) is inserted.
 pub fn trace<S: HbSystem>(
     sys: &mut S,
     y0: &[f64],
@@ -256,8 +256,8 @@ pub fn trace_closing<S: HbSystem>(
 
 /// The curve's `Omega` at `p = s` between the consecutive points `prev` and
 /// `next` that bracket it: Newton at fixed `p` from the cubic Hermite
-/// interpolant of the two points and their tangents at the arclength where
-/// the chord meets `s` (`O(h^4)` off the curve), or from the chord itself
+/// interpolant of the two points and their tangents where its own `p` is
+/// `s` (`O(h^4)` off the curve; [`station_arclength`]), or from the chord
 /// where that fails. `None` when neither converges.
 fn onto_station<S: HbSystem>(
     sys: &mut S,
@@ -268,12 +268,38 @@ fn onto_station<S: HbSystem>(
 ) -> Option<f64> {
     let t = (s - prev.lambda) / (next.lambda - prev.lambda);
     let n = prev.a.len();
-    let curved = hermite(prev, next, t * (next.s - prev.s));
+    let curved = station_arclength(prev, next, s).map(|sigma| hermite(prev, next, sigma)[..n].to_vec());
     let chord: Vec<f64> = prev.a.iter().zip(&next.a).map(|(u, v)| u + t * (v - u)).collect();
-    for mut y in [curved[..n].to_vec(), chord] {
+    for mut y in curved.into_iter().chain([chord]) {
         if newton.solve(sys, &mut y, s).is_ok() {
             return Some(y[n - 1]);
         }
+    }
+    None
+}
+
+/// The arclength offset `sigma` from `prev` at which the `p` (last)
+/// component of the Hermite interpolant of `prev` and `next` equals `s`:
+/// secant steps from the chord's fraction of the step, `None` where they
+/// leave the step or do not settle to `1e-12` of it in eight.
+fn station_arclength(prev: &BranchPoint, next: &BranchPoint, s: f64) -> Option<f64> {
+    let h = next.s - prev.s;
+    let p_at = |sigma: f64| hermite(prev, next, sigma).last().copied().unwrap_or(f64::NAN) - s;
+    let (mut a, mut fa) = (0.0, prev.lambda - s);
+    let mut b = h * (s - prev.lambda) / (next.lambda - prev.lambda);
+    for _ in 0..8 {
+        let fb = p_at(b);
+        if fb == 0.0 {
+            return Some(b);
+        }
+        let c = b - fb * (b - a) / (fb - fa);
+        if !(c > 0.0 && c < h) {
+            return None;
+        }
+        if (c - b).abs() <= 1e-12 * h {
+            return Some(c);
+        }
+        (a, fa, b) = (b, fb, c);
     }
     None
 }

@@ -513,10 +513,12 @@ fn a_resumed_run_finds_the_pair_in_its_first_step() {
 
 /// After the first step the corrector starts from the cubic Hermite
 /// extrapolation of the last two points, projected onto the hyperplane of
-/// the tangent predictor: every point still lies in that hyperplane (its
-/// tangent's component of the step is the step's length), on the branch,
-/// and the better start saves iterations: at equal steps the tangent
-/// predictor's start takes three per point here, the Hermite start two.
+/// the tangent predictor. The points are the tangent predictor's: in that
+/// hyperplane (the last tangent's component of each step is the step's
+/// length; a corrector anchored elsewhere fails it) and on the branch. The
+/// better start saves iterations: at equal steps the tangent predictor's
+/// start takes three per point here, the Hermite start two (the start
+/// switched off, or not projected, fails the count).
 #[test]
 fn the_hermite_start_keeps_the_step_and_saves_iterations() {
     let ds = 0.05;

@@ -83,16 +83,18 @@ pub fn extrema(x: SeriesView<'_>) -> Extrema {
     let b = Problem::new(x, 0.0, bound, 0.0);
     let cells = 2 * n + 2;
     // the grid's values from this thread's table (those of eval_derivs, bit for
-    // bit), or from eval_derivs itself while the thread's locals are torn down
+    // bit, the last point's those at 0), or from eval_derivs itself while the
+    // thread's locals are torn down
     let from_table = |g: &std::cell::RefCell<GridTable>| {
         let mut g = g.borrow_mut();
         g.prepare_uniform(n);
         g.evaluate(x, 0.0);
         g.taus.iter().enumerate().map(|(j, &t)| (t, g.at(j))).collect::<Vec<(f64, [f64; 3])>>()
     };
-    let grid = GRID
-        .try_with(from_table)
-        .unwrap_or_else(|_| (0..=cells).map(|k| grid_tau(k, cells, true)).map(|t| (t, x.eval_derivs(t))).collect());
+    let grid = GRID.try_with(from_table).unwrap_or_else(|_| {
+        let at = |t: f64| x.eval_derivs(if t == TWO_PI { 0.0 } else { t });
+        (0..=cells).map(|k| grid_tau(k, cells, true)).map(|t| (t, at(t))).collect()
+    });
     let budget = 4 * cells + 64;
     match (largest(x, &b, &grid, 1.0, budget), largest(x, &b, &grid, -1.0, budget)) {
         (Some((max, tau_max, _)), Some((min, tau_min, _))) => Extrema { max, tau_max, min: -min, tau_min },

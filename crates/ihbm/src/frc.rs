@@ -184,6 +184,7 @@ pub(crate) fn vertical_noise(points: &[BranchPoint], ev: &LocatedEvent) -> bool 
     let around = [ev.after_point, (ev.after_point + 1).min(points.len() - 1)];
     around.iter().any(|&i| points[i].tangent[dim].abs() < VERTICAL_NOISE)
 }
+
 const GRAZING: [&str; 3] = ["x_min = b", "x_min = -b", "x_max = b"];
 
 impl GearMonitor {

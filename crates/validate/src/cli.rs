@@ -225,7 +225,7 @@ pub enum Cmd {
 /// Model and solver flags shared by `solve`, `frc` and `simulate`.
 #[derive(Args)]
 pub struct ModelArgs {
-    /// Take the model (and solver N, nu) from this TOML config; the flags below override it (default: baseline).
+    /// Take the model and the `[solver]` options from this TOML config, as its studies use them; the flags below override them (default: baseline).
     #[arg(long)]
     config: Option<PathBuf>,
     /// `config` read and validated, once for all the questions a command asks of it.
@@ -659,11 +659,21 @@ fn frc_cmd(
         Some(m) => Some(m),
         None => model.config_max_step()?,
     });
+    // a config's solver options reach the curve as they reach its `frc` studies;
+    // the flags override N, nu and the largest step
     if let Some((g, o)) = model.generic()? {
-        return crate::cli_generic::frc(&g, &o, continuation, (from, to), csv.as_deref(), json);
+        let study = model.loaded_config()?.map(|v| crate::generic::curve_opts(v, None, false));
+        let co = ihbm::CurveOptions {
+            harmonics: o.harmonics,
+            nu: o.nu,
+            continuation,
+            ..study.unwrap_or(ihbm::CurveOptions { refine_switching: true, ..Default::default() })
+        };
+        return crate::cli_generic::frc(&g, &co, (from, to), csv.as_deref(), json);
     }
     let (p, o) = model.resolve()?;
-    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, continuation, ..Default::default() };
+    let study = model.loaded_config()?.map(crate::studies::curve_options).unwrap_or_default();
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, monodromy: o.monodromy, continuation, ..study };
     let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {
         let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);

@@ -119,20 +119,12 @@ pub(crate) fn solve(g: &GenericModel, o: &SolveOptions, omega: f64, json: bool) 
 
 pub(crate) fn frc(
     g: &GenericModel,
-    o: &SolveOptions,
-    continuation: ihbm::ContinuationOptions,
+    co: &ihbm::CurveOptions,
     (from, to): (f64, f64),
     csv: Option<&Path>,
     json: bool,
 ) -> Result<u8, Fail> {
-    let co = ihbm::CurveOptions {
-        harmonics: o.harmonics,
-        nu: o.nu,
-        refine_switching: true,
-        continuation,
-        ..Default::default()
-    };
-    let c = trace_model(&g.model, ModelParam::Omega, f64::NAN, from, to, None, &co)
+    let c = trace_model(&g.model, ModelParam::Omega, f64::NAN, from, to, None, co)
         .map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {
         let mut head = vec!["omega".to_string(), "stable".into()];

@@ -480,3 +480,34 @@ fn spur_frc_switches_as_many_period_doublings_as_asked() {
     assert!(!dir.join("f_nu2_points.csv").exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `spurgear frc --config` traces with the config's solver options as its
+/// `frc` studies do: an `[solver] amplitude_limit` cuts the curve where the
+/// study's is cut (the spur pair) and cuts the generic model's curve too.
+/// (Before, `frc --config` took only N, nu and `max_step` from the config.)
+#[test]
+fn frc_with_a_config_takes_its_solver_options() {
+    let d = tmpdir("frc-solver");
+    let text =
+        "[model]\n[solver]\namplitude_limit = 2.0\n[[study]]\nkind = \"frc\"\nname = \"c\"\nfrom = 0.2\nto = 2.0\n";
+    let cfg = write(&d, "m.toml", text);
+    let st = bin().args(["run", cfg.to_str().unwrap(), "--out", d.join("o").to_str().unwrap(), "--quiet"]).status();
+    assert_eq!(st.unwrap().code(), Some(0));
+    let study: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("o").join("c.json")).unwrap()).unwrap();
+    assert_eq!(study["stop"], "norm_limit");
+    let frc = |cfg: &std::path::Path, to: &str| -> serde_json::Value {
+        let out =
+            bin().args(["frc", "--config", cfg.to_str().unwrap(), "--from", "0.2", "--to", to, "--json"]).output();
+        let out = out.unwrap();
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let cut = frc(&cfg, "2.0");
+    assert_eq!(cut["stop"], "NormLimit");
+    assert_eq!(cut["points"].as_array().unwrap().len(), study["points"].as_array().unwrap().len());
+    // the idler set: the shipped config runs to the range end; with a limit of 2 it is cut
+    let idler = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/idler.toml")).unwrap();
+    let limited = write(&d, "idler.toml", &idler.replace("[solver]", "[solver]\namplitude_limit = 2.0"));
+    assert_eq!(frc(&limited, "2.5")["stop"], "NormLimit");
+}

@@ -144,7 +144,7 @@ impl Runner<'_> {
 }
 
 /// Continuation options carrying the solver's N, nu, monodromy settings, amplitude limit and largest step.
-fn curve_options(v: &Validated) -> CurveOptions {
+pub(crate) fn curve_options(v: &Validated) -> CurveOptions {
     let opts = &v.solve;
     CurveOptions {
         harmonics: opts.harmonics,

@@ -287,11 +287,6 @@ impl ModelArgs {
         Ok(Some((g, o)))
     }
 
-    /// `[solver] max_step` of `--config`, if any.
-    fn config_max_step(&self) -> Result<Option<f64>, Fail> {
-        Ok(self.loaded_config()?.and_then(|v| v.config.solver.max_step))
-    }
-
     fn apply_solver_flags(&self, o: &mut SolveOptions) -> Result<(), Fail> {
         if let Some(n) = self.harmonics {
             if n == 0 || n > MAX_HARMONICS {
@@ -655,25 +650,23 @@ fn frc_cmd(
         return Err(Fail::Input(format!("--max-step {m}: {expected}")));
     }
     csv_target(csv.as_deref())?;
-    let continuation = crate::config::continuation_options(match max_step {
-        Some(m) => Some(m),
-        None => model.config_max_step()?,
-    });
-    // a config's solver options reach the curve as they reach its `frc` studies;
-    // the flags override N, nu and the largest step
-    if let Some((g, o)) = model.generic()? {
-        let study = model.loaded_config()?.map(|v| crate::generic::curve_opts(v, None, false));
-        let co = ihbm::CurveOptions {
-            harmonics: o.harmonics,
-            nu: o.nu,
-            continuation,
-            ..study.unwrap_or(ihbm::CurveOptions { refine_switching: true, ..Default::default() })
-        };
+    // the curve options of the config's `frc` studies (the defaults without a
+    // config); the flags override N, nu and the largest step
+    let generic = model.generic()?;
+    let mut study = match (model.loaded_config()?, &generic) {
+        (Some(v), Some(_)) => crate::generic::curve_opts(v, None, false),
+        (Some(v), None) => crate::studies::curve_options(v),
+        (None, _) => ihbm::CurveOptions::default(),
+    };
+    if max_step.is_some() {
+        study.continuation = crate::config::continuation_options(max_step);
+    }
+    if let Some((g, o)) = generic {
+        let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..study };
         return crate::cli_generic::frc(&g, &co, (from, to), csv.as_deref(), json);
     }
     let (p, o) = model.resolve()?;
-    let study = model.loaded_config()?.map(crate::studies::curve_options).unwrap_or_default();
-    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, monodromy: o.monodromy, continuation, ..study };
+    let co = ihbm::CurveOptions { harmonics: o.harmonics, nu: o.nu, ..study };
     let c = ihbm::frequency_response(&p, from, to, &co).map_err(|e| Fail::Compute(e.to_string()))?;
     if let Some(path) = csv {
         let mut t = crate::output::Csv::new(&["omega", "x_max", "x_min", "a0", "stable", "regime"]);

@@ -269,8 +269,8 @@ fn onto_station<S: HbSystem>(
     let t = (s - prev.lambda) / (next.lambda - prev.lambda);
     let n = prev.a.len();
     let curved = station_arclength(prev, next, s).map(|sigma| hermite(prev, next, sigma)[..n].to_vec());
-    let chord: Vec<f64> = prev.a.iter().zip(&next.a).map(|(u, v)| u + t * (v - u)).collect();
-    for mut y in curved.into_iter().chain([chord]) {
+    let chord = || prev.a.iter().zip(&next.a).map(|(u, v)| u + t * (v - u)).collect();
+    for mut y in curved.into_iter().chain(std::iter::once_with(chord)) {
         if newton.solve(sys, &mut y, s).is_ok() {
             return Some(y[n - 1]);
         }
